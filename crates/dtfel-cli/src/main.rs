@@ -1,1 +1,7 @@
+//! The `dtfel` command-line tool.
+#![allow(dead_code)]
+
+mod figures;
+mod output;
+
 fn main() {}

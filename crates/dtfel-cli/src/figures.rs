@@ -1,0 +1,1 @@
+//! Figures (plotters, embedded font): SVG and PNG.

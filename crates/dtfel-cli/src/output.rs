@@ -1,0 +1,1 @@
+//! Output files: atomic writes, CSV and JSON.
