@@ -1,1 +1,20 @@
-//! placeholder
+//! # dtfel
+//!
+//! Discrete-time feedback error learning (Wongsura & Kongprawechnon, 2007):
+//! the analysis that decides when the adaptive controller is stable.
+//!
+//! - [`lti`]: polynomials, transfer functions, state space, Jury's test;
+//! - [`passivity`]: exact PR/SPR decisions, KYP certificates, Theorem 2;
+//! - [`gains`]: the error model of a gain vector, feedthrough choices, gain regions.
+//!
+//! Pure computation: this crate never prints and never touches files.
+#![warn(missing_docs)]
+// `!(x > 0.0)` is deliberate: it is true for NaN as well.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+mod error;
+pub mod gains;
+pub mod lti;
+pub mod passivity;
+
+pub use error::{Error, Result, check_finite};

@@ -1,0 +1,233 @@
+//! Gain regions over a `(Kp, Kd)` grid, classified in parallel.
+
+use super::{ErrorModel, Feedthrough, PaperConditions};
+use crate::error::{Error, Result};
+use crate::passivity::{SprSettings, pole_seeds, real_part_extrema};
+use rayon::prelude::*;
+
+/// `n` points from `lo` to `hi` inclusive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridAxis {
+    /// First value.
+    pub lo: f64,
+    /// Last value.
+    pub hi: f64,
+    /// Number of points (>= 1; with 1 point, `lo == hi` is required).
+    pub n: usize,
+}
+
+impl GridAxis {
+    /// A checked axis (finite ends, `lo <= hi`, `n >= 1`, `n = 1` only when `lo == hi`).
+    pub fn new(field: &str, lo: f64, hi: f64, n: usize) -> Result<Self> {
+        if !lo.is_finite() || !hi.is_finite() {
+            return Err(Error::invalid(field, "bounds must be finite"));
+        }
+        if lo > hi {
+            return Err(Error::invalid(field, format!("LO {lo} > HI {hi}")));
+        }
+        if n == 0 {
+            return Err(Error::invalid(field, "N must be at least 1"));
+        }
+        if n == 1 && lo != hi {
+            return Err(Error::invalid(field, "N = 1 needs LO = HI"));
+        }
+        if n > 100_000 {
+            return Err(Error::invalid(
+                field,
+                format!("N = {n} is too large (at most 100000)"),
+            ));
+        }
+        Ok(Self { lo, hi, n })
+    }
+
+    /// Parses `LO:HI:N`.
+    pub fn parse(field: &str, s: &str) -> Result<Self> {
+        let parts: Vec<&str> = s.split(':').collect();
+        if parts.len() != 3 {
+            return Err(Error::invalid(field, format!("'{s}' is not LO:HI:N")));
+        }
+        let num = |t: &str, what: &str| -> Result<f64> {
+            t.trim().parse::<f64>().map_err(|_| {
+                Error::invalid(field, format!("{what} '{}' is not a number", t.trim()))
+            })
+        };
+        let lo = num(parts[0], "LO")?;
+        let hi = num(parts[1], "HI")?;
+        let n: usize = parts[2].trim().parse().map_err(|_| {
+            Error::invalid(
+                field,
+                format!("N '{}' is not a positive whole number", parts[2].trim()),
+            )
+        })?;
+        Self::new(field, lo, hi, n)
+    }
+
+    /// The `i`-th value.
+    pub fn value(&self, i: usize) -> f64 {
+        if self.n == 1 {
+            self.lo
+        } else if i + 1 == self.n {
+            self.hi
+        } else {
+            self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64
+        }
+    }
+
+    /// All values.
+    pub fn values(&self) -> Vec<f64> {
+        (0..self.n).map(|i| self.value(i)).collect()
+    }
+
+    /// Spacing between points (0 with one point).
+    pub fn step(&self) -> f64 {
+        if self.n > 1 {
+            (self.hi - self.lo) / (self.n - 1) as f64
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The classification of one grid point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RegionCell {
+    /// `A` Schur stable.
+    pub schur: bool,
+    /// The paper's (21)–(24) all hold.
+    pub paper: bool,
+    /// `H = G + d` is PR (exact).
+    pub pr: bool,
+    /// `H = G + d` is SPR (exact).
+    pub spr: bool,
+    /// `d` is defined at this point (false where `d = paper` meets a singular `A + I`).
+    pub d_defined: bool,
+}
+
+/// Counts over a grid (`summary.json` of `dtfel gains` grid mode).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RegionCounts {
+    /// Grid points.
+    pub points: usize,
+    /// Points with Schur-stable `A`.
+    pub schur: usize,
+    /// Points inside the paper's region (21)–(24).
+    pub paper: usize,
+    /// PR points.
+    pub pr: usize,
+    /// SPR points.
+    pub spr: usize,
+}
+
+/// A classified `(Kp, Kd)` grid; `cells[i_kd * kp.len() + i_kp]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionMap {
+    /// `Kp = K1` values (x axis).
+    pub kp: Vec<f64>,
+    /// `Kd = K2` values (y axis).
+    pub kd: Vec<f64>,
+    /// Row-major cells, one row per `Kd`.
+    pub cells: Vec<RegionCell>,
+    /// The feedthrough choice used.
+    pub feedthrough: Feedthrough,
+}
+
+impl RegionMap {
+    /// The cell at `(i_kp, i_kd)`.
+    pub fn cell(&self, i_kp: usize, i_kd: usize) -> RegionCell {
+        self.cells[i_kd * self.kp.len() + i_kp]
+    }
+
+    /// Counts per class.
+    pub fn counts(&self) -> RegionCounts {
+        let mut c = RegionCounts {
+            points: self.cells.len(),
+            ..Default::default()
+        };
+        for cell in &self.cells {
+            c.schur += cell.schur as usize;
+            c.paper += cell.paper as usize;
+            c.pr += cell.pr as usize;
+            c.spr += cell.spr as usize;
+        }
+        c
+    }
+
+    /// Area estimate of a class: count times cell area (grid spacing product).
+    pub fn area(&self, count: usize) -> f64 {
+        let dx = if self.kp.len() > 1 {
+            (self.kp[self.kp.len() - 1] - self.kp[0]) / (self.kp.len() - 1) as f64
+        } else {
+            0.0
+        };
+        let dy = if self.kd.len() > 1 {
+            (self.kd[self.kd.len() - 1] - self.kd[0]) / (self.kd.len() - 1) as f64
+        } else {
+            0.0
+        };
+        count as f64 * dx * dy
+    }
+}
+
+/// Classifies one gain pair.
+pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSettings) -> RegionCell {
+    let model = ErrorModel {
+        gains: vec![kp, kd],
+    };
+    let paper = PaperConditions::new(kp, kd).all();
+    let schur = model.is_schur();
+    let mut cell = RegionCell {
+        schur,
+        paper,
+        ..Default::default()
+    };
+    let d = match model.feedthrough(choice) {
+        Ok(d) => d,
+        Err(_) => return cell,
+    };
+    cell.d_defined = true;
+    if !schur {
+        return cell;
+    }
+    let g = model.strictly_proper();
+    let Ok(poles) = g.poles() else { return cell };
+    let Ok(ext) = real_part_extrema(g.num(), g.den(), &pole_seeds(&poles)) else {
+        return cell;
+    };
+    let min_re = d + ext.min;
+    let tol = settings.zero_tol * (d + ext.max).abs().max(min_re.abs());
+    cell.pr = min_re >= -tol;
+    cell.spr = min_re > tol;
+    cell
+}
+
+/// Classifies every point of a `(Kp, Kd)` grid in parallel (rayon). `progress`
+/// is called with the number of rows finished so far (the library never prints).
+pub fn classify_grid(
+    kp: &GridAxis,
+    kd: &GridAxis,
+    choice: Feedthrough,
+    settings: &SprSettings,
+    progress: &(dyn Fn(usize) + Sync),
+) -> RegionMap {
+    let kps = kp.values();
+    let kds = kd.values();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let rows: Vec<Vec<RegionCell>> = kds
+        .par_iter()
+        .map(|&kdv| {
+            let row = kps
+                .iter()
+                .map(|&kpv| classify_point(kpv, kdv, choice, settings))
+                .collect();
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n);
+            row
+        })
+        .collect();
+    RegionMap {
+        kp: kps,
+        kd: kds,
+        cells: rows.into_iter().flatten().collect(),
+        feedthrough: choice,
+    }
+}

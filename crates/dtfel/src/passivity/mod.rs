@@ -1,0 +1,210 @@
+//! Positive realness, exactly (SPEC §4): PR/SPR verdicts from polynomial roots,
+//! KYP certificates, and the paper's own conditions (Tao–Ioannou Theorem 2).
+
+mod frequency;
+mod kyp;
+mod lyapunov;
+mod theorem2;
+
+pub use frequency::RealPartExtrema;
+pub use kyp::{Certificate, Lemma2, certificate_for_tf, kyp_matrix};
+pub use lyapunov::solve_stein;
+pub use theorem2::{Theorem2, theorem2};
+
+use crate::error::Result;
+use crate::lti::{Poly, StateSpace, TransferFunction, is_schur};
+use num_complex::Complex64;
+
+pub(crate) use frequency::{pole_seeds, real_part_extrema};
+
+/// Settings of the PR/SPR decision (kept apart from its result).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SprSettings {
+    /// `Re H` within `zero_tol * max|Re H|` of zero counts as touching zero:
+    /// PR but not SPR. Default `1e-10`.
+    pub zero_tol: f64,
+    /// Poles with `| |p| - 1 | <= unit_circle_tol` are on the unit circle. Default `1e-9`.
+    pub unit_circle_tol: f64,
+    /// Whether to compute a KYP certificate for SPR systems. Default `true`.
+    pub certificate: bool,
+}
+
+impl Default for SprSettings {
+    fn default() -> Self {
+        Self {
+            zero_tol: 1e-10,
+            unit_circle_tol: 1e-9,
+            certificate: true,
+        }
+    }
+}
+
+/// The PR/SPR verdict for a SISO `H(z)` (Definitions 1–2 and Theorem 1 of the paper).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// All poles strictly inside the unit circle (Jury's test).
+    pub stable: bool,
+    /// The largest pole modulus.
+    pub spectral_radius: f64,
+    /// Positive real (Definition 1: analytic outside the circle, simple
+    /// unit-circle poles with positive residues, `Re H >= 0` on the circle).
+    pub positive_real: bool,
+    /// Strictly positive real (Theorem 1: stable and `Re H > 0` on the circle).
+    pub strictly_positive_real: bool,
+    /// `min_theta Re H(e^{j theta})`, where it is defined (`None` with poles on
+    /// the unit circle that make it unbounded below).
+    pub min_re: Option<f64>,
+    /// An angle in `[0, pi]` attaining `min_re`.
+    pub theta_at_min: Option<f64>,
+    /// The tolerance used for "touches zero".
+    pub tolerance: f64,
+    /// Poles of `H`.
+    pub poles: Vec<Complex64>,
+    /// Poles on the unit circle.
+    pub unit_circle_poles: Vec<Complex64>,
+    /// The KYP certificate (SPR systems, when requested and found).
+    pub certificate: Option<Certificate>,
+    /// The realisation the certificate refers to (controllable canonical form).
+    pub realization: StateSpace,
+}
+
+/// Decides PR and SPR for `h` exactly (no frequency sampling).
+///
+/// The minimum of `Re H` comes from the critical points of `Re H(theta)`, the
+/// real roots of a Chebyshev series built from `N(z) D(1/z)`; see
+/// [`frequency`](self) for the method. Poles on the unit circle are handled by
+/// Definition 1: each must be simple with `Res(H, p) / p` real and positive,
+/// and the lossless part is split off before the minimum is taken.
+pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> {
+    let h = h.normalized();
+    let realization = StateSpace::from_tf(&h);
+    let stable = is_schur(h.den());
+    let poles = h.poles()?;
+    let spectral_radius = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let uc: Vec<Complex64> = poles
+        .iter()
+        .copied()
+        .filter(|p| (p.norm() - 1.0).abs() <= settings.unit_circle_tol)
+        .collect();
+    let outside = poles
+        .iter()
+        .any(|p| p.norm() > 1.0 + settings.unit_circle_tol);
+
+    let mut verdict = Verdict {
+        stable,
+        spectral_radius,
+        positive_real: false,
+        strictly_positive_real: false,
+        min_re: None,
+        theta_at_min: None,
+        tolerance: 0.0,
+        poles: poles.clone(),
+        unit_circle_poles: uc.clone(),
+        certificate: None,
+        realization,
+    };
+
+    if stable || uc.is_empty() {
+        let ext = real_part_extrema(h.num(), h.den(), &pole_seeds(&poles))?;
+        let tol = settings.zero_tol * ext.max.abs().max(ext.min.abs());
+        verdict.min_re = Some(ext.min);
+        verdict.theta_at_min = Some(ext.theta_at_min);
+        verdict.tolerance = tol;
+        if stable {
+            verdict.positive_real = ext.min >= -tol;
+            verdict.strictly_positive_real = ext.min > tol;
+        }
+    } else if let Some((min, theta, tol)) = marginal_min_re(&h, &uc, settings)? {
+        verdict.min_re = Some(min);
+        verdict.theta_at_min = Some(theta);
+        verdict.tolerance = tol;
+        verdict.positive_real = !outside && min >= -tol;
+    }
+
+    if verdict.strictly_positive_real && settings.certificate {
+        verdict.certificate = kyp::certificate(&verdict.realization, &h)?;
+    }
+    Ok(verdict)
+}
+
+/// `min Re H` for `H` with simple unit-circle poles whose residues satisfy
+/// Definition 1 (`Res/p` real, nonnegative); `None` when the residue condition
+/// fails or poles are repeated (then `H` is not PR).
+fn marginal_min_re(
+    h: &TransferFunction,
+    uc: &[Complex64],
+    settings: &SprSettings,
+) -> Result<Option<(f64, f64, f64)>> {
+    // Simple poles only.
+    for (i, p) in uc.iter().enumerate() {
+        if uc[i + 1..].iter().any(|q| (p - q).norm() < 1e-6) {
+            return Ok(None);
+        }
+    }
+    let dden = h.den().derivative();
+    let scale = h.num().norm1() / h.den().norm1() + 1.0;
+    let mut constant = 0.0;
+    let mut residues = Vec::with_capacity(uc.len());
+    for &p in uc {
+        let res = h.num().eval_complex(p) / dden.eval_complex(p);
+        let rho = res / p;
+        if rho.im.abs() > 1e-7 * scale || rho.re < -1e-9 * scale {
+            return Ok(None);
+        }
+        constant += -rho.re / 2.0;
+        residues.push(res);
+    }
+    // H = A/D_u + N_rest/D_s with D = D_u D_s.
+    let du = Poly::from_roots(uc, 1.0);
+    let (ds, _) = h.den().div_rem(&du)?;
+    let mut a = vec![Complex64::new(0.0, 0.0); uc.len()];
+    for (i, res) in residues.iter().enumerate() {
+        let others: Vec<Complex64> = uc
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, &q)| q)
+            .collect();
+        // Expand prod (z - q), ascending powers.
+        let mut c = vec![Complex64::new(1.0, 0.0)];
+        for q in others {
+            let mut next = vec![Complex64::new(0.0, 0.0); c.len() + 1];
+            for (k, &ck) in c.iter().enumerate() {
+                next[k + 1] += ck;
+                next[k] -= ck * q;
+            }
+            c = next;
+        }
+        for (k, ck) in c.iter().enumerate() {
+            a[k] += ck * res;
+        }
+    }
+    let a_poly = Poly::from_vec_unchecked(a.iter().rev().map(|c| c.re).collect());
+    let rest_num_full = h.num().lin_comb(1.0, &a_poly.mul(&ds), -1.0);
+    let (rest_num, _) = rest_num_full.div_rem(&du)?;
+    let ext = if ds.degree() == 0 {
+        let v = rest_num.eval(0.0) / ds.leading();
+        RealPartExtrema {
+            min: v,
+            theta_at_min: 0.0,
+            max: v,
+        }
+    } else {
+        let seeds = pole_seeds(&ds.roots()?);
+        real_part_extrema(&rest_num, &ds, &seeds)?
+    };
+    let min = ext.min + constant;
+    let tol = settings.zero_tol * ext.max.abs().max(ext.min.abs()).max(constant.abs());
+    Ok(Some((min, ext.theta_at_min, tol)))
+}
+
+/// `min_theta Re H` alone (no verdict), for `H = N/D` with no unit-circle poles.
+pub fn min_real_part(h: &TransferFunction) -> Result<RealPartExtrema> {
+    let poles = h.poles()?;
+    if poles.iter().any(|p| (p.norm() - 1.0).abs() <= 1e-12) {
+        return Err(crate::error::Error::UnitCirclePoles {
+            what: "min Re H".into(),
+        });
+    }
+    real_part_extrema(h.num(), h.den(), &pole_seeds(&poles))
+}
