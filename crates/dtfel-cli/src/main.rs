@@ -1,7 +1,30 @@
-//! The `dtfel` command-line tool.
-#![allow(dead_code)]
+//! The `dtfel` command-line tool: analysis, simulation and reproduction of
+//! discrete-time feedback error learning (see the workspace README).
+//!
+//! Exit status: 0 on success, 2 for bad usage, configuration or input (one
+//! line on stderr naming the field or argument), 1 for I/O or internal failure.
 
+mod cli;
+mod cmd;
+mod exit;
 mod figures;
 mod output;
+mod parse;
+mod progress;
 
-fn main() {}
+use clap::Parser;
+
+fn main() {
+    exit::install_panic_hook();
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => exit::clap_error(e),
+    };
+    let result = match cli.command {
+        cli::Command::Spr(args) => cmd::spr::run(&args),
+        cli::Command::Gains(args) => cmd::gains::run(&args),
+    };
+    if let Err(e) = result {
+        exit::fail(e);
+    }
+}

@@ -16,5 +16,6 @@ mod error;
 pub mod gains;
 pub mod lti;
 pub mod passivity;
+pub mod plant;
 
 pub use error::{Error, Result, check_finite};

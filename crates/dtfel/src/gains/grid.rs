@@ -168,26 +168,33 @@ impl RegionMap {
     }
 }
 
-/// Classifies one gain pair.
+/// Classifies one gain pair `(Kp, Kd) = (K1, K2)`.
 pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSettings) -> RegionCell {
-    let model = ErrorModel {
-        gains: vec![kp, kd],
-    };
     let paper = PaperConditions::new(kp, kd).all();
-    let schur = model.is_schur();
+    // Jury's test for z^2 + Kd z + Kp in closed form: |Kp| < 1 and |Kd| < 1 + Kp.
+    let schur = kp.abs() < 1.0 && kd.abs() < 1.0 + kp;
     let mut cell = RegionCell {
         schur,
         paper,
         ..Default::default()
+    };
+    if !schur {
+        // PR and SPR need a stable A; d matters only for whether it is defined.
+        cell.d_defined = match choice {
+            Feedthrough::Paper => (1.0 - kd + kp) != 0.0,
+            Feedthrough::Spr { .. } => true,
+            Feedthrough::Value(_) => true,
+        };
+        return cell;
+    }
+    let model = ErrorModel {
+        gains: vec![kp, kd],
     };
     let d = match model.feedthrough(choice) {
         Ok(d) => d,
         Err(_) => return cell,
     };
     cell.d_defined = true;
-    if !schur {
-        return cell;
-    }
     let g = model.strictly_proper();
     let Ok(poles) = g.poles() else { return cell };
     let Ok(ext) = real_part_extrema(g.num(), g.den(), &pole_seeds(&poles)) else {

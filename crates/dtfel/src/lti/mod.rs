@@ -12,3 +12,6 @@ pub use jury::{is_schur, jury_reflection_coefficients};
 pub use poly::Poly;
 pub use ss::{StateSpace, characteristic_polynomial};
 pub use tf::{TransferFunction, unit};
+
+/// Complex numbers (re-exported from `num-complex`).
+pub use num_complex::Complex64;

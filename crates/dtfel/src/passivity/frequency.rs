@@ -65,9 +65,12 @@ fn polish_min(num: &Poly, den: &Poly, theta0: f64) -> (f64, f64) {
         if step.abs() > 0.5 {
             step = 0.5 * step.signum();
         }
+        if step.abs() <= 1e-15 * (1.0 + theta) {
+            break;
+        }
         let mut accepted = false;
         let mut t = 1.0;
-        for _ in 0..60 {
+        for _ in 0..40 {
             let cand = fold_angle(theta + t * step);
             let fc = re_h(num, den, cand);
             if fc < f {
@@ -138,11 +141,12 @@ pub(crate) fn real_part_extrema(
 }
 
 /// Seeds for the polishing from pole locations: `(angle, 1 - |p|)` for poles
-/// near the unit circle.
+/// close to the unit circle (within 0.05), whose narrow dips in `Re H` are the
+/// ones a root-conditioning error could make the critical points miss.
 pub(crate) fn pole_seeds(poles: &[Complex64]) -> Vec<(f64, f64)> {
     poles
         .iter()
-        .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < 0.2)
+        .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < 0.05)
         .map(|p| (p.arg(), (1.0 - p.norm()).abs().max(1e-12)))
         .collect()
 }

@@ -1,0 +1,74 @@
+//! Command-line arguments (clap derive). SPEC §6 is the contract.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Discrete-time feedback error learning: exact analysis, simulation, reproduction.
+#[derive(Debug, Parser)]
+#[command(name = "dtfel", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Exact PR/SPR test of H(z) = num/den, with a KYP certificate.
+    Spr(SprArgs),
+    /// Analyse one gain vector, or classify a (Kp, Kd) grid into regions.
+    Gains(GainsArgs),
+}
+
+/// `dtfel spr`.
+#[derive(Debug, Args)]
+pub struct SprArgs {
+    /// Numerator coefficients, descending powers of z (spaces or commas): "B0 B1 ..".
+    #[arg(long, allow_hyphen_values = true, value_name = "COEFFS")]
+    pub num: String,
+    /// Denominator coefficients, descending powers of z: "A0 A1 ..".
+    #[arg(long, allow_hyphen_values = true, value_name = "COEFFS")]
+    pub den: String,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `dtfel gains`.
+#[derive(Debug, Args)]
+pub struct GainsArgs {
+    /// One gain vector "K1 .. Km" (K1 multiplies the oldest error sample).
+    #[arg(long, allow_hyphen_values = true, value_name = "GAINS", conflicts_with_all = ["kp", "kd"])]
+    pub gains: Option<String>,
+    /// Grid over Kp = K1: LO:HI:N (N points, ends included).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "LO:HI:N",
+        requires = "kd"
+    )]
+    pub kp: Option<String>,
+    /// Grid over Kd = K2: LO:HI:N.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "LO:HI:N",
+        requires = "kp"
+    )]
+    pub kd: Option<String>,
+    /// Feedthrough d: "paper" (eq. 20), "spr" (d* + 0.1) or a number.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "paper",
+        value_name = "paper|spr|X"
+    )]
+    pub d: String,
+    /// Output folder for the grid (default: a new folder under the current directory).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -1,0 +1,281 @@
+//! `dtfel gains`: one gain vector (`--gains`), or a `(Kp, Kd)` grid (`--kp --kd`).
+
+use super::{
+    certificate_json, complex_list_json, fmt_complex, fmt_num, print_table, verdict_lines, yn,
+};
+use crate::cli::GainsArgs;
+use crate::exit::{from_lib, usage};
+use crate::figures::{self, Marker, RegionFigure, RegionLayer};
+use crate::output;
+use crate::parse::number_list;
+use crate::progress;
+use anyhow::Result;
+use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, RegionMap, classify_grid};
+use dtfel::passivity::SprSettings;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// Runs the command.
+pub fn run(args: &GainsArgs) -> Result<()> {
+    let choice = Feedthrough::parse("--d", &args.d).map_err(from_lib)?;
+    match (&args.gains, &args.kp, &args.kd) {
+        (Some(g), None, None) => {
+            if args.out.is_some() {
+                return Err(usage("--out: only with the grid form (--kp, --kd)"));
+            }
+            single(g, choice, args.json)
+        }
+        (None, Some(kp), Some(kd)) => {
+            let kp = GridAxis::parse("--kp", kp).map_err(from_lib)?;
+            let kd = GridAxis::parse("--kd", kd).map_err(from_lib)?;
+            grid(&kp, &kd, choice, args.out.as_deref(), args.json)
+        }
+        _ => Err(usage(
+            "give either --gains \"K1 .. Km\" or both --kp LO:HI:N and --kd LO:HI:N",
+        )),
+    }
+}
+
+fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {
+    let k = number_list("--gains", gains)?;
+    let model = ErrorModel::with_name(&k, "--gains").map_err(from_lib)?;
+    let a = model
+        .analyse(choice, &SprSettings::default())
+        .map_err(|e| match e {
+            dtfel::Error::SingularFeedthrough => usage(format!(
+                "--d: paper's d = c (A + I)^-1 b is undefined for gains [{}]: A + I is singular (pole at z = -1); use --d spr or a number",
+                k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
+            )),
+            dtfel::Error::UnitCirclePoles { .. } => usage(format!(
+                "--d: d* is undefined for gains [{}]: poles on the unit circle; use --d paper or a number",
+                k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
+            )),
+            other => from_lib(other),
+        })?;
+    if json_out {
+        println!("{}", serde_json::to_string_pretty(&analysis_json(&a))?);
+    } else {
+        print_table(&analysis_rows(&a));
+    }
+    Ok(())
+}
+
+/// JSON of one gain analysis.
+pub fn analysis_json(a: &GainAnalysis) -> Value {
+    let v = &a.verdict;
+    json!({
+        "gains": a.gains,
+        "schur": a.schur,
+        "poles": complex_list_json(&a.poles),
+        "spectral_radius": v.spectral_radius,
+        "d_choice": a.choice.label(),
+        "d": a.d,
+        "d_star": a.d_star,
+        "positive_real": v.positive_real,
+        "strictly_positive_real": v.strictly_positive_real,
+        "min_re": v.min_re,
+        "theta_at_min": v.theta_at_min,
+        "paper_conditions": a.paper.map(|p| json!({
+            "kp": p.kp, "kd": p.kd,
+            "c21": p.c21, "c22": p.c22, "c23": p.c23, "c24": p.c24,
+            "value_23": p.v23, "value_24": p.v24,
+            "all": p.all(),
+        })),
+        "theorem2": a.theorem2.map(|t| json!({
+            "d": t.d, "i": t.i_schur, "ii": t.ii, "iii": t.iii,
+            "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
+        })),
+        "certificate": v.certificate.as_ref().map(certificate_json),
+    })
+}
+
+fn analysis_rows(a: &GainAnalysis) -> Vec<(String, String)> {
+    let mut rows = vec![
+        (
+            "gains K1..Km".to_string(),
+            format!(
+                "[{}] (K1 on the oldest error sample)",
+                a.gains
+                    .iter()
+                    .map(|x| fmt_num(*x))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ),
+        ("A Schur".into(), yn(a.schur).into()),
+        (
+            "poles".into(),
+            a.poles
+                .iter()
+                .map(|p| format!("{} (|z| = {})", fmt_complex(p), fmt_num(p.norm())))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        (
+            "d".into(),
+            format!("{} ({})", fmt_num(a.d), a.choice.label()),
+        ),
+        (
+            "d* (SPR iff d > d*)".into(),
+            a.d_star.map(fmt_num).unwrap_or_else(|| "undefined".into()),
+        ),
+    ];
+    rows.extend(verdict_lines(&a.verdict));
+    if let Some(p) = &a.paper {
+        let v = |x: Option<f64>| x.map(fmt_num).unwrap_or_else(|| "undefined".into());
+        rows.push(("paper (21) Kp+Kd > -1".into(), yn(p.c21).into()));
+        rows.push(("paper (22) Kp-Kd > -1".into(), yn(p.c22).into()));
+        rows.push((
+            "paper (23) > 0".into(),
+            format!("{} (value {})", yn(p.c23), v(p.v23)),
+        ));
+        rows.push((
+            "paper (24) <= 0".into(),
+            format!("{} (value {})", yn(p.c24), v(p.v24)),
+        ));
+        rows.push(("paper (21)-(24) all".into(), yn(p.all()).into()));
+    }
+    match &a.theorem2 {
+        Some(t) => rows.push((
+            "Theorem 2 (i)-(iii)".into(),
+            format!(
+                "{} ({} / {} [{}] / {} [{}])",
+                yn(t.holds()),
+                yn(t.i_schur),
+                yn(t.ii),
+                fmt_num(t.ii_value),
+                yn(t.iii),
+                fmt_num(t.iii_value)
+            ),
+        )),
+        None => rows.push((
+            "Theorem 2 (i)-(iii)".into(),
+            "undefined (A + I singular)".into(),
+        )),
+    }
+    rows
+}
+
+fn grid(
+    kp: &GridAxis,
+    kd: &GridAxis,
+    choice: Feedthrough,
+    out: Option<&Path>,
+    json_out: bool,
+) -> Result<()> {
+    let dir: PathBuf = match out {
+        Some(d) => d.to_path_buf(),
+        None => output::fresh_out_dir("regions"),
+    };
+    let settings = SprSettings {
+        certificate: false,
+        ..SprSettings::default()
+    };
+    let pb = progress::bar(kd.n as u64, "classifying");
+    let map = classify_grid(kp, kd, choice, &settings, &|n| pb.set_position(n as u64));
+    pb.finish_and_clear();
+    output::prepare_out_dir(&dir)?;
+    write_regions_csv(&dir.join("regions.csv"), &map)?;
+    figures::region_figure(&dir.join("regions"), &region_figure(&map, &[]))?;
+    let c = map.counts();
+    let summary = json!({
+        "points": c.points, "schur": c.schur, "paper": c.paper, "pr": c.pr, "spr": c.spr,
+    });
+    output::write_json(&dir.join("summary.json"), &summary)?;
+    if json_out {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        let area = |n: usize| fmt_num(map.area(n));
+        println!(
+            "grid {} x {} = {} points (Kp {}..{}, Kd {}..{}), d = {}",
+            kp.n,
+            kd.n,
+            c.points,
+            fmt_num(kp.lo),
+            fmt_num(kp.hi),
+            fmt_num(kd.lo),
+            fmt_num(kd.hi),
+            choice.label()
+        );
+        print_table(&[
+            ("region".into(), "points      area".into()),
+            (
+                "Schur".into(),
+                format!("{:<10}  {}", c.schur, area(c.schur)),
+            ),
+            (
+                "paper (21)-(24)".into(),
+                format!("{:<10}  {}", c.paper, area(c.paper)),
+            ),
+            ("PR (exact)".into(), format!("{:<10}  {}", c.pr, area(c.pr))),
+            (
+                "SPR (exact)".into(),
+                format!("{:<10}  {}", c.spr, area(c.spr)),
+            ),
+        ]);
+        println!("wrote {}", dir.join("regions.csv").display());
+    }
+    Ok(())
+}
+
+/// `kp,kd,schur,paper,pr,spr` with 0/1 flags (rows formatted in parallel).
+pub fn write_regions_csv(path: &Path, map: &RegionMap) -> Result<()> {
+    use rayon::prelude::*;
+    use std::fmt::Write as _;
+    let nkp = map.kp.len();
+    let rows: Vec<String> = map
+        .kd
+        .par_iter()
+        .enumerate()
+        .map(|(ikd, kd)| {
+            let mut s = String::with_capacity(nkp * 32);
+            for (ikp, kp) in map.kp.iter().enumerate() {
+                let c = map.cells[ikd * nkp + ikp];
+                let _ = writeln!(
+                    s,
+                    "{kp},{kd},{},{},{},{}",
+                    c.schur as u8, c.paper as u8, c.pr as u8, c.spr as u8
+                );
+            }
+            s
+        })
+        .collect();
+    output::write_atomic_with(path, |w| {
+        w.write_all(b"kp,kd,schur,paper,pr,spr\n")?;
+        for r in &rows {
+            w.write_all(r.as_bytes())?;
+        }
+        Ok(())
+    })
+}
+
+/// The region figure of a classified grid, with optional markers.
+pub fn region_figure(map: &RegionMap, markers: &[Marker]) -> RegionFigure {
+    let layer =
+        |name: &str, f: fn(&dtfel::gains::RegionCell) -> bool, color: (u8, u8, u8)| RegionLayer {
+            name: name.into(),
+            inside: map.cells.iter().map(f).collect(),
+            color,
+        };
+    RegionFigure {
+        kp: map.kp.clone(),
+        kd: map.kd.clone(),
+        layers: vec![
+            layer("Schur stable", |c| c.schur, (120, 160, 220)),
+            layer("paper (21)-(24)", |c| c.paper, (240, 170, 60)),
+            layer("PR (exact)", |c| c.pr, (60, 170, 90)),
+            layer(
+                &format!("SPR (exact, d = {})", map.feedthrough.label()),
+                |c| c.spr,
+                (200, 60, 60),
+            ),
+        ],
+        markers: markers.to_vec(),
+        title: format!(
+            "Gain regions of the error model, d = {}",
+            map.feedthrough.label()
+        ),
+        x_label: "Kp = K1 (oldest error sample)".into(),
+        y_label: "Kd = K2".into(),
+    }
+}

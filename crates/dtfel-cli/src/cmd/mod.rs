@@ -1,0 +1,157 @@
+//! One module per command.
+
+pub mod gains;
+pub mod spr;
+
+use dtfel::lti::Complex64;
+use dtfel::passivity::{Certificate, Verdict};
+use serde_json::{Value, json};
+
+/// `{"p": [[..]], "residual": x}` (SPEC §6).
+pub fn certificate_json(c: &Certificate) -> Value {
+    let rows: Vec<Vec<f64>> = (0..c.p.nrows())
+        .map(|i| (0..c.p.ncols()).map(|j| c.p[(i, j)]).collect())
+        .collect();
+    json!({ "p": rows, "residual": c.residual })
+}
+
+/// Poles as `[[re, im], ..]`.
+pub fn complex_list_json(zs: &[Complex64]) -> Value {
+    json!(zs.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>())
+}
+
+/// Formats a complex number compactly.
+pub fn fmt_complex(z: &Complex64) -> String {
+    if z.im == 0.0 {
+        format!("{:.6}", z.re)
+    } else {
+        format!(
+            "{:.6} {} {:.6}j",
+            z.re,
+            if z.im < 0.0 { "-" } else { "+" },
+            z.im.abs()
+        )
+    }
+}
+
+/// Formats a number for tables (short, but exact enough to read).
+pub fn fmt_num(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e-4 && x.abs() < 1e6 {
+        format!("{x:.10}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{x:.6e}")
+    }
+}
+
+/// `yes` / `no`.
+pub fn yn(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
+/// The table lines describing a verdict's PR/SPR part and certificate.
+pub fn verdict_lines(v: &Verdict) -> Vec<(String, String)> {
+    let mut rows = vec![
+        (
+            "stable (Schur)".into(),
+            format!(
+                "{} (spectral radius {})",
+                yn(v.stable),
+                fmt_num(v.spectral_radius)
+            ),
+        ),
+        ("positive real".into(), yn(v.positive_real).into()),
+        (
+            "strictly positive real".into(),
+            yn(v.strictly_positive_real).into(),
+        ),
+    ];
+    match (v.min_re, v.theta_at_min) {
+        (Some(m), Some(t)) => rows.push((
+            "min Re H(e^jθ)".into(),
+            format!("{} at θ = {} rad", fmt_num(m), fmt_num(t)),
+        )),
+        _ => rows.push((
+            "min Re H(e^jθ)".into(),
+            "undefined (unit-circle poles)".into(),
+        )),
+    }
+    if !v.unit_circle_poles.is_empty() {
+        rows.push((
+            "unit-circle poles".into(),
+            v.unit_circle_poles
+                .iter()
+                .map(fmt_complex)
+                .collect::<Vec<_>>()
+                .join(", "),
+        ));
+    }
+    match &v.certificate {
+        Some(c) => {
+            rows.push((
+                "KYP certificate".into(),
+                format!(
+                    "P > 0 with M < 0 (Cholesky of -M passed; min eig(-M) {}), Riccati residual {}",
+                    fmt_num(c.min_eig_neg_m),
+                    fmt_num(c.residual)
+                ),
+            ));
+            rows.push((
+                "  P".into(),
+                (0..c.p.nrows())
+                    .map(|i| {
+                        format!(
+                            "[{}]",
+                            (0..c.p.ncols())
+                                .map(|j| fmt_num(c.p[(i, j)]))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            ));
+            rows.push((
+                "  Lemma 2 (P/2)".into(),
+                format!(
+                    "q = [{}], nu = {}, epsilon = {}, L = I; residual {}",
+                    c.lemma2
+                        .q
+                        .iter()
+                        .map(|x| fmt_num(*x))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    fmt_num(c.lemma2.nu),
+                    fmt_num(c.lemma2.epsilon),
+                    fmt_num(c.lemma2.residual)
+                ),
+            ));
+        }
+        None => rows.push((
+            "KYP certificate".into(),
+            if v.strictly_positive_real {
+                "none found (ill-conditioned)".into()
+            } else {
+                "none (not SPR)".into()
+            },
+        )),
+    }
+    rows
+}
+
+/// Prints aligned `label  value` rows.
+pub fn print_table(rows: &[(String, String)]) {
+    let w = rows
+        .iter()
+        .map(|(l, _)| l.chars().count())
+        .max()
+        .unwrap_or(0);
+    for (l, v) in rows {
+        let pad = w - l.chars().count();
+        println!("{l}{}  {v}", " ".repeat(pad));
+    }
+}
