@@ -1,1 +1,1609 @@
 //! Figures (plotters, embedded font): SVG and PNG.
+//!
+//! Each figure function writes `<base>.svg` and `<base>.png` (the suffix is
+//! appended to `base`, so `out/fig3.v2` gives `out/fig3.v2.svg`). Both are
+//! rendered in memory first and then written atomically (temporary file and
+//! rename, see [`crate::output`]); on any error nothing new is left behind.
+//! All errors are [`crate::output::OutputError`]s (exit status 1).
+//!
+//! Text uses the embedded DejaVu Sans font (no system font lookup).
+
+// The commands adopt this API step by step; unit tests use all of it.
+#![cfg_attr(not(test), allow(dead_code))]
+
+use std::ffi::OsString;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use anyhow::{Result, anyhow, bail};
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{FontStyle, register_font};
+
+use crate::output::{OutputError, PendingFile};
+
+/// An RGB colour.
+pub type Rgb = (u8, u8, u8);
+
+/// Default figure size in pixels (PNG; the SVG uses the same user units).
+pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
+/// At most this many raster cells per axis in a region SVG (the grid is resampled).
+pub const SVG_MAX_CELLS: usize = 200;
+/// Opacity of one region layer drawn over white (layers are composited in order).
+pub const LAYER_ALPHA: f64 = 0.45;
+
+/// A gain-region map in the (Kp, Kd) plane.
+#[derive(Debug, Clone, Default)]
+pub struct RegionFigure {
+    /// Grid x values (strictly increasing, finite).
+    pub kp: Vec<f64>,
+    /// Grid y values (strictly increasing, finite).
+    pub kd: Vec<f64>,
+    /// Layers drawn in order, each semi-transparent over the previous ones.
+    pub layers: Vec<RegionLayer>,
+    /// Points with labels (markers outside the grid's extent are not drawn).
+    pub markers: Vec<Marker>,
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+}
+
+/// One set of grid points, e.g. "Schur stable".
+#[derive(Debug, Clone, Default)]
+pub struct RegionLayer {
+    pub name: String,
+    /// Row-major: index = i_kd * kp.len() + i_kp.
+    pub inside: Vec<bool>,
+    pub color: Rgb,
+}
+
+/// A labelled point in the (Kp, Kd) plane.
+#[derive(Debug, Clone, Default)]
+pub struct Marker {
+    pub kp: f64,
+    pub kd: f64,
+    pub label: String,
+}
+
+/// Stacked panels sharing the x axis (k, the time step).
+#[derive(Debug, Clone)]
+pub struct TimeSeriesFigure {
+    pub title: String,
+    pub panels: Vec<Panel>,
+    /// x windows `(from, to)` shaded in every panel (e.g. a disturbance window).
+    pub shaded: Vec<(f64, f64)>,
+    /// Pixels; 0 means the default (1200 x 800).
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for TimeSeriesFigure {
+    fn default() -> Self {
+        Self {
+            title: String::new(),
+            panels: Vec::new(),
+            shaded: Vec::new(),
+            width: DEFAULT_SIZE.0,
+            height: DEFAULT_SIZE.1,
+        }
+    }
+}
+
+/// One panel of a [`TimeSeriesFigure`].
+#[derive(Debug, Clone, Default)]
+pub struct Panel {
+    pub y_label: String,
+    pub series: Vec<Series>,
+    pub y_scale: YScale,
+}
+
+/// The y axis of a panel.
+///
+/// Non-finite points are skipped everywhere (the line is broken there). On a
+/// `Log` axis points with `y <= 0` are skipped too. `SymLog` plots
+/// `sign(y) * log10(1 + |y|)` with ticks labelled in the original units, so a
+/// blow-up from 1 to 1e30 reads, and zero and negative values stay visible.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum YScale {
+    #[default]
+    Linear,
+    Log,
+    SymLog,
+}
+
+/// One line of a panel; `x` and `y` must have the same length.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    pub name: String,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub style: LineStyle,
+    /// `None`: the next colour of a 10-colour palette (per panel).
+    pub color: Option<Rgb>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum LineStyle {
+    #[default]
+    Solid,
+    Dashed,
+}
+
+/// Tableau 10.
+const PALETTE: [Rgb; 10] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+// ---------------------------------------------------------------------------
+// Font, output plumbing
+
+static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FONT: &str = "sans-serif";
+
+fn ensure_font() -> Result<()> {
+    static INIT: OnceLock<Result<(), String>> = OnceLock::new();
+    INIT.get_or_init(|| {
+        register_font(FONT, FontStyle::Normal, FONT_BYTES)
+            .map_err(|_| "the embedded font cannot be loaded".to_string())
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+fn derr(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
+}
+
+fn with_suffix(base: &Path, ext: &str) -> PathBuf {
+    let mut s: OsString = base.as_os_str().to_owned();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Target {
+    Svg,
+    Png,
+}
+
+trait Draw {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, t: Target) -> Result<()>;
+}
+
+fn check_size((w, h): (u32, u32)) -> Result<(u32, u32)> {
+    let w = if w == 0 { DEFAULT_SIZE.0 } else { w };
+    let h = if h == 0 { DEFAULT_SIZE.1 } else { h };
+    if !(100..=10_000).contains(&w) || !(100..=10_000).contains(&h) {
+        bail!("figure size {w}x{h} out of range (100..=10000 pixels per side)");
+    }
+    Ok((w, h))
+}
+
+/// Render `fig` to SVG (string) and PNG (buffer), then write both atomically.
+fn render_both<F: Draw>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
+    ensure_font()?;
+    let (w, h) = check_size(size)?;
+    let svg_path = with_suffix(base, "svg");
+    let png_path = with_suffix(base, "png");
+
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(derr)?;
+        fig.draw(&root, Target::Svg)?;
+        root.present().map_err(derr)?;
+    }
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(derr)?;
+        fig.draw(&root, Target::Png)?;
+        root.present().map_err(derr)?;
+    }
+
+    // Encode the PNG into a temporary beside the target (the encoder picks the
+    // format from the ".png" extension the temporary keeps).
+    let png = PendingFile::new(&png_path)?;
+    {
+        let mut be = BitMapBackend::new(png.temp_path(), (w, h));
+        be.blit_bitmap((0, 0), (w, h), &buf).map_err(derr)?;
+        be.present()
+            .map_err(|e| OutputError::wrap("write", &png_path, derr(e)))?;
+    }
+    let svg_file = PendingFile::new(&svg_path)?;
+    std::fs::write(svg_file.temp_path(), svg.as_bytes())
+        .map_err(|e| anyhow::Error::new(OutputError::new("write", &svg_path, e)))?;
+    svg_file.commit()?;
+    if let Err(e) = png.commit() {
+        // Keep the pair consistent: no SVG without its PNG.
+        let _ = std::fs::remove_file(&svg_path);
+        return Err(e);
+    }
+    Ok(())
+}
+
+fn scale_of((w, h): (u32, u32)) -> f64 {
+    (w as f64 / 1200.0).min(h as f64 / 800.0).clamp(0.4, 4.0)
+}
+
+fn px(s: f64, v: f64) -> u32 {
+    (s * v).round().max(1.0) as u32
+}
+
+fn font(size: u32) -> TextStyle<'static> {
+    TextStyle::from((FONT, size).into_font()).color(&BLACK)
+}
+
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+fn over_white(c: Rgb, a: f64) -> Rgb {
+    let m = |v: u8| (255.0 * (1.0 - a) + v as f64 * a).round() as u8;
+    (m(c.0), m(c.1), m(c.2))
+}
+
+fn darker(c: Rgb, f: f64) -> Rgb {
+    let m = |v: u8| (v as f64 * f).round() as u8;
+    (m(c.0), m(c.1), m(c.2))
+}
+
+/// Tick label: "0", "0.25", "120", "1e30", "-2.5e-4".
+fn fmt_tick(v: f64) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        format!("{m}e{e}")
+    } else {
+        let int_digits = a.log10().floor() as i32 + 1;
+        let d = (8 - int_digits).clamp(0, 10) as usize;
+        let s = format!("{v:.d$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        if s == "-0" { "0".into() } else { s }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Legend (drawn by hand in a column right of the plot)
+
+enum Swatch {
+    Fill { fill: Rgb, border: Rgb },
+    Line { color: Rgb, dashed: bool },
+}
+
+struct LegendEntry {
+    name: String,
+    swatch: Swatch,
+}
+
+fn legend_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+    s: f64,
+) -> Result<u32> {
+    if entries.is_empty() {
+        return Ok(0);
+    }
+    let style = font(px(s, 18.0));
+    let mut wmax = 0;
+    for e in entries {
+        let (w, _) = area.estimate_text_size(&e.name, &style).map_err(derr)?;
+        wmax = wmax.max(w);
+    }
+    Ok(wmax + px(s, 30.0 + 10.0 + 24.0))
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+    top: i32,
+    s: f64,
+) -> Result<()> {
+    let fs = px(s, 18.0);
+    let style = font(fs).pos(Pos::new(HPos::Left, VPos::Center));
+    let row = px(s, 28.0) as i32;
+    let sw = px(s, 30.0) as i32;
+    let x0 = px(s, 12.0) as i32;
+    let (_, ah) = area.dim_in_pixel();
+    for (i, e) in entries.iter().enumerate() {
+        let yc = top + row / 2 + i as i32 * row;
+        if yc + row / 2 > ah as i32 {
+            break;
+        }
+        match e.swatch {
+            Swatch::Fill { fill, border } => {
+                let h = (row as f64 * 0.32) as i32;
+                area.draw(&Rectangle::new(
+                    [(x0, yc - h), (x0 + sw, yc + h)],
+                    rgb(fill).filled(),
+                ))
+                .map_err(derr)?;
+                area.draw(&Rectangle::new(
+                    [(x0, yc - h), (x0 + sw, yc + h)],
+                    rgb(border).stroke_width(px(s, 2.0)),
+                ))
+                .map_err(derr)?;
+            }
+            Swatch::Line { color, dashed } => {
+                let st = rgb(color).stroke_width(px(s, 2.5));
+                if dashed {
+                    let d = sw / 5;
+                    for k in 0..3 {
+                        let a = x0 + 2 * k * d;
+                        area.draw(&PathElement::new(vec![(a, yc), (a + d, yc)], st))
+                            .map_err(derr)?;
+                    }
+                } else {
+                    area.draw(&PathElement::new(vec![(x0, yc), (x0 + sw, yc)], st))
+                        .map_err(derr)?;
+                }
+            }
+        }
+        area.draw(&Text::new(
+            e.name.clone(),
+            (x0 + sw + px(s, 10.0) as i32, yc),
+            style.clone(),
+        ))
+        .map_err(derr)?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Region figure
+
+/// Cell edges around grid values (midpoints; half a step beyond the ends).
+fn cell_edges(v: &[f64], what: &str) -> Result<Vec<f64>> {
+    if v.is_empty() {
+        bail!("region figure: the {what} grid is empty");
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        bail!("region figure: the {what} grid has a non-finite value");
+    }
+    if v.windows(2).any(|p| p[1] <= p[0]) {
+        bail!("region figure: the {what} grid is not strictly increasing");
+    }
+    let n = v.len();
+    let mut e = Vec::with_capacity(n + 1);
+    if n == 1 {
+        let h = (v[0].abs() * 0.1).max(0.5);
+        e.push(v[0] - h);
+        e.push(v[0] + h);
+        return Ok(e);
+    }
+    e.push(v[0] - (v[1] - v[0]) / 2.0);
+    for p in v.windows(2) {
+        e.push((p[0] + p[1]) / 2.0);
+    }
+    e.push(v[n - 1] + (v[n - 1] - v[n - 2]) / 2.0);
+    Ok(e)
+}
+
+/// Display raster along one axis: edges of the displayed cells and, for each,
+/// the grid index sampled (at the cell centre). Native cells when they fit.
+fn display_axis(edges: &[f64], max_cells: usize) -> (Vec<f64>, Vec<usize>) {
+    let n = edges.len() - 1;
+    if n <= max_cells.max(1) {
+        return (edges.to_vec(), (0..n).collect());
+    }
+    let m = max_cells.max(1);
+    let (lo, hi) = (edges[0], edges[n]);
+    let step = (hi - lo) / m as f64;
+    let de: Vec<f64> = (0..=m)
+        .map(|j| if j == m { hi } else { lo + step * j as f64 })
+        .collect();
+    let map = (0..m)
+        .map(|j| {
+            let c = lo + step * (j as f64 + 0.5);
+            edges.partition_point(|&e| e <= c).clamp(1, n) - 1
+        })
+        .collect();
+    (de, map)
+}
+
+struct RegionDraw<'a>(&'a RegionFigure);
+
+fn validate_region(fig: &RegionFigure) -> Result<(Vec<f64>, Vec<f64>)> {
+    let ex = cell_edges(&fig.kp, "kp")?;
+    let ey = cell_edges(&fig.kd, "kd")?;
+    let cells = fig.kp.len() * fig.kd.len();
+    for l in &fig.layers {
+        if l.inside.len() != cells {
+            bail!(
+                "region figure: layer '{}' has {} cells, the grid {} ({} x {})",
+                l.name,
+                l.inside.len(),
+                cells,
+                fig.kp.len(),
+                fig.kd.len()
+            );
+        }
+    }
+    Ok((ex, ey))
+}
+
+impl Draw for RegionDraw<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, t: Target) -> Result<()> {
+        let fig = self.0;
+        let (ex, ey) = validate_region(fig)?;
+        let s = scale_of(root.dim_in_pixel());
+        let area = root.titled(&fig.title, font(px(s, 28.0))).map_err(derr)?;
+
+        let entries: Vec<LegendEntry> = fig
+            .layers
+            .iter()
+            .map(|l| LegendEntry {
+                name: l.name.clone(),
+                swatch: Swatch::Fill {
+                    fill: over_white(l.color, LAYER_ALPHA),
+                    border: darker(l.color, 0.8),
+                },
+            })
+            .collect();
+        let lw = legend_width(&area, &entries, s)?;
+        let (aw, _) = area.dim_in_pixel();
+        let (plot_area, legend_area) = area.split_horizontally(aw.saturating_sub(lw));
+
+        let (x0, x1) = (ex[0], ex[ex.len() - 1]);
+        let (y0, y1) = (ey[0], ey[ey.len() - 1]);
+        let mut chart = ChartBuilder::on(&plot_area)
+            .margin(px(s, 16.0))
+            .x_label_area_size(px(s, 62.0))
+            .y_label_area_size(px(s, 86.0))
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(derr)?;
+
+        // Raster resolution: <= 200 cells per axis for SVG, pixels for PNG.
+        let (pw, ph) = chart.plotting_area().dim_in_pixel();
+        let (mx, my) = match t {
+            Target::Svg => (SVG_MAX_CELLS, SVG_MAX_CELLS),
+            Target::Png => (pw.max(1) as usize, ph.max(1) as usize),
+        };
+        let (dx, mapx) = display_axis(&ex, mx);
+        let (dy, mapy) = display_axis(&ey, my);
+        let (nx, ny) = (mapx.len(), mapy.len());
+        let nkp = fig.kp.len();
+
+        // Composite colour of each displayed cell (None: in no layer).
+        let mut colors: Vec<Option<Rgb>> = vec![None; nx * ny];
+        for (j, &gj) in mapy.iter().enumerate() {
+            for (i, &gi) in mapx.iter().enumerate() {
+                let g = gj * nkp + gi;
+                let mut c = (255.0, 255.0, 255.0);
+                let mut any = false;
+                for l in &fig.layers {
+                    if l.inside[g] {
+                        any = true;
+                        let a = LAYER_ALPHA;
+                        c = (
+                            c.0 * (1.0 - a) + l.color.0 as f64 * a,
+                            c.1 * (1.0 - a) + l.color.1 as f64 * a,
+                            c.2 * (1.0 - a) + l.color.2 as f64 * a,
+                        );
+                    }
+                }
+                if any {
+                    colors[j * nx + i] =
+                        Some((c.0.round() as u8, c.1.round() as u8, c.2.round() as u8));
+                }
+            }
+        }
+        // Merged horizontal runs of equal colour.
+        let mut rects = Vec::new();
+        for j in 0..ny {
+            let row = &colors[j * nx..(j + 1) * nx];
+            let mut i = 0;
+            while i < nx {
+                let c = row[i];
+                let mut k = i + 1;
+                while k < nx && row[k] == c {
+                    k += 1;
+                }
+                if let Some(c) = c {
+                    rects.push(Rectangle::new(
+                        [(dx[i], dy[j]), (dx[k], dy[j + 1])],
+                        rgb(c).filled(),
+                    ));
+                }
+                i = k;
+            }
+        }
+        chart.draw_series(rects).map_err(derr)?;
+
+        // Layer outlines (interior boundaries only) so overlaps stay readable.
+        for l in &fig.layers {
+            let inside = |i: usize, j: usize| l.inside[mapy[j] * nkp + mapx[i]];
+            let style = rgb(darker(l.color, 0.75)).stroke_width(px(s, 2.0));
+            let mut segs: Vec<PathElement<(f64, f64)>> = Vec::new();
+            // Vertical boundaries at dx[i], merged over consecutive rows.
+            for (i, &xb) in dx.iter().enumerate().take(nx).skip(1) {
+                let mut start: Option<usize> = None;
+                for j in 0..=ny {
+                    let b = j < ny && inside(i - 1, j) != inside(i, j);
+                    match (b, start) {
+                        (true, None) => start = Some(j),
+                        (false, Some(j0)) => {
+                            segs.push(PathElement::new(vec![(xb, dy[j0]), (xb, dy[j])], style));
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            // Horizontal boundaries at dy[j], merged over consecutive columns.
+            for (j, &yb) in dy.iter().enumerate().take(ny).skip(1) {
+                let mut start: Option<usize> = None;
+                for i in 0..=nx {
+                    let b = i < nx && inside(i, j - 1) != inside(i, j);
+                    match (b, start) {
+                        (true, None) => start = Some(i),
+                        (false, Some(i0)) => {
+                            segs.push(PathElement::new(vec![(dx[i0], yb), (dx[i], yb)], style));
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            chart.draw_series(segs).map_err(derr)?;
+        }
+
+        let fmt = |v: &f64| fmt_tick(*v);
+        chart
+            .configure_mesh()
+            .max_light_lines(0)
+            .bold_line_style(BLACK.mix(0.12))
+            .x_labels(10)
+            .y_labels(10)
+            .x_label_formatter(&fmt)
+            .y_label_formatter(&fmt)
+            .label_style(font(px(s, 17.0)))
+            .axis_desc_style(font(px(s, 21.0)))
+            .x_desc(fig.x_label.as_str())
+            .y_desc(fig.y_label.as_str())
+            .draw()
+            .map_err(derr)?;
+
+        // Markers inside the grid's extent.
+        let r = px(s, 5.0) as i32;
+        let mstyle = font(px(s, 17.0)).pos(Pos::new(HPos::Left, VPos::Bottom));
+        for m in &fig.markers {
+            if !(m.kp.is_finite() && m.kd.is_finite())
+                || m.kp < x0
+                || m.kp > x1
+                || m.kd < y0
+                || m.kd > y1
+            {
+                continue;
+            }
+            let e = EmptyElement::at((m.kp, m.kd))
+                + Circle::new((0, 0), r + 1, WHITE.filled())
+                + Circle::new((0, 0), r, BLACK.filled())
+                + Text::new(m.label.clone(), (r + 3, -r - 2), mstyle.clone());
+            chart.plotting_area().draw(&e).map_err(derr)?;
+        }
+
+        draw_legend(&legend_area, &entries, px(s, 16.0) as i32, s)?;
+        Ok(())
+    }
+}
+
+/// Write `<base>.svg` and `<base>.png` (1200 x 800) of a gain-region map.
+pub fn region_figure(base: &Path, fig: &RegionFigure) -> Result<()> {
+    region_figure_sized(base, fig, DEFAULT_SIZE)
+}
+
+/// As [`region_figure`] with a size in pixels (`(0, 0)`: the default).
+pub fn region_figure_sized(base: &Path, fig: &RegionFigure, size: (u32, u32)) -> Result<()> {
+    validate_region(fig)
+        .and_then(|_| render_both(base, size, &RegionDraw(fig)))
+        .map_err(|e| OutputError::wrap("render figure", base, e))
+}
+
+// ---------------------------------------------------------------------------
+// Time series figure
+
+/// A y axis in original units; maps through the scale's transform.
+#[derive(Debug, Clone, Copy)]
+struct YAxis {
+    scale: YScale,
+    /// Transformed bounds, `lo < hi`.
+    lo: f64,
+    hi: f64,
+}
+
+fn fwd(scale: YScale, v: f64) -> f64 {
+    match scale {
+        YScale::Linear => v,
+        YScale::Log => v.log10(),
+        YScale::SymLog => v.signum() * v.abs().ln_1p() / std::f64::consts::LN_10,
+    }
+}
+
+fn inv(scale: YScale, t: f64) -> f64 {
+    match scale {
+        YScale::Linear => t,
+        YScale::Log => 10f64.powf(t),
+        YScale::SymLog => t.signum() * (10f64.powf(t.abs()) - 1.0),
+    }
+}
+
+fn usable(scale: YScale, y: f64) -> bool {
+    y.is_finite() && (scale != YScale::Log || y > 0.0) && fwd(scale, y).is_finite()
+}
+
+/// Nice (1, 2, 5 x 10^k) ticks in [a, b], at most `n`.
+fn nice_ticks(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n == 0 || !(a.is_finite() && b.is_finite()) || b < a {
+        return vec![];
+    }
+    let span = b - a;
+    if span <= a.abs().max(b.abs()) * 1e-12 || span == 0.0 {
+        return vec![a];
+    }
+    let rough = span / n as f64;
+    let mag = 10f64.powf(rough.log10().floor());
+    let mut step = mag;
+    for m in [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0] {
+        step = m * mag;
+        let count = (b / step).floor() - (a / step).ceil() + 1.0;
+        if count <= n as f64 {
+            break;
+        }
+    }
+    let k0 = (a / step).ceil() as i64;
+    let k1 = (b / step).floor() as i64;
+    (k0..=k1).map(|k| k as f64 * step).collect()
+}
+
+impl YAxis {
+    fn ticks(&self, n: usize) -> Vec<f64> {
+        if n == 0 {
+            return vec![];
+        }
+        let (a, b) = (inv(self.scale, self.lo), inv(self.scale, self.hi));
+        match self.scale {
+            YScale::Linear => nice_ticks(a, b, n),
+            YScale::Log => {
+                let eps = 1e-9 * (self.hi - self.lo);
+                let j0 = (self.lo - eps).ceil() as i64;
+                let j1 = (self.hi + eps).floor() as i64;
+                let count = (j1 - j0 + 1).max(0) as usize;
+                if count >= 3 {
+                    let step = [1, 2, 3, 5, 10, 20, 25, 50, 100, 200]
+                        .into_iter()
+                        .find(|&st| (j0..=j1).filter(|j| j.rem_euclid(st) == 0).count() <= n)
+                        .unwrap_or(500);
+                    return (j0..=j1)
+                        .filter(|j| j.rem_euclid(step) == 0)
+                        .map(|j| 10f64.powi(j as i32))
+                        .collect();
+                }
+                let mut v = vec![];
+                for j in (j0 - 1)..=j1 {
+                    for m in [1.0, 2.0, 5.0] {
+                        let x = m * 10f64.powi(j as i32);
+                        if x >= a && x <= b {
+                            v.push(x);
+                        }
+                    }
+                }
+                if v.len() >= 2 && v.len() <= n {
+                    v
+                } else {
+                    nice_ticks(a, b, n)
+                }
+            }
+            YScale::SymLog => {
+                // Decades 1, 10, 100, ... on either side of 0, thinned with a nice step.
+                let eps = 1e-9 * (self.hi - self.lo);
+                let within = |x: f64| {
+                    let t = fwd(self.scale, x);
+                    t >= self.lo - eps && t <= self.hi + eps
+                };
+                let jmax = (self.lo.abs().max(self.hi.abs()).ceil() as i64).min(330);
+                let pos: Vec<i64> = (0..=jmax)
+                    .filter(|&j| within(10f64.powi(j as i32)))
+                    .collect();
+                let neg: Vec<i64> = (0..=jmax)
+                    .filter(|&j| within(-(10f64.powi(j as i32))))
+                    .collect();
+                let zero = within(0.0);
+                if pos.len() + neg.len() + usize::from(zero) < 3 {
+                    return nice_ticks(a, b, n);
+                }
+                let count = |step: i64| {
+                    pos.iter().filter(|j| *j % step == 0).count()
+                        + neg.iter().filter(|j| *j % step == 0).count()
+                        + zero as usize
+                };
+                let step = [1, 2, 3, 5, 10, 20, 25, 50, 100, 200]
+                    .into_iter()
+                    .find(|&st| count(st) <= n)
+                    .unwrap_or(500);
+                // Outermost first; drop ticks closer than a fraction of the axis
+                // to one already kept (0 is always kept).
+                let min_gap = (self.hi - self.lo) / (2.0 * n as f64);
+                let mut kept: Vec<f64> = if zero { vec![0.0] } else { vec![] };
+                for (side, js) in [(1.0, &pos), (-1.0, &neg)] {
+                    for &j in js.iter().rev().filter(|j| *j % step == 0) {
+                        let x = side * 10f64.powi(j as i32);
+                        let t = fwd(self.scale, x);
+                        if kept
+                            .iter()
+                            .all(|&k| (fwd(self.scale, k) - t).abs() >= min_gap)
+                        {
+                            kept.push(x);
+                        }
+                    }
+                }
+                kept.sort_by(f64::total_cmp);
+                kept
+            }
+        }
+    }
+}
+
+impl Ranged for YAxis {
+    type FormatOption = NoDefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let t = fwd(self.scale, *v);
+        let t = if t.is_finite() {
+            t
+        } else if t > 0.0 {
+            self.hi
+        } else {
+            self.lo
+        };
+        let f = (t - self.lo) / (self.hi - self.lo);
+        let p = limit.0 as f64 + f * (limit.1 - limit.0) as f64;
+        p.clamp(-1e7, 1e7).round() as i32
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        self.ticks(hint.max_num_points())
+    }
+
+    fn range(&self) -> Range<f64> {
+        inv(self.scale, self.lo)..inv(self.scale, self.hi)
+    }
+}
+
+impl ValueFormatter<f64> for YAxis {
+    fn format(v: &f64) -> String {
+        fmt_tick(*v)
+    }
+}
+
+/// Transformed data range → padded axis bounds (nonzero width).
+fn padded(scale: YScale, lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) || hi < lo {
+        return match scale {
+            YScale::Linear => (0.0, 1.0),
+            YScale::Log => (0.0, 1.0),
+            YScale::SymLog => (-fwd(scale, 1.0), fwd(scale, 1.0)),
+        };
+    }
+    let span = hi - lo;
+    if span <= lo.abs().max(hi.abs()) * 1e-9 || span == 0.0 {
+        let h = match scale {
+            YScale::Linear => {
+                if lo == 0.0 {
+                    1.0
+                } else {
+                    lo.abs() * 0.1
+                }
+            }
+            _ => 0.5,
+        };
+        return (lo - h, hi + h);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
+}
+
+/// Keep first, min, max and last of every run of consecutive points that fall
+/// into the same pixel column (lossless at the pixel level).
+fn decimate(pts: &[(f64, f64)], col: impl Fn(f64) -> i64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(pts.len().min(4096));
+    let mut i = 0;
+    while i < pts.len() {
+        let c = col(pts[i].0);
+        let mut k = i + 1;
+        while k < pts.len() && col(pts[k].0) == c {
+            k += 1;
+        }
+        let run = &pts[i..k];
+        if run.len() <= 4 {
+            out.extend_from_slice(run);
+        } else {
+            let (mut imin, mut imax) = (0, 0);
+            for (q, p) in run.iter().enumerate() {
+                if p.1 < run[imin].1 {
+                    imin = q;
+                }
+                if p.1 > run[imax].1 {
+                    imax = q;
+                }
+            }
+            let mut idx = [0, imin, imax, run.len() - 1];
+            idx.sort_unstable();
+            let mut last = usize::MAX;
+            for q in idx {
+                if q != last {
+                    out.push(run[q]);
+                    last = q;
+                }
+            }
+        }
+        i = k;
+    }
+    out
+}
+
+/// Split into runs of usable points (non-finite / nonpositive-on-log break the line).
+fn segments(s: &Series, scale: YScale) -> Vec<Vec<(f64, f64)>> {
+    let mut segs = vec![];
+    let mut cur = vec![];
+    for (&x, &y) in s.x.iter().zip(&s.y) {
+        if x.is_finite() && usable(scale, y) {
+            cur.push((x, y));
+        } else if !cur.is_empty() {
+            segs.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        segs.push(cur);
+    }
+    segs
+}
+
+/// Split a pixel polyline into 2-point pieces: whole segments (`on` infinite) or
+/// dashes of length `on` separated by `off`. Zero-length pieces are dropped.
+fn pixel_segments(pix: &[(i32, i32)], on: f64, off: f64) -> Vec<((i32, i32), (i32, i32))> {
+    let mut out = Vec::new();
+    let r = |x: f64, y: f64| (x.round() as i32, y.round() as i32);
+    if !on.is_finite() {
+        let mut prev: Option<(i32, i32)> = None;
+        for &p in pix {
+            if let Some(q) = prev {
+                if q != p {
+                    out.push((q, p));
+                    prev = Some(p);
+                }
+            } else {
+                prev = Some(p);
+            }
+        }
+        return out;
+    }
+    let period = on + off;
+    let mut phase = 0.0f64; // distance along the current period
+    for w in pix.windows(2) {
+        let (a, b) = (
+            (w[0].0 as f64, w[0].1 as f64),
+            (w[1].0 as f64, w[1].1 as f64),
+        );
+        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        if len == 0.0 {
+            continue;
+        }
+        let mut d = 0.0;
+        while d < len {
+            let (limit, drawing) = if phase < on {
+                (on, true)
+            } else {
+                (period, false)
+            };
+            let step = (limit - phase).min(len - d);
+            if drawing {
+                let f0 = d / len;
+                let f1 = (d + step) / len;
+                let p0 = r(a.0 + (b.0 - a.0) * f0, a.1 + (b.1 - a.1) * f0);
+                let p1 = r(a.0 + (b.0 - a.0) * f1, a.1 + (b.1 - a.1) * f1);
+                if p0 != p1 {
+                    out.push((p0, p1));
+                }
+            }
+            d += step;
+            phase += step;
+            if phase >= period {
+                phase -= period;
+            }
+        }
+    }
+    out
+}
+
+struct TsDraw<'a>(&'a TimeSeriesFigure);
+
+fn validate_ts(fig: &TimeSeriesFigure) -> Result<()> {
+    if fig.panels.is_empty() {
+        bail!("time series figure: no panels");
+    }
+    if fig.panels.len() > 20 {
+        bail!(
+            "time series figure: {} panels (at most 20)",
+            fig.panels.len()
+        );
+    }
+    for p in &fig.panels {
+        for s in &p.series {
+            if s.x.len() != s.y.len() {
+                bail!(
+                    "time series figure: series '{}' has {} x and {} y values",
+                    s.name,
+                    s.x.len(),
+                    s.y.len()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Draw for TsDraw<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, t: Target) -> Result<()> {
+        let fig = self.0;
+        validate_ts(fig)?;
+        let s = scale_of(root.dim_in_pixel());
+        let area = root.titled(&fig.title, font(px(s, 28.0))).map_err(derr)?;
+
+        // Shared x range.
+        let mut xlo = f64::INFINITY;
+        let mut xhi = f64::NEG_INFINITY;
+        for p in &fig.panels {
+            for sr in &p.series {
+                for (&x, &y) in sr.x.iter().zip(&sr.y) {
+                    if x.is_finite() && usable(p.y_scale, y) {
+                        xlo = xlo.min(x);
+                        xhi = xhi.max(x);
+                    }
+                }
+            }
+        }
+        let (xlo, xhi) = if xlo > xhi {
+            (0.0, 1.0)
+        } else if xhi - xlo <= xlo.abs().max(xhi.abs()) * 1e-12 {
+            (xlo - 0.5, xhi + 0.5)
+        } else {
+            (xlo, xhi)
+        };
+
+        // Legends (one column, shared width).
+        let legends: Vec<Vec<LegendEntry>> = fig
+            .panels
+            .iter()
+            .map(|p| {
+                p.series
+                    .iter()
+                    .enumerate()
+                    .map(|(i, sr)| LegendEntry {
+                        name: sr.name.clone(),
+                        swatch: Swatch::Line {
+                            color: sr.color.unwrap_or(PALETTE[i % PALETTE.len()]),
+                            dashed: sr.style == LineStyle::Dashed,
+                        },
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut lw = 0;
+        for l in &legends {
+            lw = lw.max(legend_width(&area, l, s)?);
+        }
+        let (aw, ah) = area.dim_in_pixel();
+        let lw = lw.min(aw / 3);
+
+        // Panel heights: equal plotting heights; the last one also holds the x axis.
+        let n = fig.panels.len() as u32;
+        let top = px(s, 10.0);
+        let xl = px(s, 62.0);
+        let avail = ah.saturating_sub(xl + n * top);
+        let ph = (avail / n).max(1);
+        let mut breaks = vec![];
+        let mut acc = 0;
+        for _ in 0..n.saturating_sub(1) {
+            acc += top + ph;
+            breaks.push(acc as i32);
+        }
+        let rows = area.split_by_breakpoints(Vec::<i32>::new(), breaks);
+
+        for (pi, (p, row)) in fig.panels.iter().zip(rows.iter()).enumerate() {
+            let last = pi + 1 == fig.panels.len();
+            let (rw, _) = row.dim_in_pixel();
+            let (plot_area, legend_area) = row.split_horizontally(rw.saturating_sub(lw));
+
+            let segs: Vec<Vec<Vec<(f64, f64)>>> =
+                p.series.iter().map(|sr| segments(sr, p.y_scale)).collect();
+            let mut tlo = f64::INFINITY;
+            let mut thi = f64::NEG_INFINITY;
+            for seg in segs.iter().flatten().flatten() {
+                let t = fwd(p.y_scale, seg.1);
+                tlo = tlo.min(t);
+                thi = thi.max(t);
+            }
+            let (lo, hi) = padded(p.y_scale, tlo, thi);
+            let yaxis = YAxis {
+                scale: p.y_scale,
+                lo,
+                hi,
+            };
+
+            let mut chart = ChartBuilder::on(&plot_area)
+                .margin_top(top)
+                .margin_right(px(s, 16.0))
+                .margin_left(px(s, 8.0))
+                .x_label_area_size(if last { xl } else { 0 })
+                .y_label_area_size(px(s, 96.0))
+                .build_cartesian_2d(xlo..xhi, yaxis)
+                .map_err(derr)?;
+
+            let yr = yaxis.range();
+            let shade = RGBColor(120, 120, 120).mix(0.16).filled();
+            let windows = fig.shaded.iter().filter_map(|&(a, b)| {
+                let (a, b) = if a <= b { (a, b) } else { (b, a) };
+                let (a, b) = (a.max(xlo), b.min(xhi));
+                (a.is_finite() && b.is_finite() && a < b)
+                    .then(|| Rectangle::new([(a, yr.start), (b, yr.end)], shade))
+            });
+            chart.draw_series(windows).map_err(derr)?;
+
+            let fmt = |v: &f64| fmt_tick(*v);
+            let mut mesh = chart.configure_mesh();
+            mesh.max_light_lines(0)
+                .bold_line_style(BLACK.mix(0.12))
+                .x_labels(12)
+                .y_labels(if ph as f64 > 160.0 * s { 8 } else { 5 })
+                .x_label_formatter(&fmt)
+                .label_style(font(px(s, 16.0)))
+                .axis_desc_style(font(px(s, 19.0)))
+                .y_desc(p.y_label.as_str());
+            if last {
+                mesh.x_desc("k");
+            }
+            mesh.draw().map_err(derr)?;
+
+            let (pw, _) = chart.plotting_area().dim_in_pixel();
+            let cols = pw.max(1) as f64;
+            let col = |x: f64| ((x - xlo) / (xhi - xlo) * cols).floor() as i64;
+            let width = px(s, 2.0);
+            for (si, (sr, sg)) in p.series.iter().zip(&segs).enumerate() {
+                let color = rgb(sr.color.unwrap_or(PALETTE[si % PALETTE.len()]));
+                let style = color.stroke_width(width);
+                for seg in sg {
+                    let pts = decimate(seg, col);
+                    let dashed = sr.style == LineStyle::Dashed && seg.len() <= 2 * pw as usize;
+                    // (Denser than two points per pixel column, a dashed line is
+                    // drawn solid: dashes of a zigzag band would only bloat the SVG.)
+                    if pts.len() == 1 {
+                        chart
+                            .draw_series(std::iter::once(Circle::new(
+                                pts[0],
+                                width + 1,
+                                color.filled(),
+                            )))
+                            .map_err(derr)?;
+                    } else if t == Target::Png && width > 1 {
+                        // Bitmap: plotters' thick polylines grow miter spikes at
+                        // sharp turns, so draw separate 2-point segments in pixels.
+                        let pix: Vec<(i32, i32)> =
+                            pts.iter().map(|p| chart.backend_coord(p)).collect();
+                        let (on, off) = if dashed {
+                            (px(s, 9.0) as f64, px(s, 6.0) as f64)
+                        } else {
+                            (f64::INFINITY, 0.0)
+                        };
+                        for (a, b) in pixel_segments(&pix, on, off) {
+                            root.draw(&PathElement::new(vec![a, b], style))
+                                .map_err(derr)?;
+                        }
+                    } else if dashed {
+                        chart
+                            .draw_series(DashedLineSeries::new(pts, px(s, 9.0), px(s, 6.0), style))
+                            .map_err(derr)?;
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(pts, style))
+                            .map_err(derr)?;
+                    }
+                }
+            }
+
+            draw_legend(&legend_area, &legends[pi], top as i32, s)?;
+        }
+        Ok(())
+    }
+}
+
+/// Write `<base>.svg` and `<base>.png` of stacked time series panels.
+pub fn time_series_figure(base: &Path, fig: &TimeSeriesFigure) -> Result<()> {
+    validate_ts(fig)
+        .and_then(|_| render_both(base, (fig.width, fig.height), &TsDraw(fig)))
+        .map_err(|e| OutputError::wrap("render figure", base, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::fs;
+    use std::time::Instant;
+
+    const PNG_SIG: &[u8] = b"\x89PNG\r\n\x1a\n";
+
+    fn png_size(bytes: &[u8]) -> (u32, u32) {
+        assert!(bytes.starts_with(PNG_SIG), "not a PNG");
+        let be =
+            |o: usize| u32::from_be_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+        (be(16), be(20))
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1).max(1) as f64)
+            .collect()
+    }
+
+    /// Nested ellipses plus one overlapping, non-nested layer.
+    fn region(n: usize) -> RegionFigure {
+        let kp = linspace(0.0, 2.0, n);
+        let kd = linspace(-1.0, 1.0, n);
+        let mut layers = vec![];
+        let specs: [(&str, f64, Rgb); 4] = [
+            ("Schur stable", 0.9, (31, 119, 180)),
+            ("paper conditions", 0.7, (44, 160, 44)),
+            ("PR", 0.5, (255, 127, 14)),
+            ("SPR", 0.3, (214, 39, 40)),
+        ];
+        for (name, r, color) in specs {
+            let mut inside = Vec::with_capacity(n * n);
+            for &d in &kd {
+                for &p in &kp {
+                    inside.push(((p - 1.0) / 1.0).powi(2) + (d / 0.9).powi(2) < r * r);
+                }
+            }
+            layers.push(RegionLayer {
+                name: name.into(),
+                inside,
+                color,
+            });
+        }
+        let mut inside = Vec::with_capacity(n * n);
+        for &d in &kd {
+            for &p in &kp {
+                inside.push(p > 1.2 && d > 0.1 && d < 0.7);
+            }
+        }
+        layers.push(RegionLayer {
+            name: "other (not nested)".into(),
+            inside,
+            color: (148, 103, 189),
+        });
+        RegionFigure {
+            kp,
+            kd,
+            layers,
+            markers: vec![
+                Marker {
+                    kp: 1.0,
+                    kd: 0.0,
+                    label: "paper gains".into(),
+                },
+                Marker {
+                    kp: 1.6,
+                    kd: -0.5,
+                    label: "K*".into(),
+                },
+                Marker {
+                    kp: 99.0,
+                    kd: 0.0,
+                    label: "outside".into(),
+                },
+            ],
+            title: "Gain regions (Kp, Kd)".into(),
+            x_label: "Kp".into(),
+            y_label: "Kd".into(),
+        }
+    }
+
+    fn series(name: &str, x: Vec<f64>, y: Vec<f64>) -> Series {
+        Series {
+            name: name.into(),
+            x,
+            y,
+            ..Default::default()
+        }
+    }
+
+    fn time_series(n: usize) -> TimeSeriesFigure {
+        let k: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let xd: Vec<f64> = k
+            .iter()
+            .map(|&k| (k / 100.0 * std::f64::consts::TAU).sin())
+            .collect();
+        let mut y: Vec<f64> = k
+            .iter()
+            .map(|&k| 0.9 * ((k - 3.0) / 100.0 * std::f64::consts::TAU).sin())
+            .collect();
+        y[n / 3] = f64::NAN;
+        y[n / 2] = f64::INFINITY;
+        let e: Vec<f64> = xd.iter().zip(&y).map(|(a, b)| a - b).collect();
+        let blow: Vec<f64> = k
+            .iter()
+            .map(|&k| (1.0 + k / n as f64 * 69.0).exp() * if k < 10.0 { -0.5 } else { 1.0 })
+            .collect();
+        let v: Vec<f64> = k
+            .iter()
+            .map(|&k| (-(k / n as f64) * 20.0).exp() - 1e-3)
+            .collect();
+        TimeSeriesFigure {
+            title: "S1: tracking with a pulse disturbance".into(),
+            panels: vec![
+                Panel {
+                    y_label: "output".into(),
+                    series: vec![
+                        Series {
+                            style: LineStyle::Dashed,
+                            color: Some((0, 0, 0)),
+                            ..series("xd (reference)", k.clone(), xd)
+                        },
+                        series("y", k.clone(), y),
+                    ],
+                    y_scale: YScale::Linear,
+                },
+                Panel {
+                    y_label: "error".into(),
+                    series: vec![
+                        series("e", k.clone(), e),
+                        series("constant", k.clone(), vec![0.25; n]),
+                        series("empty", vec![], vec![]),
+                    ],
+                    y_scale: YScale::Linear,
+                },
+                Panel {
+                    y_label: "V (log)".into(),
+                    series: vec![series("V", k.clone(), v)],
+                    y_scale: YScale::Log,
+                },
+                Panel {
+                    y_label: "u (symlog)".into(),
+                    series: vec![series("u blow-up", k.clone(), blow)],
+                    y_scale: YScale::SymLog,
+                },
+            ],
+            shaded: vec![(n as f64 * 0.4, n as f64 * 0.45)],
+            width: 1000,
+            height: 900,
+        }
+    }
+
+    #[test]
+    fn region_writes_svg_and_png() {
+        let d = tempfile::tempdir().unwrap();
+        let base = d.path().join("regions");
+        region_figure(&base, &region(60)).unwrap();
+        assert_eq!(names(d.path()), ["regions.png", "regions.svg"]);
+        let svg = fs::read_to_string(d.path().join("regions.svg")).unwrap();
+        for t in [
+            "Gain regions (Kp, Kd)",
+            "Schur stable",
+            "paper conditions",
+            "SPR",
+            "paper gains",
+            "Kp",
+            "Kd",
+        ] {
+            assert!(svg.contains(t), "SVG lacks {t:?}");
+        }
+        assert!(!svg.contains(">outside<"));
+        let png = fs::read(d.path().join("regions.png")).unwrap();
+        assert_eq!(png_size(&png), (1200, 800));
+    }
+
+    #[test]
+    fn region_sized_and_single_point_grid() {
+        let d = tempfile::tempdir().unwrap();
+        let base = d.path().join("one");
+        let fig = RegionFigure {
+            kp: vec![0.5],
+            kd: vec![1.0],
+            layers: vec![RegionLayer {
+                name: "only".into(),
+                inside: vec![true],
+                color: (10, 200, 10),
+            }],
+            title: "single <cell> & co".into(),
+            ..Default::default()
+        };
+        region_figure_sized(&base, &fig, (640, 480)).unwrap();
+        let png = fs::read(d.path().join("one.png")).unwrap();
+        assert_eq!(png_size(&png), (640, 480));
+        let svg = fs::read_to_string(d.path().join("one.svg")).unwrap();
+        assert!(svg.contains("single &lt;cell&gt; &amp; co"));
+    }
+
+    #[test]
+    fn region_large_grid_is_fast_and_small() {
+        let d = tempfile::tempdir().unwrap();
+        let base = d.path().join("big");
+        let fig = region(1000);
+        let t = Instant::now();
+        region_figure(&base, &fig).unwrap();
+        let dt = t.elapsed();
+        let svg_len = fs::metadata(d.path().join("big.svg")).unwrap().len();
+        let png_len = fs::metadata(d.path().join("big.png")).unwrap().len();
+        eprintln!("1000x1000 region figure: {dt:?}, svg {svg_len} B, png {png_len} B");
+        assert!(svg_len < 3_000_000, "svg {svg_len} bytes");
+    }
+
+    #[test]
+    fn region_rejects_bad_input_and_writes_nothing() {
+        let d = tempfile::tempdir().unwrap();
+        let mut fig = region(10);
+        fig.layers[1].inside.pop();
+        let err = region_figure(&d.path().join("r"), &fig).unwrap_err();
+        assert!(err.downcast_ref::<OutputError>().is_some());
+        assert!(err.to_string().contains("paper conditions"), "{err}");
+        let mut fig = region(10);
+        fig.kp[3] = fig.kp[2];
+        assert!(region_figure(&d.path().join("r"), &fig).is_err());
+        let mut fig = region(10);
+        fig.kd.clear();
+        assert!(region_figure(&d.path().join("r"), &fig).is_err());
+        assert!(names(d.path()).is_empty());
+    }
+
+    #[test]
+    fn missing_directory_writes_nothing() {
+        let d = tempfile::tempdir().unwrap();
+        let base = d.path().join("absent").join("fig");
+        let err = region_figure(&base, &region(8)).unwrap_err();
+        assert!(crate::output::is_output_error(&err));
+        let err = time_series_figure(&base, &time_series(50)).unwrap_err();
+        assert!(err.downcast_ref::<OutputError>().is_some());
+        assert!(names(d.path()).is_empty());
+    }
+
+    #[test]
+    fn failed_png_leaves_no_svg() {
+        let d = tempfile::tempdir().unwrap();
+        fs::create_dir(d.path().join("fig.png")).unwrap();
+        assert!(time_series_figure(&d.path().join("fig"), &time_series(50)).is_err());
+        assert_eq!(names(d.path()), ["fig.png"]);
+        assert!(d.path().join("fig.png").is_dir());
+    }
+
+    #[test]
+    fn time_series_writes_both_and_decimates() {
+        let d = tempfile::tempdir().unwrap();
+        let base = d.path().join("plot");
+        let t = Instant::now();
+        time_series_figure(&base, &time_series(100_000)).unwrap();
+        let dt = t.elapsed();
+        assert_eq!(names(d.path()), ["plot.png", "plot.svg"]);
+        let svg = fs::read_to_string(d.path().join("plot.svg")).unwrap();
+        for s in [
+            "S1: tracking with a pulse disturbance",
+            "xd (reference)",
+            "u blow-up",
+            "V (log)",
+            "1e30",
+        ] {
+            assert!(svg.contains(s), "SVG lacks {s:?}");
+        }
+        eprintln!(
+            "time series 4 panels x 1e5 points: {dt:?}, svg {} B",
+            svg.len()
+        );
+        assert!(svg.len() < 1_500_000, "svg {} bytes", svg.len());
+        let png = fs::read(d.path().join("plot.png")).unwrap();
+        assert_eq!(png_size(&png), (1000, 900));
+    }
+
+    #[test]
+    fn time_series_degenerate_inputs() {
+        let d = tempfile::tempdir().unwrap();
+        let fig = TimeSeriesFigure {
+            title: "degenerate".into(),
+            panels: vec![
+                Panel {
+                    y_label: "empty".into(),
+                    ..Default::default()
+                },
+                Panel {
+                    y_label: "all nan".into(),
+                    series: vec![series("nan", vec![0.0, 1.0], vec![f64::NAN; 2])],
+                    y_scale: YScale::SymLog,
+                },
+                Panel {
+                    y_label: "log of nonpositive".into(),
+                    series: vec![series("neg", vec![0.0, 1.0, 2.0], vec![-1.0, 0.0, 5.0])],
+                    y_scale: YScale::Log,
+                },
+                Panel {
+                    y_label: "one point".into(),
+                    series: vec![series("pt", vec![3.0], vec![0.0])],
+                    y_scale: YScale::Linear,
+                },
+            ],
+            shaded: vec![(f64::NAN, 1.0), (5.0, -5.0), (100.0, 200.0)],
+            width: 0,
+            height: 0,
+        };
+        time_series_figure(&d.path().join("deg"), &fig).unwrap();
+        let png = fs::read(d.path().join("deg.png")).unwrap();
+        assert_eq!(png_size(&png), DEFAULT_SIZE);
+
+        let bad = TimeSeriesFigure {
+            panels: vec![Panel {
+                series: vec![series("mismatch", vec![0.0, 1.0], vec![1.0])],
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        assert!(time_series_figure(&d.path().join("bad"), &bad).is_err());
+        let none = TimeSeriesFigure::default();
+        assert!(time_series_figure(&d.path().join("none"), &none).is_err());
+        let huge = TimeSeriesFigure {
+            width: 100_000,
+            ..time_series(10)
+        };
+        assert!(time_series_figure(&d.path().join("huge"), &huge).is_err());
+        assert_eq!(names(d.path()), ["deg.png", "deg.svg"]);
+    }
+
+    #[test]
+    fn suffix_is_appended() {
+        assert_eq!(
+            with_suffix(Path::new("out/fig3.v2"), "svg"),
+            PathBuf::from("out/fig3.v2.svg")
+        );
+    }
+
+    #[test]
+    fn tick_labels() {
+        assert_eq!(fmt_tick(0.0), "0");
+        assert_eq!(fmt_tick(0.25), "0.25");
+        assert_eq!(fmt_tick(0.1 + 0.2), "0.3");
+        assert_eq!(fmt_tick(120.0), "120");
+        assert_eq!(fmt_tick(-1.5), "-1.5");
+        assert_eq!(fmt_tick(1e30), "1e30");
+        assert_eq!(fmt_tick(-2.5e-4), "-2.5e-4");
+        assert_eq!(fmt_tick(12345.0), "12345");
+        assert_eq!(fmt_tick(f64::NAN), "");
+    }
+
+    #[test]
+    fn ticks_per_scale() {
+        let t = nice_ticks(0.0, 1.0, 6);
+        assert_eq!(t, vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        assert!(nice_ticks(-3.7, 12.2, 8).len() <= 8);
+        assert!(nice_ticks(1.0, 1.0, 5).len() == 1);
+
+        let sym = YAxis {
+            scale: YScale::SymLog,
+            lo: fwd(YScale::SymLog, -1.0),
+            hi: fwd(YScale::SymLog, 1e30),
+        };
+        let t = sym.ticks(8);
+        assert_eq!(t, vec![0.0, 1e10, 1e20, 1e30], "{t:?}");
+        let t = sym.ticks(10);
+        assert!(t.contains(&0.0) && t.contains(&1e30), "{t:?}");
+
+        let log = YAxis {
+            scale: YScale::Log,
+            lo: -3.0,
+            hi: 0.0,
+        };
+        assert_eq!(log.ticks(8), vec![1e-3, 1e-2, 1e-1, 1.0]);
+        let narrow = YAxis {
+            scale: YScale::Log,
+            lo: 0.1,
+            hi: 0.9,
+        };
+        assert!(narrow.ticks(8).len() >= 2);
+        // map is monotone and finite for anything.
+        let a = sym.map(&-1.0, (500, 0));
+        let b = sym.map(&1e30, (500, 0));
+        assert!(a > b);
+        assert_eq!(log.map(&-5.0, (500, 0)), 500);
+        assert_eq!(log.map(&f64::NAN, (500, 0)), 500);
+    }
+
+    #[test]
+    fn decimation_keeps_extremes() {
+        let pts: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| (i as f64, if i == 5_003 { 100.0 } else { (i as f64).sin() }))
+            .collect();
+        let out = decimate(&pts, |x| (x / 100.0).floor() as i64);
+        assert!(out.len() <= 400);
+        assert!(out.contains(&(5003.0, 100.0)));
+        assert_eq!(out[0], pts[0]);
+        assert_eq!(*out.last().unwrap(), *pts.last().unwrap());
+        assert!(out.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn pixel_segments_solid_and_dashed() {
+        let pix = [(0, 0), (0, 0), (10, 0), (10, 0), (10, 10)];
+        assert_eq!(
+            pixel_segments(&pix, f64::INFINITY, 0.0),
+            vec![((0, 0), (10, 0)), ((10, 0), (10, 10))]
+        );
+        let d = pixel_segments(&pix, 4.0, 2.0);
+        // 20 px of path, period 6: dashes [0,4] [6,10] [12,16] [18,20].
+        assert_eq!(
+            d,
+            vec![
+                ((0, 0), (4, 0)),
+                ((6, 0), (10, 0)),
+                ((10, 2), (10, 6)),
+                ((10, 8), (10, 10))
+            ]
+        );
+    }
+
+    #[test]
+    fn display_axis_resamples() {
+        let e = cell_edges(&linspace(0.0, 1.0, 1000), "kp").unwrap();
+        let (de, map) = display_axis(&e, 200);
+        assert_eq!(de.len(), 201);
+        assert_eq!(map.len(), 200);
+        assert!(map.windows(2).all(|w| w[0] <= w[1]));
+        assert!(*map.last().unwrap() < 1000);
+        let (de, map) = display_axis(&e, 2000);
+        assert_eq!(de, e);
+        assert_eq!(map.len(), 1000);
+    }
+
+    /// `cargo test -- --ignored demo_figures`: writes sample figures to /tmp/dtfel-figdemo.
+    #[test]
+    #[ignore]
+    fn demo_figures() {
+        let dir = Path::new("/tmp/dtfel-figdemo");
+        crate::output::prepare_out_dir(dir).unwrap();
+        region_figure(&dir.join("regions"), &region(300)).unwrap();
+        time_series_figure(&dir.join("plot"), &time_series(1000)).unwrap();
+        time_series_figure(&dir.join("plot_long"), &time_series(100_000)).unwrap();
+        region_figure_sized(&dir.join("regions_small"), &region(40), (600, 400)).unwrap();
+    }
+}

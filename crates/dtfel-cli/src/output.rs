@@ -1,1 +1,519 @@
 //! Output files: atomic writes, CSV and JSON.
+//!
+//! Every file is written whole or not at all: the bytes go to a temporary file in
+//! the target's directory, which is flushed, synced and then renamed over the
+//! target. On any error (or panic) the temporary file is removed.
+//!
+//! # Error classification
+//!
+//! Every error returned by this module is an [`OutputError`] (at the top of the
+//! `anyhow` chain). The binary maps it to exit status 1 (I/O or internal
+//! failure) with either
+//!
+//! ```ignore
+//! if err.downcast_ref::<output::OutputError>().is_some() { /* exit 1 */ }
+//! // or, robust to `.context(..)` added by callers:
+//! if output::is_output_error(&err) { /* exit 1 */ }
+//! ```
+//!
+//! The figure module wraps its errors in [`OutputError`] too. One exception:
+//! an error returned by the closure given to [`write_atomic_with`] is passed
+//! through unchanged apart from added context (so a usage error found while
+//! streaming keeps its class); I/O errors in it are still seen by
+//! [`is_output_error`].
+
+// The commands adopt this API step by step; unit tests use all of it.
+#![cfg_attr(not(test), allow(dead_code))]
+
+use std::error::Error as StdError;
+use std::ffi::OsString;
+use std::fmt;
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::Result;
+use serde::Serialize;
+
+/// An I/O (or rendering) failure while producing an output file: exit status 1.
+#[derive(Debug)]
+pub struct OutputError {
+    /// The file or directory concerned.
+    pub path: PathBuf,
+    /// What was being done, e.g. "write", "create directory".
+    pub action: &'static str,
+    /// The underlying cause.
+    pub source: Box<dyn StdError + Send + Sync + 'static>,
+}
+
+impl OutputError {
+    /// Wrap any error as an output failure on `path`.
+    pub fn new(
+        action: &'static str,
+        path: &Path,
+        source: impl Into<Box<dyn StdError + Send + Sync + 'static>>,
+    ) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            action,
+            source: source.into(),
+        }
+    }
+
+    /// Wrap an `anyhow::Error` as an output failure on `path`, unless it already is one.
+    pub fn wrap(action: &'static str, path: &Path, err: anyhow::Error) -> anyhow::Error {
+        if err.downcast_ref::<OutputError>().is_some() {
+            err
+        } else {
+            let boxed: Box<dyn StdError + Send + Sync + 'static> = err.into();
+            anyhow::Error::new(OutputError::new(action, path, boxed))
+        }
+    }
+}
+
+impl fmt::Display for OutputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "cannot {} {}: {}",
+            self.action,
+            self.path.display(),
+            self.source
+        )
+    }
+}
+
+impl StdError for OutputError {
+    fn source(&self) -> Option<&(dyn StdError + 'static)> {
+        Some(self.source.as_ref())
+    }
+}
+
+/// True when `err` (or anything in its chain) is an [`OutputError`] or an
+/// `io::Error`: the caller should exit with status 1.
+pub fn is_output_error(err: &anyhow::Error) -> bool {
+    err.chain()
+        .any(|e| e.is::<OutputError>() || e.is::<io::Error>())
+}
+
+fn out_err(
+    action: &'static str,
+    path: &Path,
+    e: impl Into<Box<dyn StdError + Send + Sync>>,
+) -> anyhow::Error {
+    anyhow::Error::new(OutputError::new(action, path, e))
+}
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A reserved temporary file beside `target`; renamed over it by [`commit`](Self::commit),
+/// removed on drop otherwise.
+///
+/// The temporary keeps the target's extension (`.name.tmp-PID-N.png`) so encoders
+/// that choose the format from the file name work.
+#[derive(Debug)]
+pub struct PendingFile {
+    tmp: PathBuf,
+    target: PathBuf,
+    done: bool,
+}
+
+impl PendingFile {
+    /// Reserve (create, empty) a fresh temporary file in `target`'s directory.
+    pub fn new(target: &Path) -> Result<Self> {
+        let name = target.file_name().ok_or_else(|| {
+            out_err(
+                "write",
+                target,
+                io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"),
+            )
+        })?;
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let ext = target.extension().map(|e| e.to_os_string());
+        let pid = std::process::id();
+        let mut last_err = None;
+        for _ in 0..100 {
+            let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+            let mut tmp_name = OsString::from(".");
+            tmp_name.push(name);
+            tmp_name.push(format!(".tmp-{pid}-{n}"));
+            if let Some(ext) = &ext {
+                tmp_name.push(".");
+                tmp_name.push(ext);
+            }
+            let tmp = dir.join(tmp_name);
+            match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+                Ok(_) => {
+                    return Ok(Self {
+                        tmp,
+                        target: target.to_path_buf(),
+                        done: false,
+                    });
+                }
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last_err = Some(e),
+                Err(e) => return Err(out_err("write", target, e)),
+            }
+        }
+        Err(out_err(
+            "write",
+            target,
+            last_err.unwrap_or_else(|| io::Error::other("no free temporary file name")),
+        ))
+    }
+
+    /// The temporary file's path (exists, initially empty).
+    pub fn temp_path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Open the temporary file for writing (truncating it).
+    pub fn open(&self) -> Result<File> {
+        File::create(&self.tmp).map_err(|e| out_err("write", &self.target, e))
+    }
+
+    /// Sync the temporary file's contents to disk (done by [`commit`](Self::commit) too).
+    pub fn sync(&self) -> Result<()> {
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&self.tmp)
+            .map_err(|e| out_err("write", &self.target, e))?;
+        f.sync_all().map_err(|e| out_err("write", &self.target, e))
+    }
+
+    /// Sync and rename the temporary over the target.
+    pub fn commit(mut self) -> Result<()> {
+        self.sync()?;
+        fs::rename(&self.tmp, &self.target).map_err(|e| out_err("write", &self.target, e))?;
+        self.done = true;
+        // Best effort: make the rename durable.
+        if let Some(dir) = self.target.parent() {
+            let dir = if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            };
+            if let Ok(d) = File::open(dir) {
+                let _ = d.sync_all();
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for PendingFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically (whole or not at all).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |w| {
+        w.write_all(bytes)?;
+        Ok(())
+    })
+}
+
+/// Stream into `path` atomically: `f` writes to a buffered writer on a temporary
+/// file, which is renamed over `path` only if `f` and the flush succeed.
+///
+/// With `csv`: `write_atomic_with(p, |w| { let mut c = csv::Writer::from_writer(w); ..; c.flush()?; Ok(()) })`
+/// (call `flush` before returning so its errors are seen).
+pub fn write_atomic_with<F>(path: &Path, f: F) -> Result<()>
+where
+    F: FnOnce(&mut dyn Write) -> Result<()>,
+{
+    let pending = PendingFile::new(path)?;
+    let file = pending.open()?;
+    let mut w = BufWriter::new(file);
+    f(&mut w).map_err(|e| e.context(format!("cannot write {}", path.display())))?;
+    let file = w
+        .into_inner()
+        .map_err(|e| out_err("write", path, e.into_error()))?;
+    file.sync_all().map_err(|e| out_err("write", path, e))?;
+    drop(file);
+    pending.commit()
+}
+
+/// Write `value` as pretty JSON with a trailing newline, atomically.
+pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+    let mut bytes = serde_json::to_vec_pretty(value).map_err(|e| out_err("write", path, e))?;
+    bytes.push(b'\n');
+    write_atomic(path, &bytes)
+}
+
+/// Write CSV rows (`header` then `rows`) atomically.
+pub fn write_csv<I, R>(path: &Path, header: &[&str], rows: I) -> Result<()>
+where
+    I: IntoIterator<Item = R>,
+    R: IntoIterator,
+    R::Item: AsRef<[u8]>,
+{
+    write_atomic_with(path, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(header)?;
+        for r in rows {
+            c.write_record(r)?;
+        }
+        c.flush()?;
+        Ok(())
+    })
+}
+
+/// Create `dir` (and parents) if missing; an error if it exists as a non-directory.
+pub fn prepare_out_dir(dir: &Path) -> Result<()> {
+    match fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(out_err(
+            "use output directory",
+            dir,
+            io::Error::new(
+                io::ErrorKind::AlreadyExists,
+                "it exists and is not a directory",
+            ),
+        )),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            fs::create_dir_all(dir).map_err(|e| out_err("create directory", dir, e))
+        }
+        Err(e) => Err(out_err("use output directory", dir, e)),
+    }
+}
+
+/// Make `name` safe as a single path component: keep `[A-Za-z0-9._-]`, map the rest to `_`.
+fn sanitize(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let s = s.trim_matches('.').to_string();
+    if s.is_empty() { "run".to_string() } else { s }
+}
+
+fn candidate(base_name: &str, n: u64) -> String {
+    let b = sanitize(base_name);
+    if n <= 1 {
+        format!("dtfel-out-{b}")
+    } else {
+        format!("dtfel-out-{b}-{n}")
+    }
+}
+
+fn exists(p: &Path) -> bool {
+    // symlink_metadata: a dangling symlink counts as existing.
+    fs::symlink_metadata(p).is_ok()
+}
+
+/// A new relative folder name `dtfel-out-<name>`, `dtfel-out-<name>-2`, … that
+/// does not exist yet in the current directory. `name` is sanitised to one path
+/// component. The directory is not created (see [`create_fresh_out_dir`] for a
+/// race-free variant).
+pub fn fresh_out_dir(base_name: &str) -> PathBuf {
+    let mut n = 1u64;
+    loop {
+        let c = PathBuf::from(candidate(base_name, n));
+        if !exists(&c) {
+            return c;
+        }
+        n += 1;
+    }
+}
+
+/// As [`fresh_out_dir`], under `parent` (returns `parent/dtfel-out-..`).
+pub fn fresh_out_dir_in(parent: &Path, base_name: &str) -> PathBuf {
+    let mut n = 1u64;
+    loop {
+        let c = parent.join(candidate(base_name, n));
+        if !exists(&c) {
+            return c;
+        }
+        n += 1;
+    }
+}
+
+/// Create and return a fresh `dtfel-out-<name>[-N]` directory under `parent`,
+/// race-free (`create_dir` fails if another process took the name; the next is tried).
+pub fn create_fresh_out_dir(parent: &Path, base_name: &str) -> Result<PathBuf> {
+    let mut n = 1u64;
+    loop {
+        let c = if parent.as_os_str().is_empty() || parent == Path::new(".") {
+            PathBuf::from(candidate(base_name, n))
+        } else {
+            parent.join(candidate(base_name, n))
+        };
+        match fs::create_dir(&c) {
+            Ok(()) => return Ok(c),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => n += 1,
+            Err(e) => return Err(out_err("create directory", &c, e)),
+        }
+        if n > 1_000_000 {
+            return Err(out_err(
+                "create directory",
+                &c,
+                io::Error::other("too many existing output directories"),
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn leftovers(dir: &Path) -> Vec<String> {
+        fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect()
+    }
+
+    #[test]
+    fn atomic_write_creates_and_replaces() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.txt");
+        write_atomic(&p, b"one").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"one");
+        write_atomic(&p, b"two, longer").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"two, longer");
+        assert!(leftovers(d.path()).is_empty());
+    }
+
+    #[test]
+    fn failing_writer_leaves_old_file_and_no_temp() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.csv");
+        write_atomic(&p, b"old").unwrap();
+        let err = write_atomic_with(&p, |w| {
+            w.write_all(b"partial")?;
+            anyhow::bail!("boom")
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("a.csv"), "{err}");
+        assert_eq!(err.root_cause().to_string(), "boom");
+        // An I/O error raised inside the closure is classified as output failure.
+        let err =
+            write_atomic_with(&p, |_w| Err(io::Error::other("disk full").into())).unwrap_err();
+        assert!(is_output_error(&err));
+        assert_eq!(fs::read(&p).unwrap(), b"old");
+        assert!(leftovers(d.path()).is_empty());
+    }
+
+    #[test]
+    fn panicking_writer_removes_temp() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("x.bin");
+        let r = std::panic::catch_unwind(|| {
+            let _ = write_atomic_with(&p, |_w| panic!("inside"));
+        });
+        assert!(r.is_err());
+        assert!(!p.exists());
+        assert!(leftovers(d.path()).is_empty());
+    }
+
+    #[test]
+    fn missing_directory_is_an_output_error() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("nope").join("a.json");
+        let err = write_json(&p, &serde_json::json!({"a": 1})).unwrap_err();
+        assert!(err.downcast_ref::<OutputError>().is_some());
+        assert!(!d.path().join("nope").exists());
+        // Context added by a caller keeps the classification.
+        let err = err.context("while writing the summary");
+        assert!(is_output_error(&err));
+    }
+
+    #[test]
+    fn target_is_a_directory() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("sub");
+        fs::create_dir(&p).unwrap();
+        assert!(write_atomic(&p, b"x").is_err());
+        assert!(leftovers(d.path()).is_empty());
+        assert!(write_atomic(Path::new("/"), b"x").is_err());
+    }
+
+    #[test]
+    fn json_is_pretty_with_newline() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("s.json");
+        write_json(&p, &serde_json::json!({"points": 4, "schur": [1, 2]})).unwrap();
+        let s = fs::read_to_string(&p).unwrap();
+        assert!(s.ends_with("}\n"));
+        assert!(s.contains("\n  \"points\": 4"));
+        let v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        assert_eq!(v["points"], 4);
+    }
+
+    #[test]
+    fn csv_streaming() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("r.csv");
+        write_atomic_with(&p, |w| {
+            let mut c = csv::Writer::from_writer(w);
+            c.write_record(["kp", "kd"])?;
+            c.serialize((0.5, 1.0))?;
+            c.flush()?;
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "kp,kd\n0.5,1.0\n");
+        let q = d.path().join("q.csv");
+        write_csv(&q, &["a", "b"], vec![vec!["1", "2"], vec!["3", "4"]]).unwrap();
+        assert_eq!(fs::read_to_string(&q).unwrap(), "a,b\n1,2\n3,4\n");
+    }
+
+    #[test]
+    fn prepare_dir_cases() {
+        let d = tempfile::tempdir().unwrap();
+        let nested = d.path().join("a").join("b");
+        prepare_out_dir(&nested).unwrap();
+        assert!(nested.is_dir());
+        prepare_out_dir(&nested).unwrap();
+        let f = d.path().join("file");
+        fs::write(&f, b"x").unwrap();
+        let err = prepare_out_dir(&f).unwrap_err();
+        assert!(is_output_error(&err));
+        assert!(prepare_out_dir(&f.join("below")).is_err());
+    }
+
+    #[test]
+    fn fresh_dirs_never_collide() {
+        let d = tempfile::tempdir().unwrap();
+        let a = fresh_out_dir_in(d.path(), "S1");
+        assert_eq!(a, d.path().join("dtfel-out-S1"));
+        fs::create_dir(&a).unwrap();
+        let b = fresh_out_dir_in(d.path(), "S1");
+        assert_eq!(b, d.path().join("dtfel-out-S1-2"));
+        fs::write(&b, b"file, not dir").unwrap();
+        assert_eq!(
+            fresh_out_dir_in(d.path(), "S1"),
+            d.path().join("dtfel-out-S1-3")
+        );
+        let c = create_fresh_out_dir(d.path(), "S1").unwrap();
+        assert_eq!(c, d.path().join("dtfel-out-S1-3"));
+        assert!(c.is_dir());
+        // Unsafe names stay one component.
+        let e = fresh_out_dir_in(d.path(), "../x/y");
+        assert_eq!(e.parent().unwrap(), d.path());
+        assert_eq!(
+            fresh_out_dir_in(d.path(), ""),
+            d.path().join("dtfel-out-run")
+        );
+        // The cwd variant is relative and does not exist.
+        let r = fresh_out_dir("zz-unlikely-name-for-test");
+        assert!(r.is_relative() && !r.exists());
+        assert!(r.to_string_lossy().starts_with("dtfel-out-zz-unlikely"));
+    }
+}
