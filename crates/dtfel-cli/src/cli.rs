@@ -19,6 +19,21 @@ pub enum Command {
     Spr(SprArgs),
     /// Analyse one gain vector, or classify a (Kp, Kd) grid into regions.
     Gains(GainsArgs),
+    /// Simulate a scenario file: trace, summary and plot.
+    Simulate(SimulateArgs),
+}
+
+/// `dtfel simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The scenario file (TOML; see scenarios/).
+    pub scenario: PathBuf,
+    /// Output folder (default: a new folder under the current directory, named after the scenario).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `dtfel spr`.

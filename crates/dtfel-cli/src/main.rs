@@ -11,6 +11,7 @@ mod figures;
 mod output;
 mod parse;
 mod progress;
+mod scenario_file;
 
 use clap::Parser;
 
@@ -23,6 +24,7 @@ fn main() {
     let result = match cli.command {
         cli::Command::Spr(args) => cmd::spr::run(&args),
         cli::Command::Gains(args) => cmd::gains::run(&args),
+        cli::Command::Simulate(args) => cmd::simulate::run_cmd(&args),
     };
     if let Err(e) = result {
         exit::fail(e);

@@ -15,7 +15,9 @@
 mod error;
 pub mod gains;
 pub mod lti;
+pub mod paper;
 pub mod passivity;
 pub mod plant;
+pub mod sim;
 
 pub use error::{Error, Result, check_finite};

@@ -26,14 +26,34 @@ pub fn run(args: &GainsArgs) -> Result<()> {
             single(g, choice, args.json)
         }
         (None, Some(kp), Some(kd)) => {
-            let kp = GridAxis::parse("--kp", kp).map_err(from_lib)?;
-            let kd = GridAxis::parse("--kd", kd).map_err(from_lib)?;
+            let kp = grid_axis("--kp", kp)?;
+            let kd = grid_axis("--kd", kd)?;
             grid(&kp, &kd, choice, args.out.as_deref(), args.json)
         }
         _ => Err(usage(
             "give either --gains \"K1 .. Km\" or both --kp LO:HI:N and --kd LO:HI:N",
         )),
     }
+}
+
+/// Parses `LO:HI:N` and checks what the figure needs: bounds small enough that
+/// the padded plot extent stays finite, and N distinct (strictly increasing) values.
+fn grid_axis(arg: &str, s: &str) -> Result<GridAxis> {
+    let a = GridAxis::parse(arg, s).map_err(from_lib)?;
+    if a.lo.abs() > 1e300 || a.hi.abs() > 1e300 {
+        return Err(usage(format!(
+            "{arg}: LO and HI must lie within -1e300..1e300"
+        )));
+    }
+    if a.values().windows(2).any(|p| p[1] <= p[0]) {
+        return Err(usage(format!(
+            "{arg}: the {} points from {} to {} are not distinct; use fewer points or a wider range",
+            a.n,
+            fmt_num(a.lo),
+            fmt_num(a.hi)
+        )));
+    }
+    Ok(a)
 }
 
 fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {

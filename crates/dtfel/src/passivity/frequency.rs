@@ -146,7 +146,7 @@ pub(crate) fn real_part_extrema(
 pub(crate) fn pole_seeds(poles: &[Complex64]) -> Vec<(f64, f64)> {
     poles
         .iter()
-        .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < 0.05)
+        .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < 0.2)
         .map(|p| (p.arg(), (1.0 - p.norm()).abs().max(1e-12)))
         .collect()
 }

@@ -89,6 +89,32 @@ impl Expr {
         })
     }
 
+    /// Compiles an expression in `k` alone (references, disturbances): the
+    /// state and history names are refused.
+    pub fn compile_in_k(field: &str, text: &str) -> Result<Self> {
+        Self::compile(field, text, 0)
+    }
+
+    /// Evaluates an expression in `k` alone.
+    pub fn eval_at(&self, k: f64) -> f64 {
+        struct OnlyK(f64);
+        impl Signals for OnlyK {
+            fn x(&self, _: usize) -> f64 {
+                0.0
+            }
+            fn y_past(&self, _: usize) -> f64 {
+                0.0
+            }
+            fn u_past(&self, _: usize) -> f64 {
+                0.0
+            }
+            fn k(&self) -> f64 {
+                self.0
+            }
+        }
+        self.eval(&OnlyK(k))
+    }
+
     /// The source text.
     pub fn text(&self) -> &str {
         &self.text
@@ -143,6 +169,10 @@ fn classify(name: &str, order: usize) -> Option<Var> {
         return None;
     }
     let i: usize = tail.parse().ok()?;
+    if order == 0 {
+        // Expressions in k alone.
+        return None;
+    }
     match head {
         "x" if (1..=order).contains(&i) => Some(Var::X(i)),
         "y" if (1..=MAX_LAG).contains(&i) => Some(Var::Y(i)),
@@ -253,6 +283,9 @@ fn describe(t: &Token) -> String {
 }
 
 fn allowed_names(order: usize) -> String {
+    if order == 0 {
+        return format!("k, pi, and the functions {}", FUNCTIONS.join(" "));
+    }
     let xs = if order == 1 {
         "x1".to_string()
     } else {

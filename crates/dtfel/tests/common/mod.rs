@@ -260,3 +260,25 @@ pub fn coeff_distance(a: &[f64], b: &[f64]) -> f64 {
     let scale = a.iter().chain(&b).map(|x| x.abs()).fold(0.0, f64::max);
     diff / scale.max(1e-300)
 }
+
+/// A first-order bound on the rounding error of evaluating `Re H(e^{j theta})`
+/// from the coefficients in `f64` (Horner's error bound for numerator and
+/// denominator, with a safety factor): near poles close to the circle, or
+/// where `D(e^{j theta})` is a cancellation of large terms, it exceeds
+/// `1e-12 |H|` by orders of magnitude, and no `f64` evaluation (the
+/// library's, after normalising the coefficients, or the test's) can be
+/// compared more tightly than this.
+pub fn eval_error(h: &TransferFunction, theta: f64) -> f64 {
+    let z = Complex64::from_polar(1.0, theta);
+    let n = horner(h.num().coeffs(), z);
+    let d = horner(h.den().coeffs(), z);
+    let sn: f64 = h.num().coeffs().iter().map(|c| c.abs()).sum();
+    let sd: f64 = h.den().coeffs().iter().map(|c| c.abs()).sum();
+    let deg = h.order() as f64 + 1.0;
+    let rel = 4.0 * deg * f64::EPSILON * (sn / n.norm().max(1e-300) + sd / d.norm());
+    if n.norm() == 0.0 {
+        4.0 * deg * f64::EPSILON * sn / d.norm()
+    } else {
+        rel * (n / d).norm()
+    }
+}

@@ -1,0 +1,154 @@
+//! Signal history: outputs and inputs by absolute time, in fixed ring buffers.
+
+use super::expr::Signals;
+
+/// A ring buffer of the most recent values of a signal, indexed by absolute
+/// time; times before 0 (and older than the capacity) read as zero.
+#[derive(Debug, Clone)]
+pub struct Ring {
+    buf: Vec<f64>,
+    mask: usize,
+}
+
+impl Ring {
+    /// Room for at least `len` values.
+    pub fn new(len: usize) -> Self {
+        let cap = len.max(1).next_power_of_two();
+        Self {
+            buf: vec![0.0; cap],
+            mask: cap - 1,
+        }
+    }
+
+    /// The value at time `t` (0 before time 0).
+    #[inline]
+    pub fn get(&self, t: i64) -> f64 {
+        if t < 0 {
+            0.0
+        } else {
+            self.buf[(t as usize) & self.mask]
+        }
+    }
+
+    /// Sets the value at time `t >= 0`.
+    #[inline]
+    pub fn set(&mut self, t: i64, v: f64) {
+        debug_assert!(t >= 0);
+        self.buf[(t as usize) & self.mask] = v;
+    }
+
+    /// Zeroes everything.
+    pub fn clear(&mut self) {
+        self.buf.iter_mut().for_each(|v| *v = 0.0);
+    }
+}
+
+/// The plant's signals: `y` by absolute time (state `x_i(k) = y(k+i-1)`,
+/// history `y(k-j)`), past inputs `u(k-j)`, and the current time `k`.
+#[derive(Debug, Clone)]
+pub struct History {
+    order: usize,
+    y: Ring,
+    u: Ring,
+    k: i64,
+}
+
+impl History {
+    /// History for a plant of relative degree `order` whose expressions reach
+    /// back `y_lag` outputs and `u_lag` inputs; `initial` is `x(0) = [y(0) .. y(n-1)]`.
+    pub fn new(order: usize, y_lag: usize, u_lag: usize, initial: &[f64]) -> Self {
+        let mut h = Self {
+            order,
+            y: Ring::new(order + y_lag + 2),
+            u: Ring::new(u_lag + 2),
+            k: 0,
+        };
+        for (i, &v) in initial.iter().enumerate().take(order) {
+            h.y.set(i as i64, v);
+        }
+        h
+    }
+
+    /// The relative degree `n`.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// The current time `k`.
+    pub fn time(&self) -> i64 {
+        self.k
+    }
+
+    /// `y(t)` for any `t` still in the buffer (state and history).
+    #[inline]
+    pub fn y(&self, t: i64) -> f64 {
+        self.y.get(t)
+    }
+
+    /// `u(t)` for `t < k`.
+    #[inline]
+    pub fn u(&self, t: i64) -> f64 {
+        self.u.get(t)
+    }
+
+    /// The newest state entry `x_n(k) = y(k+n-1)`.
+    #[inline]
+    pub fn x_n(&self) -> f64 {
+        self.y(self.k + self.order as i64 - 1)
+    }
+
+    /// Records `u(k)` and the new output `y(k+n)`, and moves to `k+1`.
+    #[inline]
+    pub fn advance(&mut self, u: f64, y_next: f64) {
+        self.u.set(self.k, u);
+        self.y.set(self.k + self.order as i64, y_next);
+        self.k += 1;
+    }
+}
+
+impl Signals for History {
+    #[inline]
+    fn x(&self, i: usize) -> f64 {
+        self.y(self.k + i as i64 - 1)
+    }
+    #[inline]
+    fn y_past(&self, j: usize) -> f64 {
+        self.y(self.k - j as i64)
+    }
+    #[inline]
+    fn u_past(&self, j: usize) -> f64 {
+        self.u(self.k - j as i64)
+    }
+    #[inline]
+    fn k(&self) -> f64 {
+        self.k as f64
+    }
+}
+
+/// The signals on the desired trajectory, for the `inverse-model` law (SPEC §3):
+/// `x_i -> x_d(k+i-1)`, `y_j -> x_d(k-j)`; past inputs stay actual.
+pub struct DesiredSignals<'a, F: Fn(i64) -> f64> {
+    /// The actual history (for past inputs and `k`).
+    pub history: &'a History,
+    /// The reference `x_d(t)`.
+    pub reference: F,
+}
+
+impl<F: Fn(i64) -> f64> Signals for DesiredSignals<'_, F> {
+    #[inline]
+    fn x(&self, i: usize) -> f64 {
+        (self.reference)(self.history.time() + i as i64 - 1)
+    }
+    #[inline]
+    fn y_past(&self, j: usize) -> f64 {
+        (self.reference)(self.history.time() - j as i64)
+    }
+    #[inline]
+    fn u_past(&self, j: usize) -> f64 {
+        self.history.u_past(j)
+    }
+    #[inline]
+    fn k(&self) -> f64 {
+        self.history.time() as f64
+    }
+}

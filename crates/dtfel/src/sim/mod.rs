@@ -1,0 +1,14 @@
+//! Simulation (SPEC §3, §6): scenarios, runs, traces, the Lyapunov monitor.
+
+pub mod laws;
+mod run;
+pub mod scenario;
+pub mod signal;
+pub mod spec;
+
+pub use run::{
+    NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
+};
+pub use scenario::{ControllerConfig, LawKind, Scenario};
+pub use signal::{Disturbance, Reference};
+pub use spec::ScenarioSpec;

@@ -1,0 +1,543 @@
+//! The simulation loop: the core's [`Controller`] on a plant, with traces,
+//! an online summary and the Lyapunov monitor of SPEC §3.
+
+use super::laws::AnyLaw;
+use super::scenario::{LawKind, Scenario};
+use crate::error::{Error, Result};
+use crate::gains::ErrorModel;
+use crate::passivity::{self, SprSettings};
+use crate::plant::{DesiredSignals, Expr, History, Plant, Signals};
+use dtfel_core::nalgebra::{SMatrix, SVector};
+use dtfel_core::{AdaptationGain, Controller, Safeguards, StepInput};
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+/// One row of the trace (SPEC §6 `trace.csv`), for time `k`.
+#[derive(Debug, Clone, Copy)]
+pub struct TraceRow<'a> {
+    /// Time step.
+    pub k: u64,
+    /// `x_d(k)`.
+    pub xd: f64,
+    /// `y(k)`.
+    pub y: f64,
+    /// `e(k) = y(k) - x_d(k)`.
+    pub e: f64,
+    /// `u(k)` (as applied).
+    pub u: f64,
+    /// `u_ff(k) = -f0 - phi^T theta^`.
+    pub u_ff: f64,
+    /// `u_fb(k) = K E(k)` (subtracted in `u`).
+    pub u_fb: f64,
+    /// `u_ad(k)`.
+    pub u_ad: f64,
+    /// `e1` used for `theta^(k+1)` (None where the law has none).
+    pub e1: Option<f64>,
+    /// `v(k)` used for `theta^(k+1)` (None where the law does not use it).
+    pub v: Option<f64>,
+    /// `theta^(k)`, the estimate that produced `u(k)`.
+    pub theta_hat: &'a [f64],
+    /// `V(k)` of the Lyapunov monitor (None where unavailable).
+    pub lyapunov: Option<f64>,
+    /// `dV(k) = V(k+1) - V(k)`.
+    pub lyapunov_change: Option<f64>,
+    /// `g(k) = phi^T Gamma phi`.
+    pub g: f64,
+    /// `E(k)`, oldest first (not written to the CSV).
+    pub error_state: &'a [f64],
+}
+
+/// Receives trace rows (the library never writes files; the binary's sink does).
+pub trait TraceSink {
+    /// One row (every `every`-th of the scenario).
+    fn record(&mut self, row: &TraceRow<'_>);
+}
+
+/// A sink that drops every row.
+pub struct NoTrace;
+
+impl TraceSink for NoTrace {
+    fn record(&mut self, _row: &TraceRow<'_>) {}
+}
+
+/// An owned trace row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OwnedRow {
+    /// Time step.
+    pub k: u64,
+    /// `x_d(k)`.
+    pub xd: f64,
+    /// `y(k)`.
+    pub y: f64,
+    /// `e(k)`.
+    pub e: f64,
+    /// `u(k)`.
+    pub u: f64,
+    /// `u_ff(k)`.
+    pub u_ff: f64,
+    /// `u_fb(k)`.
+    pub u_fb: f64,
+    /// `u_ad(k)`.
+    pub u_ad: f64,
+    /// `e1`.
+    pub e1: Option<f64>,
+    /// `v(k)`.
+    pub v: Option<f64>,
+    /// `theta^(k)`.
+    pub theta_hat: Vec<f64>,
+    /// `V(k)`.
+    pub lyapunov: Option<f64>,
+    /// `dV(k)`.
+    pub lyapunov_change: Option<f64>,
+    /// `g(k)`.
+    pub g: f64,
+    /// `E(k)`.
+    pub error_state: Vec<f64>,
+}
+
+/// A sink that keeps every row in memory.
+#[derive(Debug, Default, Clone)]
+pub struct VecTrace(pub Vec<OwnedRow>);
+
+impl TraceSink for VecTrace {
+    fn record(&mut self, r: &TraceRow<'_>) {
+        self.0.push(OwnedRow {
+            k: r.k,
+            xd: r.xd,
+            y: r.y,
+            e: r.e,
+            u: r.u,
+            u_ff: r.u_ff,
+            u_fb: r.u_fb,
+            u_ad: r.u_ad,
+            e1: r.e1,
+            v: r.v,
+            theta_hat: r.theta_hat.to_vec(),
+            lyapunov: r.lyapunov,
+            lyapunov_change: r.lyapunov_change,
+            g: r.g,
+            error_state: r.error_state.to_vec(),
+        });
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// All steps ran.
+    Completed,
+    /// A value became non-finite or `|y|` passed the divergence limit.
+    Diverged,
+}
+
+/// The summary of a run (SPEC §6 `summary.json`), computed online.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// `completed` or `diverged`.
+    pub outcome: Outcome,
+    /// Steps simulated (trace rows).
+    pub steps: u64,
+    /// The time index of the first output that diverged (or of a non-finite input).
+    pub diverged_at: Option<u64>,
+    /// `sqrt(mean e(k)^2)` over the simulated steps.
+    pub rms_error: f64,
+    /// `max |e(k)|`.
+    pub max_abs_error: f64,
+    /// The last estimate `theta^`.
+    pub theta_hat_final: Vec<f64>,
+    /// How many steps had `dV > 1e-12 max(1, V)` (None without a monitor).
+    pub lyapunov_increases: Option<u64>,
+}
+
+/// What else a run knows (kept apart from the summary).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunInfo {
+    /// The feedthrough used (None where undefined).
+    pub d: Option<f64>,
+    /// Whether the Lyapunov monitor ran (a KYP certificate exists and the
+    /// controller's model matches the plant's).
+    pub monitor: bool,
+    /// Why the monitor is off, if it is.
+    pub monitor_note: Option<String>,
+    /// Residual of the certificate used by the monitor.
+    pub certificate_residual: Option<f64>,
+}
+
+/// A finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The summary.
+    pub summary: Summary,
+    /// The rest.
+    pub info: RunInfo,
+}
+
+/// Runs a scenario, sending every `scenario.every`-th row to `sink`.
+pub fn run(s: &Scenario, sink: &mut dyn TraceSink) -> Result<Run> {
+    let m = s.controller.gains.len();
+    let nb = s.controller.basis.len();
+    macro_rules! by_n {
+        ($m:literal) => {
+            match nb {
+                0 => run_sized::<$m, 0>(s, sink),
+                1 => run_sized::<$m, 1>(s, sink),
+                2 => run_sized::<$m, 2>(s, sink),
+                3 => run_sized::<$m, 3>(s, sink),
+                4 => run_sized::<$m, 4>(s, sink),
+                5 => run_sized::<$m, 5>(s, sink),
+                6 => run_sized::<$m, 6>(s, sink),
+                _ => Err(Error::invalid(
+                    "controller.basis",
+                    "too many basis functions",
+                )),
+            }
+        };
+    }
+    match m {
+        1 => by_n!(1),
+        2 => by_n!(2),
+        3 => by_n!(3),
+        4 => by_n!(4),
+        5 => by_n!(5),
+        6 => by_n!(6),
+        7 => by_n!(7),
+        8 => by_n!(8),
+        _ => Err(Error::invalid("controller.gains", "between 1 and 8 gains")),
+    }
+}
+
+/// The Lyapunov monitor: `V = E^T P E + theta~^T Gamma^-1 theta~`.
+struct Monitor {
+    p: DMatrix<f64>,
+    gamma_inv: DMatrix<f64>,
+    theta: Vec<f64>,
+}
+
+impl Monitor {
+    fn value(&self, e: &[f64], theta_hat: &[f64]) -> f64 {
+        let m = e.len();
+        let mut v = 0.0;
+        for i in 0..m {
+            for j in 0..m {
+                v += e[i] * self.p[(i, j)] * e[j];
+            }
+        }
+        let nb = theta_hat.len();
+        for i in 0..nb {
+            for j in 0..nb {
+                v += (theta_hat[i] - self.theta[i])
+                    * self.gamma_inv[(i, j)]
+                    * (theta_hat[j] - self.theta[j]);
+            }
+        }
+        v
+    }
+}
+
+fn monitor_for(s: &Scenario) -> (Option<Monitor>, Option<String>, Option<f64>) {
+    let c = &s.controller;
+    if !s.matched() {
+        return (
+            None,
+            Some("the controller's model differs from the plant's (theta~ undefined)".into()),
+            None,
+        );
+    }
+    let Some(d) = c.d else {
+        return (None, Some("d is undefined for these gains".into()), None);
+    };
+    let Ok(model) = ErrorModel::new(&c.gains) else {
+        return (None, Some("invalid gains".into()), None);
+    };
+    let verdict = passivity::analyse(&model.transfer_function(d), &SprSettings::default());
+    let cert = match verdict {
+        Ok(v) => v.certificate,
+        Err(_) => None,
+    };
+    let Some(cert) = cert else {
+        return (
+            None,
+            Some("(A, b, c, d) has no KYP certificate (not SPR)".into()),
+            None,
+        );
+    };
+    let gamma_inv = match c.gamma.clone().try_inverse() {
+        Some(g) => g,
+        None => return (None, Some("Gamma is not invertible".into()), None),
+    };
+    let residual = cert.residual;
+    (
+        Some(Monitor {
+            p: cert.p,
+            gamma_inv,
+            theta: s.plant.theta().to_vec(),
+        }),
+        None,
+        Some(residual),
+    )
+}
+
+fn finite(x: Option<f64>) -> Option<f64> {
+    x.filter(|v| v.is_finite())
+}
+
+struct Pending<const M: usize, const N: usize> {
+    k: u64,
+    xd: f64,
+    y: f64,
+    e: f64,
+    u: f64,
+    u_ff: f64,
+    u_fb: f64,
+    u_ad: f64,
+    g: f64,
+    theta_hat: [f64; N],
+    error_state: [f64; M],
+    lyapunov: Option<f64>,
+}
+
+struct Stats {
+    rows: u64,
+    sum_sq: f64,
+    max_abs: f64,
+    increases: u64,
+}
+
+fn emit<const M: usize, const N: usize>(
+    p: &Pending<M, N>,
+    e1: Option<f64>,
+    v: Option<f64>,
+    next_v: Option<f64>,
+    every: u64,
+    stats: &mut Stats,
+    sink: &mut dyn TraceSink,
+) {
+    let dv = match (p.lyapunov, next_v) {
+        (Some(a), Some(b)) => finite(Some(b - a)),
+        _ => None,
+    };
+    if let (Some(d), Some(vk)) = (dv, p.lyapunov) {
+        if d > 1e-12 * vk.max(1.0) {
+            stats.increases += 1;
+        }
+    }
+    stats.rows += 1;
+    stats.sum_sq += p.e * p.e;
+    stats.max_abs = stats.max_abs.max(p.e.abs());
+    if p.k % every == 0 {
+        sink.record(&TraceRow {
+            k: p.k,
+            xd: p.xd,
+            y: p.y,
+            e: p.e,
+            u: p.u,
+            u_ff: p.u_ff,
+            u_fb: p.u_fb,
+            u_ad: p.u_ad,
+            e1: finite(e1),
+            v: finite(v),
+            theta_hat: &p.theta_hat,
+            lyapunov: p.lyapunov,
+            lyapunov_change: dv,
+            g: p.g,
+            error_state: &p.error_state,
+        });
+    }
+}
+
+fn eval_model<const N: usize>(
+    known: &Expr,
+    basis: &[Expr],
+    sig: &impl Signals,
+) -> (f64, SVector<f64, N>) {
+    let f0 = known.eval(sig);
+    let mut phi = SVector::<f64, N>::zeros();
+    for (i, b) in basis.iter().enumerate() {
+        phi[i] = b.eval(sig);
+    }
+    (f0, phi)
+}
+
+fn run_sized<const M: usize, const N: usize>(
+    s: &Scenario,
+    sink: &mut dyn TraceSink,
+) -> Result<Run> {
+    let c = &s.controller;
+    let n = s.order();
+    let core = |field: &str, e: dtfel_core::CoreError| Error::invalid(field, e.to_string());
+    let mut gains = [0.0; M];
+    gains.copy_from_slice(&c.gains);
+    let gamma = AdaptationGain::<N>::full(SMatrix::<f64, N, N>::from_fn(|i, j| c.gamma[(i, j)]))
+        .map_err(|e| core("controller.gamma", e))?;
+    let law = AnyLaw::<M, N>::new(c, s.plant.theta())?;
+    let mut sg = Safeguards::<N>::new().with_normalization(c.normalize);
+    if let Some(sigma) = c.leakage {
+        sg = sg
+            .with_leakage(sigma)
+            .map_err(|e| core("controller.leakage", e))?;
+    }
+    if let Some((lo, hi)) = &c.projection {
+        sg = sg
+            .with_projection(
+                SVector::<f64, N>::from_column_slice(lo),
+                SVector::<f64, N>::from_column_slice(hi),
+            )
+            .map_err(|e| core("controller.projection", e))?;
+    }
+    if let Some(dz) = c.dead_zone {
+        sg = sg
+            .with_dead_zone(dz)
+            .map_err(|e| core("controller.dead_zone", e))?;
+    }
+    if let Some((lo, hi)) = c.u_limits {
+        sg = sg
+            .with_saturation(lo, hi)
+            .map_err(|e| core("controller.u_limits", e))?;
+    }
+    // E(0) holds e(0..n-1) from x(0): the older n-1 are given here, e(n-1) is
+    // formed by step 0 itself. Errors before time 0 are zero.
+    let init_errors: Vec<f64> = (0..n.saturating_sub(1))
+        .map(|i| s.initial[i] - s.reference.at(i as i64))
+        .collect();
+    let keep = init_errors.len().min(M - 1);
+    let mut ctrl = Controller::new(gains, gamma, law)
+        .map_err(|e| core("controller.gains", e))?
+        .with_theta0(SVector::<f64, N>::from_column_slice(&c.theta0))
+        .map_err(|e| core("controller.theta0", e))?
+        .with_safeguards(sg)
+        .map_err(|e| core("controller", e))?
+        .with_initial_errors(&init_errors[init_errors.len() - keep..])
+        .map_err(|e| core("plant.initial", e))?;
+
+    let (py, pu) = s.plant.lags();
+    let cy = std::iter::once(&c.known)
+        .chain(&c.basis)
+        .map(|e| e.max_y_lag())
+        .max()
+        .unwrap_or(0);
+    let cu = std::iter::once(&c.known)
+        .chain(&c.basis)
+        .map(|e| e.max_u_lag())
+        .max()
+        .unwrap_or(0);
+    let mut hist = History::new(n, py.max(cy), pu.max(cu), &s.initial);
+    let (monitor, monitor_note, certificate_residual) = monitor_for(s);
+    let inverse = c.law == LawKind::InverseModel;
+    let xd = |t: i64| s.reference.at(t);
+
+    let mut stats = Stats {
+        rows: 0,
+        sum_sq: 0.0,
+        max_abs: 0.0,
+        increases: 0,
+    };
+    let mut pending: Option<Pending<M, N>> = None;
+    let mut diverged_at = None;
+    let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
+    let ni = n as i64;
+    for k in 0..s.steps {
+        let ki = k as i64;
+        let (f0, phi) = if inverse {
+            eval_model::<N>(
+                &c.known,
+                &c.basis,
+                &DesiredSignals {
+                    history: &hist,
+                    reference: xd,
+                },
+            )
+        } else {
+            eval_model::<N>(&c.known, &c.basis, &hist)
+        };
+        let input = StepInput {
+            x_n: hist.x_n(),
+            x_d: xd(ki + ni - 1),
+            x_d_preview: xd(ki + ni),
+            f0,
+            phi,
+        };
+        let u = ctrl.step(&input);
+        let rep = *ctrl.report();
+        let error_state: [f64; M] = (*ctrl.error_state()).into();
+        let v_now = monitor
+            .as_ref()
+            .map(|mo| mo.value(&error_state, rep.theta_hat.as_slice()))
+            .filter(|v| v.is_finite());
+        if let Some(p) = pending.take() {
+            emit(&p, rep.e1, rep.v, v_now, s.every, &mut stats, sink);
+        }
+        if !u.is_finite() || rep.theta_hat.iter().any(|t| !t.is_finite()) {
+            diverged_at = Some(k);
+            break;
+        }
+        last_theta = rep.theta_hat;
+        let w = s.disturbance.at(k);
+        let y_next = s.plant.next_output(&hist, u, w);
+        let yk = hist.y(ki);
+        pending = Some(Pending {
+            k,
+            xd: xd(ki),
+            y: yk,
+            e: yk - xd(ki),
+            u,
+            u_ff: rep.u_ff,
+            u_fb: rep.u_fb,
+            u_ad: rep.u_ad,
+            g: rep.g,
+            theta_hat: rep.theta_hat.into(),
+            error_state,
+            lyapunov: v_now,
+        });
+        hist.advance(u, y_next);
+        if !y_next.is_finite() || y_next.abs() > s.divergence_limit {
+            diverged_at = Some(k + n as u64);
+            break;
+        }
+    }
+    if let Some(p) = pending.take() {
+        if diverged_at.is_none() {
+            // The last row's update: v(K-1) = e(K-1+n) + K E(K-1), and V(K).
+            let kk = s.steps as i64 - 1;
+            let e_new = hist.y(kk + ni) - xd(kk + ni);
+            let ke = ctrl.pending_feedback().unwrap_or(0.0);
+            let report = ctrl.learn(e_new + ke);
+            let theta = *ctrl.theta_hat();
+            let mut e_next = p.error_state;
+            e_next.rotate_left(1);
+            e_next[M - 1] = e_new;
+            let v_next = monitor
+                .as_ref()
+                .map(|mo| mo.value(&e_next, theta.as_slice()))
+                .filter(|v| v.is_finite());
+            if theta.iter().all(|t| t.is_finite()) {
+                last_theta = theta;
+            }
+            emit(&p, report.e1, report.v, v_next, s.every, &mut stats, sink);
+        } else {
+            emit(&p, None, None, None, s.every, &mut stats, sink);
+        }
+    }
+    let rows = stats.rows.max(1) as f64;
+    Ok(Run {
+        summary: Summary {
+            outcome: if diverged_at.is_some() {
+                Outcome::Diverged
+            } else {
+                Outcome::Completed
+            },
+            steps: stats.rows,
+            diverged_at,
+            rms_error: (stats.sum_sq / rows).sqrt(),
+            max_abs_error: stats.max_abs,
+            theta_hat_final: last_theta.iter().copied().collect(),
+            lyapunov_increases: monitor.as_ref().map(|_| stats.increases),
+        },
+        info: RunInfo {
+            d: c.d,
+            monitor: monitor.is_some(),
+            monitor_note,
+            certificate_residual,
+        },
+    })
+}

@@ -1,0 +1,573 @@
+//! A validated scenario: plant, reference, disturbance and controller, every
+//! field checked with the field's name in the error.
+
+use super::signal::{Disturbance, Reference};
+use super::spec::{
+    ControllerSpec, DisturbanceSpec, FeedthroughSpec, GammaSpec, ReferenceSpec, ScenarioSpec,
+};
+use crate::error::{Error, Result, check_finite};
+use crate::gains::{DEFAULT_SPR_MARGIN, ErrorModel, Feedthrough};
+use crate::plant::{Expr, ExprPlant, Plant};
+use nalgebra::DMatrix;
+
+/// Most error taps a scenario may use.
+pub const MAX_TAPS: usize = 8;
+/// Most basis functions a controller may use.
+pub const MAX_BASIS: usize = 6;
+/// Most steps a scenario may run.
+pub const MAX_STEPS: u64 = 10_000_000_000;
+
+/// The control laws of SPEC §3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LawKind {
+    /// The paper's law as printed, made causal.
+    Fel,
+    /// Feedback error plus prediction error (recommended default).
+    Composite {
+        /// With the auxiliary `u_ad = alpha g e1(k-1)`.
+        aux: bool,
+    },
+    /// The law the paper's Lyapunov theorem covers (needs the true theta; simulation only).
+    Oracle,
+    /// Goodwin & Sin's normalised gradient on `v`.
+    NormalizedGradient,
+    /// Causal FEL with the augmented error (Monopoli).
+    AugmentedFel,
+    /// The original FEL of the paper's Fig. 1 (basis on the desired trajectory).
+    InverseModel,
+    /// No adaptation.
+    Fixed,
+}
+
+impl LawKind {
+    /// Parses the scenario file's `law`.
+    pub fn parse(s: &str, aux: bool) -> Result<Self> {
+        Ok(match s {
+            "fel" => LawKind::Fel,
+            "composite" => LawKind::Composite { aux },
+            "oracle" => LawKind::Oracle,
+            "normalized-gradient" => LawKind::NormalizedGradient,
+            "augmented-fel" => LawKind::AugmentedFel,
+            "inverse-model" => LawKind::InverseModel,
+            "fixed" => LawKind::Fixed,
+            other => {
+                return Err(Error::invalid(
+                    "controller.law",
+                    format!(
+                        "unknown law '{other}' (fel, composite, oracle, normalized-gradient, augmented-fel, inverse-model, fixed)"
+                    ),
+                ));
+            }
+        })
+    }
+
+    /// The name in scenario files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            LawKind::Fel => "fel",
+            LawKind::Composite { .. } => "composite",
+            LawKind::Oracle => "oracle",
+            LawKind::NormalizedGradient => "normalized-gradient",
+            LawKind::AugmentedFel => "augmented-fel",
+            LawKind::InverseModel => "inverse-model",
+            LawKind::Fixed => "fixed",
+        }
+    }
+
+    /// Whether the law uses the feedthrough `d`.
+    pub fn uses_d(&self) -> bool {
+        matches!(self, LawKind::Composite { .. } | LawKind::Oracle)
+    }
+
+    /// Whether the law uses `mu`.
+    pub fn uses_mu(&self) -> bool {
+        matches!(self, LawKind::NormalizedGradient | LawKind::AugmentedFel)
+    }
+
+    /// Whether the law can learn only through the feedback error `K E`.
+    pub fn needs_feedback(&self) -> bool {
+        matches!(
+            self,
+            LawKind::Fel | LawKind::InverseModel | LawKind::AugmentedFel
+        )
+    }
+}
+
+/// The controller's configuration, validated.
+#[derive(Debug, Clone)]
+pub struct ControllerConfig {
+    /// The law.
+    pub law: LawKind,
+    /// `K1 .. Km`.
+    pub gains: Vec<f64>,
+    /// How `d` was chosen.
+    pub d_choice: Feedthrough,
+    /// The feedthrough `d` (None where it is undefined and the law does not need it).
+    pub d: Option<f64>,
+    /// `alpha`.
+    pub alpha: f64,
+    /// `Gamma` (symmetric positive definite).
+    pub gamma: DMatrix<f64>,
+    /// `mu`.
+    pub mu: f64,
+    /// The controller's known part.
+    pub known: Expr,
+    /// The controller's basis.
+    pub basis: Vec<Expr>,
+    /// `theta^(0)`.
+    pub theta0: Vec<f64>,
+    /// Divide updates by `1 + g`.
+    pub normalize: bool,
+    /// sigma-modification.
+    pub leakage: Option<f64>,
+    /// Projection box.
+    pub projection: Option<(Vec<f64>, Vec<f64>)>,
+    /// Dead zone width.
+    pub dead_zone: Option<f64>,
+    /// Saturation of `u`.
+    pub u_limits: Option<(f64, f64)>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Steps to run.
+    pub steps: u64,
+    /// `|y|` above this is divergence.
+    pub divergence_limit: f64,
+    /// The plant.
+    pub plant: ExprPlant,
+    /// `x(0)`.
+    pub initial: Vec<f64>,
+    /// The reference.
+    pub reference: Reference,
+    /// The disturbance.
+    pub disturbance: Disturbance,
+    /// The controller.
+    pub controller: ControllerConfig,
+    /// Write every N-th trace row.
+    pub every: u64,
+}
+
+/// Loads the samples of a `csv` reference: `(file, column) -> values`.
+pub type CsvLoader<'a> = dyn Fn(&str, Option<&str>) -> Result<Vec<f64>> + 'a;
+
+impl Scenario {
+    /// Validates a scenario file's data. `load_csv` reads a `csv` reference
+    /// (the library itself never touches files).
+    pub fn from_spec(spec: &ScenarioSpec, load_csv: &CsvLoader<'_>) -> Result<Self> {
+        let name = spec.name.clone().unwrap_or_else(|| "scenario".into());
+        if spec.steps == 0 {
+            return Err(Error::invalid("steps", "must be at least 1"));
+        }
+        if spec.steps > MAX_STEPS {
+            return Err(Error::invalid("steps", format!("at most {MAX_STEPS}")));
+        }
+        let divergence_limit = spec.divergence_limit.unwrap_or(1e6);
+        if !divergence_limit.is_finite() || divergence_limit <= 0.0 {
+            return Err(Error::invalid(
+                "divergence_limit",
+                "must be a positive number",
+            ));
+        }
+        let p = &spec.plant;
+        let known = p.known.clone().unwrap_or_else(|| "0".into());
+        let plant = ExprPlant::new(p.order, &known, &p.basis, &p.theta)?;
+        let n = p.order;
+        let initial = match &p.initial {
+            None => vec![0.0; n],
+            Some(v) => {
+                if v.len() != n {
+                    return Err(Error::invalid(
+                        "plant.initial",
+                        format!("has {} values; the plant has order {n}", v.len()),
+                    ));
+                }
+                check_finite("plant.initial", v)?;
+                v.clone()
+            }
+        };
+        let reference = match &spec.reference {
+            None => Reference::Constant { value: 0.0 },
+            Some(r) => reference(r, load_csv)?,
+        };
+        reference.validate("reference")?;
+        if let Reference::Samples(v) = &reference {
+            let need = spec.steps as usize + n + 1;
+            if v.len() < need {
+                return Err(Error::invalid(
+                    "reference.file",
+                    format!(
+                        "has {} values; {need} are needed ({} steps plus the preview of {n})",
+                        v.len(),
+                        spec.steps
+                    ),
+                ));
+            }
+        }
+        let disturbance = match &spec.disturbance {
+            None => Disturbance::None,
+            Some(d) => disturbance(d)?,
+        };
+        disturbance.validate("disturbance")?;
+        let controller = controller(&spec.controller, &plant)?;
+        let every = spec.output.as_ref().and_then(|o| o.every).unwrap_or(1);
+        if every == 0 {
+            return Err(Error::invalid("output.every", "must be at least 1"));
+        }
+        Ok(Self {
+            name,
+            steps: spec.steps,
+            divergence_limit,
+            plant,
+            initial,
+            reference,
+            disturbance,
+            controller,
+            every,
+        })
+    }
+
+    /// Whether the controller's model equals the plant's (same known part and
+    /// basis), so that `theta~ = theta^ - theta` is defined.
+    pub fn matched(&self) -> bool {
+        let c = &self.controller;
+        c.known.text().trim() == self.plant.known().text().trim()
+            && c.basis.len() == self.plant.basis().len()
+            && c.basis
+                .iter()
+                .zip(self.plant.basis())
+                .all(|(a, b)| a.text().trim() == b.text().trim())
+    }
+
+    /// The order `n` of the plant.
+    pub fn order(&self) -> usize {
+        self.plant.order()
+    }
+}
+
+fn reference(r: &ReferenceSpec, load_csv: &CsvLoader<'_>) -> Result<Reference> {
+    Ok(match r {
+        ReferenceSpec::Constant { value } => Reference::Constant { value: *value },
+        ReferenceSpec::Step {
+            amplitude,
+            start,
+            initial,
+        } => Reference::Step {
+            amplitude: *amplitude,
+            start: *start,
+            initial: *initial,
+        },
+        ReferenceSpec::Sine {
+            amplitude,
+            period,
+            phase,
+            offset,
+        } => Reference::Sine {
+            amplitude: *amplitude,
+            period: *period,
+            phase: *phase,
+            offset: *offset,
+        },
+        ReferenceSpec::Square {
+            amplitude,
+            period,
+            offset,
+        } => Reference::Square {
+            amplitude: *amplitude,
+            period: *period,
+            offset: *offset,
+        },
+        ReferenceSpec::Expr { expr } => {
+            Reference::Expr(Box::new(Expr::compile_in_k("reference.expr", expr)?))
+        }
+        ReferenceSpec::Csv { file, column } => {
+            Reference::Samples(load_csv(file, column.as_deref())?)
+        }
+    })
+}
+
+fn disturbance(d: &DisturbanceSpec) -> Result<Disturbance> {
+    Ok(match d {
+        DisturbanceSpec::None {} => Disturbance::None,
+        DisturbanceSpec::Constant { amplitude } => Disturbance::Constant {
+            amplitude: *amplitude,
+        },
+        DisturbanceSpec::Pulse {
+            amplitude,
+            start,
+            end,
+        } => Disturbance::Pulse {
+            amplitude: *amplitude,
+            start: *start,
+            end: *end,
+        },
+        DisturbanceSpec::Sine { amplitude, period } => Disturbance::Sine {
+            amplitude: *amplitude,
+            period: *period,
+        },
+        DisturbanceSpec::Noise { amplitude, seed } => Disturbance::Noise {
+            amplitude: *amplitude,
+            seed: *seed,
+        },
+        DisturbanceSpec::Expr { expr } => {
+            Disturbance::Expr(Box::new(Expr::compile_in_k("disturbance.expr", expr)?))
+        }
+    })
+}
+
+fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig> {
+    let law = LawKind::parse(&c.law, c.aux.unwrap_or(false))?;
+    if c.aux.is_some() && !matches!(law, LawKind::Composite { .. }) {
+        return Err(Error::invalid(
+            "controller.aux",
+            "only the composite law takes aux",
+        ));
+    }
+    let n = plant.order();
+    let model = ErrorModel::with_name(&c.gains, "controller.gains")?;
+    if c.gains.len() < n {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!(
+                "{} gains for a plant of order {n}: at least {n} are needed",
+                c.gains.len()
+            ),
+        ));
+    }
+    if c.gains.len() > MAX_TAPS {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!("at most {MAX_TAPS} gains"),
+        ));
+    }
+    if law.needs_feedback() && c.gains.iter().all(|&k| k == 0.0) {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!(
+                "all zero: the {} law learns only from the feedback error K E, which is then always 0",
+                law.name()
+            ),
+        ));
+    }
+    let spr_margin = c.spr_margin.unwrap_or(DEFAULT_SPR_MARGIN);
+    if !spr_margin.is_finite() || spr_margin <= 0.0 {
+        return Err(Error::invalid(
+            "controller.spr_margin",
+            "must be a positive number",
+        ));
+    }
+    let d_choice = match &c.d {
+        None => Feedthrough::Paper,
+        Some(FeedthroughSpec::Value(v)) => {
+            check_finite("controller.d", &[*v])?;
+            Feedthrough::Value(*v)
+        }
+        Some(FeedthroughSpec::Name(s)) => match Feedthrough::parse("controller.d", s)? {
+            Feedthrough::Spr { .. } => Feedthrough::Spr { margin: spr_margin },
+            other => other,
+        },
+    };
+    let d = match model.feedthrough(d_choice) {
+        Ok(d) => Some(d),
+        Err(e) if law.uses_d() => {
+            return Err(Error::invalid("controller.d", e.to_string()));
+        }
+        Err(_) => None,
+    };
+    let alpha = c.alpha.unwrap_or(-1.0);
+    check_finite("controller.alpha", &[alpha])?;
+    let mu = c.mu.unwrap_or(0.5);
+    if c.mu.is_some() && !law.uses_mu() {
+        return Err(Error::invalid(
+            "controller.mu",
+            "only normalized-gradient and augmented-fel take mu",
+        ));
+    }
+    if !(mu > 0.0 && mu < 2.0) {
+        return Err(Error::invalid(
+            "controller.mu",
+            format!("{mu} is outside (0, 2)"),
+        ));
+    }
+    let known_text = c
+        .known
+        .clone()
+        .unwrap_or_else(|| plant.known().text().to_string());
+    let known = Expr::compile("controller.known", &known_text, n)?;
+    let basis_texts: Vec<String> = match &c.basis {
+        Some(b) => b.clone(),
+        None => plant.basis().iter().map(|e| e.text().to_string()).collect(),
+    };
+    if basis_texts.len() > MAX_BASIS {
+        return Err(Error::invalid(
+            "controller.basis",
+            format!("{} basis functions: at most {MAX_BASIS}", basis_texts.len()),
+        ));
+    }
+    let basis = basis_texts
+        .iter()
+        .enumerate()
+        .map(|(i, t)| Expr::compile(&format!("controller.basis[{}]", i + 1), t, n))
+        .collect::<Result<Vec<_>>>()?;
+    let nb = basis.len();
+    let gamma = gamma_matrix(c.gamma.as_ref(), nb)?;
+    let theta0 = match &c.theta0 {
+        None => vec![0.0; nb],
+        Some(t) => {
+            if t.len() != nb {
+                return Err(Error::invalid(
+                    "controller.theta0",
+                    format!("has {} values for {nb} basis functions", t.len()),
+                ));
+            }
+            check_finite("controller.theta0", t)?;
+            t.clone()
+        }
+    };
+    if law == LawKind::Oracle && c.basis.is_some() {
+        // The oracle needs theta~: it is defined only for the plant's own basis.
+        let same = basis_texts.len() == plant.basis().len()
+            && basis_texts
+                .iter()
+                .zip(plant.basis())
+                .all(|(a, b)| a.trim() == b.text().trim());
+        if !same {
+            return Err(Error::invalid(
+                "controller.basis",
+                "the oracle law needs the plant's basis (it uses the true theta)",
+            ));
+        }
+    }
+    let leakage = match c.leakage {
+        None => None,
+        Some(s) if s.is_finite() && s >= 0.0 && s < 1.0 => Some(s),
+        Some(s) => {
+            return Err(Error::invalid(
+                "controller.leakage",
+                format!("{s} is outside [0, 1)"),
+            ));
+        }
+    };
+    let dead_zone = match c.dead_zone {
+        None => None,
+        Some(s) if s.is_finite() && s >= 0.0 => Some(s),
+        Some(s) => {
+            return Err(Error::invalid(
+                "controller.dead_zone",
+                format!("{s} must be >= 0"),
+            ));
+        }
+    };
+    let projection = match &c.projection {
+        None => None,
+        Some(p) => {
+            if p.min.len() != nb || p.max.len() != nb {
+                return Err(Error::invalid(
+                    "controller.projection",
+                    format!("min and max need {nb} values each (one per basis function)"),
+                ));
+            }
+            for (i, (lo, hi)) in p.min.iter().zip(&p.max).enumerate() {
+                if lo.is_nan() || hi.is_nan() || lo > hi {
+                    return Err(Error::invalid(
+                        "controller.projection",
+                        format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
+                    ));
+                }
+            }
+            Some((p.min.clone(), p.max.clone()))
+        }
+    };
+    let u_limits = match &c.u_limits {
+        None => None,
+        Some(v) => {
+            if v.len() != 2 {
+                return Err(Error::invalid("controller.u_limits", "needs [lo, hi]"));
+            }
+            if v[0].is_nan() || v[1].is_nan() || v[0] >= v[1] {
+                return Err(Error::invalid(
+                    "controller.u_limits",
+                    format!("[{}, {}] is empty", v[0], v[1]),
+                ));
+            }
+            Some((v[0], v[1]))
+        }
+    };
+    Ok(ControllerConfig {
+        law,
+        gains: c.gains.clone(),
+        d_choice,
+        d,
+        alpha,
+        gamma,
+        mu,
+        known,
+        basis,
+        theta0,
+        normalize: c.normalize.unwrap_or(false),
+        leakage,
+        projection,
+        dead_zone,
+        u_limits,
+    })
+}
+
+/// `Gamma` from a number, a list or a matrix; symmetric positive definite.
+pub fn gamma_matrix(g: Option<&GammaSpec>, nb: usize) -> Result<DMatrix<f64>> {
+    let field = "controller.gamma";
+    let m = match g {
+        None => DMatrix::identity(nb, nb) * 0.1,
+        Some(GammaSpec::Scalar(s)) => {
+            check_finite(field, &[*s])?;
+            if *s <= 0.0 {
+                return Err(Error::invalid(
+                    field,
+                    format!("not positive definite ({s} <= 0)"),
+                ));
+            }
+            DMatrix::identity(nb, nb) * *s
+        }
+        Some(GammaSpec::Diagonal(v)) => {
+            if v.len() != nb {
+                return Err(Error::invalid(
+                    field,
+                    format!("has {} values for {nb} basis functions", v.len()),
+                ));
+            }
+            check_finite(field, v)?;
+            DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(v))
+        }
+        Some(GammaSpec::Full(rows)) => {
+            if rows.len() != nb || rows.iter().any(|r| r.len() != nb) {
+                return Err(Error::invalid(
+                    field,
+                    format!("must be a {nb} x {nb} matrix"),
+                ));
+            }
+            let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+            check_finite(field, &flat)?;
+            let m = DMatrix::from_row_slice(nb, nb, &flat);
+            if (&m - m.transpose()).amax() > 1e-12 * m.amax().max(1.0) {
+                return Err(Error::invalid(field, "not symmetric"));
+            }
+            m
+        }
+    };
+    if nb > 0 {
+        let min_eig = m
+            .clone()
+            .symmetric_eigenvalues()
+            .iter()
+            .fold(f64::INFINITY, |a, &b| a.min(b));
+        if !(min_eig > 0.0) {
+            return Err(Error::invalid(
+                field,
+                format!("not positive definite (smallest eigenvalue {min_eig})"),
+            ));
+        }
+    }
+    Ok(m)
+}

@@ -1,0 +1,344 @@
+//! Reference trajectories `x_d(k)` and disturbances `w(k)` (SPEC §5, §6).
+
+use crate::error::{Error, Result, check_finite};
+use crate::plant::Expr;
+use std::f64::consts::PI;
+
+/// A reference trajectory `x_d(k)`; values before `k = 0` are zero.
+#[derive(Debug, Clone)]
+pub enum Reference {
+    /// `x_d = value`.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// `x_d = initial` before `start`, `initial + amplitude` from `start` on.
+    Step {
+        /// Height of the step.
+        amplitude: f64,
+        /// Step time.
+        start: u64,
+        /// Value before the step.
+        initial: f64,
+    },
+    /// `x_d = offset + amplitude sin(2 pi k / period + phase)` (the paper's reference).
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Period in steps (> 0).
+        period: f64,
+        /// Phase in radians.
+        phase: f64,
+        /// Offset.
+        offset: f64,
+    },
+    /// A square wave of the given amplitude (`+a` for the first half period, `-a` after).
+    Square {
+        /// Amplitude.
+        amplitude: f64,
+        /// Period in steps (> 0).
+        period: f64,
+        /// Offset.
+        offset: f64,
+    },
+    /// An expression in `k`.
+    Expr(Box<Expr>),
+    /// Sampled values `x_d(0), x_d(1), ...` (must cover the run and its preview).
+    Samples(Vec<f64>),
+}
+
+impl Reference {
+    /// The paper's reference `sin(2 pi k / 100)`.
+    pub fn paper() -> Self {
+        Reference::Sine {
+            amplitude: 1.0,
+            period: 100.0,
+            phase: 0.0,
+            offset: 0.0,
+        }
+    }
+
+    /// Checks the parameters (finite, positive periods), naming `field`.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        match self {
+            Reference::Constant { value } => check_finite(&format!("{field}.value"), &[*value]),
+            Reference::Step {
+                amplitude, initial, ..
+            } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                check_finite(&format!("{field}.initial"), &[*initial])
+            }
+            Reference::Sine {
+                amplitude,
+                period,
+                phase,
+                offset,
+            } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                check_period(&format!("{field}.period"), *period)?;
+                check_finite(&format!("{field}.phase"), &[*phase])?;
+                check_finite(&format!("{field}.offset"), &[*offset])
+            }
+            Reference::Square {
+                amplitude,
+                period,
+                offset,
+            } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                check_period(&format!("{field}.period"), *period)?;
+                check_finite(&format!("{field}.offset"), &[*offset])
+            }
+            Reference::Expr(_) => Ok(()),
+            Reference::Samples(v) => {
+                if v.is_empty() {
+                    return Err(Error::invalid(field, "no samples"));
+                }
+                check_finite(field, v)
+            }
+        }
+    }
+
+    /// `x_d(k)`; zero for `k < 0`. Past the end of [`Reference::Samples`] the
+    /// last value is held (the scenario checks the samples cover the run).
+    pub fn at(&self, k: i64) -> f64 {
+        if k < 0 {
+            return 0.0;
+        }
+        let kf = k as f64;
+        match self {
+            Reference::Constant { value } => *value,
+            Reference::Step {
+                amplitude,
+                start,
+                initial,
+            } => {
+                if k as u64 >= *start {
+                    initial + amplitude
+                } else {
+                    *initial
+                }
+            }
+            Reference::Sine {
+                amplitude,
+                period,
+                phase,
+                offset,
+            } => offset + amplitude * (2.0 * PI * kf / period + phase).sin(),
+            Reference::Square {
+                amplitude,
+                period,
+                offset,
+            } => {
+                let frac = (kf / period).fract();
+                offset + if frac < 0.5 { *amplitude } else { -amplitude }
+            }
+            Reference::Expr(e) => e.eval_at(kf),
+            Reference::Samples(v) => v[(k as usize).min(v.len() - 1)],
+        }
+    }
+}
+
+/// A disturbance `w(k)` entering the plant (SPEC §2).
+#[derive(Debug, Clone)]
+pub enum Disturbance {
+    /// `w = 0`.
+    None,
+    /// `w = amplitude`.
+    Constant {
+        /// The value.
+        amplitude: f64,
+    },
+    /// `w = amplitude` for `start <= k < end`, else 0 (the paper's "large disturbance").
+    Pulse {
+        /// Height.
+        amplitude: f64,
+        /// First step.
+        start: u64,
+        /// First step after the pulse.
+        end: u64,
+    },
+    /// `w = amplitude sin(2 pi k / period)`.
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Period in steps (> 0).
+        period: f64,
+    },
+    /// Uniform noise on `[-amplitude, amplitude]`, reproducible from `seed`
+    /// (SplitMix64, a function of `(seed, k)` so any step can be evaluated alone).
+    Noise {
+        /// Half-width.
+        amplitude: f64,
+        /// Seed.
+        seed: u64,
+    },
+    /// An expression in `k`.
+    Expr(Box<Expr>),
+}
+
+impl Disturbance {
+    /// The paper's "large disturbance": 0.5 for `400 <= k < 450`.
+    pub fn paper() -> Self {
+        Disturbance::Pulse {
+            amplitude: 0.5,
+            start: 400,
+            end: 450,
+        }
+    }
+
+    /// Checks the parameters, naming `field`.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        match self {
+            Disturbance::None | Disturbance::Expr(_) => Ok(()),
+            Disturbance::Constant { amplitude } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])
+            }
+            Disturbance::Pulse {
+                amplitude,
+                start,
+                end,
+            } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                if start > end {
+                    return Err(Error::invalid(
+                        format!("{field}.start"),
+                        format!("start {start} is after end {end}"),
+                    ));
+                }
+                Ok(())
+            }
+            Disturbance::Sine { amplitude, period } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                check_period(&format!("{field}.period"), *period)
+            }
+            Disturbance::Noise { amplitude, .. } => {
+                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                if *amplitude < 0.0 {
+                    return Err(Error::invalid(format!("{field}.amplitude"), "must be >= 0"));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The windows `[start, end)` where the disturbance is switched on (for shading figures).
+    pub fn windows(&self, steps: u64) -> Vec<(u64, u64)> {
+        match self {
+            Disturbance::Pulse { start, end, .. } if end > start => {
+                vec![(*start, (*end).min(steps))]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// `w(k)`.
+    pub fn at(&self, k: u64) -> f64 {
+        match self {
+            Disturbance::None => 0.0,
+            Disturbance::Constant { amplitude } => *amplitude,
+            Disturbance::Pulse {
+                amplitude,
+                start,
+                end,
+            } => {
+                if k >= *start && k < *end {
+                    *amplitude
+                } else {
+                    0.0
+                }
+            }
+            Disturbance::Sine { amplitude, period } => {
+                amplitude * (2.0 * PI * k as f64 / period).sin()
+            }
+            Disturbance::Noise { amplitude, seed } => {
+                let r = splitmix64(seed ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                let unit = (r >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
+                amplitude * (2.0 * unit - 1.0)
+            }
+            Disturbance::Expr(e) => e.eval_at(k as f64),
+        }
+    }
+}
+
+fn check_period(field: &str, period: f64) -> Result<()> {
+    if !period.is_finite() || period <= 0.0 {
+        return Err(Error::invalid(
+            field,
+            format!("must be a positive number, not {period}"),
+        ));
+    }
+    Ok(())
+}
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a tiny, well-mixed 64-bit generator step.
+pub fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_signals() {
+        let r = Reference::paper();
+        assert_eq!(r.at(0), 0.0);
+        assert!((r.at(25) - 1.0).abs() < 1e-15);
+        assert_eq!(r.at(-3), 0.0);
+        let w = Disturbance::paper();
+        assert_eq!(w.at(399), 0.0);
+        assert_eq!(w.at(400), 0.5);
+        assert_eq!(w.at(449), 0.5);
+        assert_eq!(w.at(450), 0.0);
+    }
+
+    #[test]
+    fn noise_is_seeded_and_bounded() {
+        let a = Disturbance::Noise {
+            amplitude: 0.2,
+            seed: 7,
+        };
+        let b = Disturbance::Noise {
+            amplitude: 0.2,
+            seed: 7,
+        };
+        let c = Disturbance::Noise {
+            amplitude: 0.2,
+            seed: 8,
+        };
+        let mut differs = false;
+        let mut mean = 0.0;
+        for k in 0..10_000 {
+            assert_eq!(a.at(k), b.at(k));
+            assert!(a.at(k).abs() <= 0.2);
+            differs |= a.at(k) != c.at(k);
+            mean += a.at(k) / 10_000.0;
+        }
+        assert!(differs);
+        assert!(mean.abs() < 0.01);
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let e = Reference::Sine {
+            amplitude: 1.0,
+            period: 0.0,
+            phase: 0.0,
+            offset: 0.0,
+        }
+        .validate("reference")
+        .unwrap_err();
+        assert!(e.to_string().contains("reference.period"));
+        let e = Disturbance::Pulse {
+            amplitude: 0.5,
+            start: 5,
+            end: 2,
+        }
+        .validate("disturbance")
+        .unwrap_err();
+        assert!(e.to_string().contains("disturbance.start"));
+    }
+}
