@@ -46,17 +46,15 @@ pub fn fail(e: anyhow::Error) -> ! {
 pub fn clap_error(e: clap::Error) -> ! {
     use clap::error::ErrorKind;
     match e.kind() {
-        ErrorKind::DisplayHelp
-        | ErrorKind::DisplayVersion
-        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
             let _ = e.print();
-            process::exit(
-                if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                    2
-                } else {
-                    0
-                },
+            process::exit(0);
+        }
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            eprintln!(
+                "dtfel: error: a command is required (spr, gains, simulate, reproduce, ...; see 'dtfel --help')"
             );
+            process::exit(2);
         }
         _ => {
             let text = e.render().to_string();

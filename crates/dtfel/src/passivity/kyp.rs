@@ -117,7 +117,27 @@ pub fn certificate_for_tf(h: &TransferFunction) -> Result<Option<(StateSpace, Ce
 pub(crate) fn certificate(ss: &StateSpace, h: &TransferFunction) -> Result<Option<Certificate>> {
     let n = ss.order();
     if n == 0 {
-        return Ok(None);
+        // A constant H = d: SPR iff d > 0, with the empty P and M = [-2d].
+        if !(ss.d > 0.0) {
+            return Ok(None);
+        }
+        let empty = DMatrix::<f64>::zeros(0, 0);
+        return Ok(Some(Certificate {
+            p: empty.clone(),
+            m: DMatrix::from_element(1, 1, -2.0 * ss.d),
+            residual: 0.0,
+            epsilon: 0.0,
+            min_eig_neg_m: 2.0 * ss.d,
+            closed_loop_radius: 0.0,
+            lemma2: Lemma2 {
+                p_paper: empty.clone(),
+                q: DVector::zeros(0),
+                nu: -ss.d.sqrt(),
+                epsilon: 0.0,
+                l: empty,
+                residual: 0.0,
+            },
+        }));
     }
     // 2 Re H |D|^2 = 2 R(x), as a Chebyshev series.
     let r: Vec<f64> = chebyshev::cross_cosine_series(&h.num().ascending(), &h.den().ascending());

@@ -443,7 +443,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
     }
     let leakage = match c.leakage {
         None => None,
-        Some(s) if s.is_finite() && s >= 0.0 && s < 1.0 => Some(s),
+        Some(s) if (0.0..1.0).contains(&s) => Some(s),
         Some(s) => {
             return Err(Error::invalid(
                 "controller.leakage",
