@@ -21,6 +21,16 @@ pub enum Command {
     Gains(GainsArgs),
     /// Simulate a scenario file: trace, summary and plot.
     Simulate(SimulateArgs),
+    /// Reproduce the paper's figures and compute its errata (report.md, report.html).
+    Reproduce(ReproduceArgs),
+}
+
+/// `dtfel reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output folder (default: a new folder `dtfel-out-reproduce` under the current directory).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// `dtfel simulate`.

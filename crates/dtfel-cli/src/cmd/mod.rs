@@ -1,6 +1,7 @@
 //! One module per command.
 
 pub mod gains;
+pub mod reproduce;
 pub mod simulate;
 pub mod spr;
 

@@ -80,3 +80,5 @@ pub fn s2(law: &str) -> ScenarioSpec {
 pub fn s3(law: &str) -> ScenarioSpec {
     base("S3", S3_KNOWN, GAINS_FIG3, law)
 }
+
+pub mod errata;
