@@ -80,7 +80,7 @@ fn summary_json_has_a_summary_per_figure_and_law() {
             "lyapunov_increases",
         ] {
             assert!(f.get(key).is_some(), "{fig}.{key}");
-            for law in ["fel", "composite"] {
+            for law in ["fel", "composite", "augmented-fel"] {
                 assert!(f["laws"][law].get(key).is_some(), "{fig}.laws.{law}.{key}");
             }
         }

@@ -17,8 +17,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The laws run for every figure: the paper's law as printed (made causal) and the recommended one.
-pub const LAWS: [&str; 2] = ["fel", "composite"];
+/// The laws run for every figure: the paper's law as printed (made causal),
+/// the recommended one, and causal feedback error learning with a guarantee.
+pub const LAWS: [&str; 3] = ["fel", "composite", "augmented-fel"];
 
 struct Figure {
     id: &'static str,
@@ -329,12 +330,12 @@ fn rows(results: &[(&Figure, Vec<LawRun>)]) -> Vec<Row> {
 fn print_table(results: &[(&Figure, Vec<LawRun>)], all: &[errata::Erratum]) {
     let rows = rows(results);
     println!(
-        "{:<6} {:<10} {:<22} {:>16} {:>16} {:>14}",
+        "{:<6} {:<14} {:<20} {:>16} {:>16} {:>14}",
         "figure", "law", "outcome", "RMS [100,400)", "RMS [600,1000)", "final theta^"
     );
     for r in &rows {
         println!(
-            "{:<6} {:<10} {:<22} {:>16} {:>16} {:>14}",
+            "{:<6} {:<14} {:<20} {:>16} {:>16} {:>14}",
             r.fig, r.law, r.outcome, r.before, r.after, r.theta
         );
     }
@@ -392,16 +393,11 @@ fn report_md(
     let _ = writeln!(s);
     for (fig, runs) in results {
         let _ = writeln!(s, "### {}\n\n![{}]({}.svg)\n", fig.title, fig.id, fig.id);
-        if let Some(t) = runs[0].theta_at(399) {
-            let _ = writeln!(
-                s,
-                "θ^ at k = 399: {} ({}), {} ({}).\n",
-                fmt_num(t),
-                runs[0].law,
-                opt(runs[1].theta_at(399)),
-                runs[1].law
-            );
-        }
+        let at399: Vec<String> = runs
+            .iter()
+            .map(|r| format!("{} ({})", opt(r.theta_at(399)), r.law))
+            .collect();
+        let _ = writeln!(s, "θ^ at k = 399: {}.\n", at399.join(", "));
     }
     let _ = writeln!(s, "## Gain regions in the (Kp, Kd) plane\n");
     let _ = writeln!(

@@ -207,7 +207,8 @@ pub fn run(s: &Scenario, sink: &mut dyn TraceSink) -> Result<Run> {
     }
 }
 
-/// The Lyapunov monitor: `V = E^T P E + theta~^T Gamma^-1 theta~`.
+/// The Lyapunov monitor: `V = E^T P E + theta~^T Gamma^-1 theta~` (with `P = 0`
+/// for `augmented-fel`, whose guarantee is on `theta~^T Gamma^-1 theta~` alone).
 struct Monitor {
     p: DMatrix<f64>,
     gamma_inv: DMatrix<f64>,
@@ -241,6 +242,22 @@ fn monitor_for(s: &Scenario) -> (Option<Monitor>, Option<String>, Option<f64>) {
         return (
             None,
             Some("the controller's model differs from the plant's (theta~ undefined)".into()),
+            None,
+        );
+    }
+    if c.law == LawKind::AugmentedFel {
+        // Its guarantee is on the parameter error alone: V = theta~' Gamma^-1 theta~.
+        let Some(gamma_inv) = c.gamma.clone().try_inverse() else {
+            return (None, Some("Gamma is not invertible".into()), None);
+        };
+        let m = c.gains.len();
+        return (
+            Some(Monitor {
+                p: DMatrix::zeros(m, m),
+                gamma_inv,
+                theta: s.plant.theta().to_vec(),
+            }),
+            None,
             None,
         );
     }

@@ -457,7 +457,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
         Some(s) => {
             return Err(Error::invalid(
                 "controller.dead_zone",
-                format!("{s} must be >= 0"),
+                format!("{s} must be a finite number >= 0"),
             ));
         }
     };
@@ -471,10 +471,25 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
                 ));
             }
             for (i, (lo, hi)) in p.min.iter().zip(&p.max).enumerate() {
-                if lo.is_nan() || hi.is_nan() || lo > hi {
+                let bad = lo.is_nan()
+                    || hi.is_nan()
+                    || lo > hi
+                    || *lo == f64::INFINITY
+                    || *hi == f64::NEG_INFINITY;
+                if bad {
                     return Err(Error::invalid(
                         "controller.projection",
                         format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
+                    ));
+                }
+                if !(theta0[i] >= *lo && theta0[i] <= *hi) {
+                    return Err(Error::invalid(
+                        "controller.projection",
+                        format!(
+                            "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
+                            i + 1,
+                            theta0[i]
+                        ),
                     ));
                 }
             }
