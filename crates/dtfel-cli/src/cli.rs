@@ -23,6 +23,33 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Reproduce the paper's figures and compute its errata (report.md, report.html).
     Reproduce(ReproduceArgs),
+    /// Simulate a two-tap scenario at every point of a (Kp, Kd) grid.
+    Sweep(SweepArgs),
+}
+
+/// `dtfel sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The scenario file (two error taps).
+    pub scenario: PathBuf,
+    /// Grid over Kp = K1: LO:HI:N.
+    #[arg(long, allow_hyphen_values = true, value_name = "LO:HI:N")]
+    pub kp: String,
+    /// Grid over Kd = K2: LO:HI:N.
+    #[arg(long, allow_hyphen_values = true, value_name = "LO:HI:N")]
+    pub kd: String,
+    /// A run has converged when the RMS error over its last quarter is below this.
+    #[arg(long, default_value_t = 1e-2, value_name = "X", allow_hyphen_values = true)]
+    pub tol: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Output folder (default: a new folder under the current directory).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `dtfel reproduce`.

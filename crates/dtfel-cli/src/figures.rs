@@ -55,6 +55,8 @@ pub struct RegionFigure {
 #[derive(Debug, Clone, Default)]
 pub struct RegionLayer {
     pub name: String,
+    /// Draw only the layer's boundary (no fill), e.g. an exact region over an empirical map.
+    pub outline_only: bool,
     /// Row-major: index = i_kd * kp.len() + i_kp.
     pub inside: Vec<bool>,
     pub color: Rgb,
@@ -463,9 +465,16 @@ impl Draw for RegionDraw<'_> {
             .iter()
             .map(|l| LegendEntry {
                 name: l.name.clone(),
-                swatch: Swatch::Fill {
-                    fill: over_white(l.color, LAYER_ALPHA),
-                    border: darker(l.color, 0.8),
+                swatch: if l.outline_only {
+                    Swatch::Line {
+                        color: l.color,
+                        dashed: false,
+                    }
+                } else {
+                    Swatch::Fill {
+                        fill: over_white(l.color, LAYER_ALPHA),
+                        border: darker(l.color, 0.8),
+                    }
                 },
             })
             .collect();
@@ -501,7 +510,7 @@ impl Draw for RegionDraw<'_> {
                 let mut c = (255.0, 255.0, 255.0);
                 let mut any = false;
                 for l in &fig.layers {
-                    if l.inside[g] {
+                    if !l.outline_only && l.inside[g] {
                         any = true;
                         let a = LAYER_ALPHA;
                         c = (
@@ -542,7 +551,11 @@ impl Draw for RegionDraw<'_> {
         // Layer outlines (interior boundaries only) so overlaps stay readable.
         for l in &fig.layers {
             let inside = |i: usize, j: usize| l.inside[mapy[j] * nkp + mapx[i]];
-            let style = rgb(darker(l.color, 0.75)).stroke_width(px(s, 2.0));
+            let style = if l.outline_only {
+                rgb(l.color).stroke_width(px(s, 3.0))
+            } else {
+                rgb(darker(l.color, 0.75)).stroke_width(px(s, 2.0))
+            };
             let mut segs: Vec<PathElement<(f64, f64)>> = Vec::new();
             // Vertical boundaries at dx[i], merged over consecutive rows.
             for (i, &xb) in dx.iter().enumerate().take(nx).skip(1) {
@@ -1202,6 +1215,7 @@ mod tests {
                 }
             }
             layers.push(RegionLayer {
+                outline_only: false,
                 name: name.into(),
                 inside,
                 color,
@@ -1214,6 +1228,7 @@ mod tests {
             }
         }
         layers.push(RegionLayer {
+            outline_only: false,
             name: "other (not nested)".into(),
             inside,
             color: (148, 103, 189),
@@ -1347,6 +1362,7 @@ mod tests {
             kp: vec![0.5],
             kd: vec![1.0],
             layers: vec![RegionLayer {
+                outline_only: false,
                 name: "only".into(),
                 inside: vec![true],
                 color: (10, 200, 10),

@@ -26,6 +26,7 @@ fn main() {
         cli::Command::Gains(args) => cmd::gains::run(&args),
         cli::Command::Simulate(args) => cmd::simulate::run_cmd(&args),
         cli::Command::Reproduce(args) => cmd::reproduce::run_cmd(&args),
+        cli::Command::Sweep(args) => cmd::sweep::run_cmd(&args),
     };
     if let Err(e) = result {
         exit::fail(e);

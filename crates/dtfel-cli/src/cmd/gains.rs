@@ -273,6 +273,7 @@ pub fn write_regions_csv(path: &Path, map: &RegionMap) -> Result<()> {
 pub fn region_figure(map: &RegionMap, markers: &[Marker]) -> RegionFigure {
     let layer =
         |name: &str, f: fn(&dtfel::gains::RegionCell) -> bool, color: (u8, u8, u8)| RegionLayer {
+            outline_only: false,
             name: name.into(),
             inside: map.cells.iter().map(f).collect(),
             color,

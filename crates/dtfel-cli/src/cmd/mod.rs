@@ -4,6 +4,7 @@ pub mod gains;
 pub mod reproduce;
 pub mod simulate;
 pub mod spr;
+pub mod sweep;
 
 use dtfel::lti::Complex64;
 use dtfel::passivity::{Certificate, Verdict};

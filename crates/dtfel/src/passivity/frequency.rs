@@ -6,7 +6,8 @@
 //! critical points on `(-1, 1)` are the real roots of the Chebyshev series
 //! `R' Q - R Q'`, found as eigenvalues of the colleague matrix; `theta = 0` and
 //! `theta = pi` are critical in `theta` always. Every candidate, plus the pole
-//! angles as safety seeds for lightly damped poles, is then polished by a
+//! angles as safety seeds for lightly damped poles (and, from order 3 on, the
+//! local minima of a uniform sampling, against clustered poles), is then polished by a
 //! safeguarded Newton iteration on `Re H(theta)` itself, evaluated from the
 //! complex polynomials, so the reported minimum is a value the function takes.
 
@@ -25,6 +26,9 @@ pub struct RealPartExtrema {
     /// `max_theta Re H(e^{j theta})` over the critical points (a scale for tolerances).
     pub max: f64,
 }
+
+/// Uniform samples of `Re H` per degree of `H` used as extra seeds (order >= 3).
+const SAMPLES_PER_DEGREE: usize = 16;
 
 /// `Re H`, `d/dtheta Re H`, `d^2/dtheta^2 Re H` at `theta`.
 pub(crate) fn re_h_derivatives(num: &Poly, den: &Poly, theta: f64) -> (f64, f64, f64) {
@@ -50,15 +54,18 @@ fn fold_angle(theta: f64) -> f64 {
     if t > PI { 2.0 * PI - t } else { t }
 }
 
-/// Safeguarded Newton descent on `Re H(theta)` from `theta0`.
-fn polish_min(num: &Poly, den: &Poly, theta0: f64) -> (f64, f64) {
+/// Safeguarded Newton descent on `Re H(theta)` from `theta0`; with
+/// `leave_maxima`, a start at a point of zero slope that is a maximum (the
+/// ends 0 and pi have zero slope by symmetry) steps off it instead of stopping.
+fn polish_min(num: &Poly, den: &Poly, theta0: f64, leave_maxima: bool) -> (f64, f64) {
     let mut theta = fold_angle(theta0);
     let (mut f, mut g, mut h) = re_h_derivatives(num, den, theta);
     if !f.is_finite() {
         return (theta, f);
     }
     for _ in 0..80 {
-        if g == 0.0 {
+        // (fold_angle reflects a step past either end back into [0, pi].)
+        if g == 0.0 && !(leave_maxima && h < 0.0) {
             break;
         }
         let mut step = if h > 0.0 { -g / h } else { -g.signum() * 1e-3 };
@@ -121,6 +128,31 @@ pub(crate) fn real_part_extrema(
         candidates.push(fold_angle(a + width));
         candidates.push(fold_angle(a - width));
     }
+    // Clustered poles (several at about the same angle, even well inside the
+    // circle) make the roots of `s` so ill-conditioned that whole groups of
+    // real critical points come out as complex pairs, or move by 0.1 and
+    // more, or past x = +-1 (then clamped to an end that may be a maximum):
+    // a minimum can be left with no candidate in its basin. From order 3 on,
+    // the local minima of a uniform sampling (16 points per degree) are extra
+    // seeds that do not depend on root accuracy, the pole seeds reach further
+    // (see `pole_seeds`), and the descent leaves maxima of zero slope. With
+    // at most two poles the roots of `s` (degree <= 3) lose at most
+    // `sqrt(eps)`, which the polishing recovers, so the m = 2 grids stay fast.
+    let robust = den.degree() >= 3;
+    if robust {
+        let deg = den.degree().max(num.degree());
+        let m = SAMPLES_PER_DEGREE * (deg + 1);
+        let at = |i: usize| PI * i as f64 / (m - 1) as f64;
+        let vals: Vec<f64> = (0..m).map(|i| re_h(num, den, at(i))).collect();
+        for i in 1..m - 1 {
+            if vals[i] <= vals[i - 1] && vals[i] <= vals[i + 1] {
+                candidates.push(at(i));
+            }
+        }
+    }
+    // Conjugate root pairs and real poles give the same candidate twice.
+    candidates.sort_by(f64::total_cmp);
+    candidates.dedup();
     let mut best = (f64::INFINITY, 0.0);
     let mut max = f64::NEG_INFINITY;
     for &c in &candidates {
@@ -128,7 +160,7 @@ pub(crate) fn real_part_extrema(
         if v0 > max {
             max = v0;
         }
-        let (t, v) = polish_min(num, den, c);
+        let (t, v) = polish_min(num, den, c, robust);
         if v < best.0 || (v == best.0 && t < best.1) {
             best = (v, t);
         }
@@ -141,12 +173,16 @@ pub(crate) fn real_part_extrema(
 }
 
 /// Seeds for the polishing from pole locations: `(angle, 1 - |p|)` for poles
-/// close to the unit circle (within 0.05), whose narrow dips in `Re H` are the
-/// ones a root-conditioning error could make the critical points miss.
+/// close to the unit circle, whose narrow dips in `Re H` are the ones a
+/// root-conditioning error could make the critical points miss: within 0.05
+/// of the circle for one or two poles, within 0.2 from three poles on (where
+/// clusters of poles at about 0.8..0.95 otherwise hide dips narrower than
+/// the uniform sampling of `real_part_extrema`).
 pub(crate) fn pole_seeds(poles: &[Complex64]) -> Vec<(f64, f64)> {
+    let band = if poles.len() >= 3 { 0.2 } else { 0.05 };
     poles
         .iter()
-        .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < 0.2)
+        .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < band)
         .map(|p| (p.arg(), (1.0 - p.norm()).abs().max(1e-12)))
         .collect()
 }

@@ -5,6 +5,7 @@ mod run;
 pub mod scenario;
 pub mod signal;
 pub mod spec;
+pub mod sweep;
 
 pub use run::{
     NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
@@ -12,3 +13,4 @@ pub use run::{
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;
+pub use sweep::{PointOutcome, SweepCounts, SweepMap, SweepPoint, sweep};

@@ -246,6 +246,37 @@ impl Scenario {
     pub fn order(&self) -> usize {
         self.plant.order()
     }
+
+    /// The same scenario with other gains (the feedthrough `d` re-derived from
+    /// its choice). Errors as the scenario file's: gains fewer than the order,
+    /// `d` undefined for a law that needs it, zero gains for a law that learns
+    /// only from `K E`.
+    pub fn with_gains(&self, gains: &[f64]) -> Result<Scenario> {
+        let model = ErrorModel::with_name(gains, "controller.gains")?;
+        let law = self.controller.law;
+        if gains.len() != self.controller.gains.len() {
+            return Err(Error::invalid(
+                "controller.gains",
+                format!(
+                    "{} gains given, the scenario has {}",
+                    gains.len(),
+                    self.controller.gains.len()
+                ),
+            ));
+        }
+        if law.needs_feedback() && gains.iter().all(|&k| k == 0.0) {
+            return Err(Error::invalid("controller.gains", "all zero"));
+        }
+        let d = match model.feedthrough(self.controller.d_choice) {
+            Ok(d) => Some(d),
+            Err(e) if law.uses_d() => return Err(Error::invalid("controller.d", e.to_string())),
+            Err(_) => None,
+        };
+        let mut s = self.clone();
+        s.controller.gains = gains.to_vec();
+        s.controller.d = d;
+        Ok(s)
+    }
 }
 
 fn reference(r: &ReferenceSpec, load_csv: &CsvLoader<'_>) -> Result<Reference> {
