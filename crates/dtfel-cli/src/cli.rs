@@ -25,6 +25,30 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Simulate a two-tap scenario at every point of a (Kp, Kd) grid.
     Sweep(SweepArgs),
+    /// Design gains that satisfy a requirement with the largest margin.
+    Design(DesignArgs),
+}
+
+/// `dtfel design`.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// Number of error taps m.
+    #[arg(long, value_name = "M")]
+    pub taps: usize,
+    /// Feedthrough d: "paper", "spr" (d* + 0.1) or a number.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "spr",
+        value_name = "paper|spr|X"
+    )]
+    pub d: String,
+    /// What the gains must satisfy.
+    #[arg(long, default_value = "spr", value_name = "schur|pr|spr")]
+    pub require: String,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `dtfel sweep`.
@@ -39,7 +63,12 @@ pub struct SweepArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "LO:HI:N")]
     pub kd: String,
     /// A run has converged when the RMS error over its last quarter is below this.
-    #[arg(long, default_value_t = 1e-2, value_name = "X", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value_t = 1e-2,
+        value_name = "X",
+        allow_hyphen_values = true
+    )]
     pub tol: f64,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]

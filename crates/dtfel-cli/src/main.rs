@@ -27,6 +27,7 @@ fn main() {
         cli::Command::Simulate(args) => cmd::simulate::run_cmd(&args),
         cli::Command::Reproduce(args) => cmd::reproduce::run_cmd(&args),
         cli::Command::Sweep(args) => cmd::sweep::run_cmd(&args),
+        cli::Command::Design(args) => cmd::design::run_cmd(&args),
     };
     if let Err(e) = result {
         exit::fail(e);

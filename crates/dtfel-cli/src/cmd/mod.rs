@@ -1,5 +1,6 @@
 //! One module per command.
 
+pub mod design;
 pub mod gains;
 pub mod reproduce;
 pub mod simulate;

@@ -2,6 +2,7 @@
 //! a gain vector, the feedthrough choices, the paper's conditions (21)–(24),
 //! and gain regions over a `(Kp, Kd)` grid.
 
+pub mod design;
 mod grid;
 
 pub use grid::{GridAxis, RegionCell, RegionCounts, RegionMap, classify_grid};

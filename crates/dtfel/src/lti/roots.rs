@@ -2,6 +2,14 @@
 //! a balanced companion (or Chebyshev colleague) matrix by nalgebra's real
 //! Schur decomposition, each root then polished by Newton's method on the
 //! original polynomial.
+//!
+//! nalgebra's Francis iteration has no exceptional shifts, so it can stall on
+//! matrices whose eigenvalues are symmetric about the origin, such as the
+//! companion matrix of `z^40 + 0.5` (a scaled cyclic shift). When it does not
+//! converge, the roots come from the Aberth–Ehrlich simultaneous iteration on
+//! the polynomial (or Chebyshev series) itself, started from Newton-polygon
+//! radii, with a backward-error stopping test; general matrices are retried
+//! once after an orthogonal similarity that breaks the symmetry.
 
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
@@ -37,13 +45,172 @@ pub(crate) fn poly_roots(coeffs: &[f64]) -> Result<Vec<Complex64>> {
             for i in 1..n {
                 m[(i, i - 1)] = 1.0;
             }
-            let eig = eigenvalues(m)?;
+            let eig = match eigenvalues(m) {
+                Ok(e) => e,
+                Err(Error::NotConverged(what)) => aberth_poly(c_nz).ok_or_else(|| {
+                    Error::NotConverged(format!("{what}, and then the Aberth–Ehrlich iteration"))
+                })?,
+                Err(e) => return Err(e),
+            };
             for z in eig {
                 roots.push(polish(c_nz, z));
             }
         }
     }
     Ok(roots)
+}
+
+/// Most Aberth–Ehrlich sweeps.
+const ABERTH_MAX_ITER: usize = 2000;
+
+/// The Aberth–Ehrlich iteration: `z_i -= w_i / (1 - w_i sum_{j != i} 1/(z_i - z_j))`
+/// with `w_i = p(z_i)/p'(z_i)` from `ratio`, which also says whether `z_i`
+/// already meets the backward-error test. `None` if it does not converge.
+fn aberth(
+    mut z: Vec<Complex64>,
+    ratio: impl Fn(Complex64) -> (Complex64, bool),
+) -> Option<Vec<Complex64>> {
+    let n = z.len();
+    let mut done = vec![false; n];
+    for _ in 0..ABERTH_MAX_ITER {
+        let mut all = true;
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            let (w, small) = ratio(z[i]);
+            if small {
+                done[i] = true;
+                continue;
+            }
+            let mut sum = Complex64::new(0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    sum += (z[i] - z[j]).inv();
+                }
+            }
+            let corr = w / (Complex64::new(1.0, 0.0) - w * sum);
+            if !corr.is_finite() {
+                // Two iterates collided or the ratio overflowed: nudge.
+                z[i] *= Complex64::new(1.0 + 1e-7, 1e-7);
+                all = false;
+                continue;
+            }
+            z[i] -= corr;
+            if corr.norm() <= 4.0 * f64::EPSILON * z[i].norm() {
+                done[i] = true;
+            } else {
+                all = false;
+            }
+        }
+        if all {
+            return z.iter().all(|v| v.is_finite()).then_some(z);
+        }
+    }
+    None
+}
+
+/// Starting points for Aberth–Ehrlich: for each edge of the upper convex hull
+/// of `(k, log|a_k|)` (ascending `a`), as many points as its width on the
+/// circle of the radius it gives, at staggered angles.
+fn newton_polygon_starts(asc: &[f64]) -> Vec<Complex64> {
+    let n = asc.len() - 1;
+    let pts: Vec<(usize, f64)> = asc
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| **a != 0.0)
+        .map(|(k, a)| (k, a.abs().ln()))
+        .collect();
+    let mut hull: Vec<(usize, f64)> = Vec::new();
+    for &p in &pts {
+        while hull.len() >= 2 {
+            let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // Keep b only if it lies above the segment a-p.
+            let cross =
+                (b.0 as f64 - a.0 as f64) * (p.1 - a.1) - (b.1 - a.1) * (p.0 as f64 - a.0 as f64);
+            if cross >= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(p);
+    }
+    let mut z = Vec::with_capacity(n);
+    for w in hull.windows(2) {
+        let (k0, l0) = w[0];
+        let (k1, l1) = w[1];
+        let m = k1 - k0;
+        let r = ((l0 - l1) / m as f64).exp();
+        for j in 0..m {
+            let angle = 2.0 * std::f64::consts::PI * j as f64 / m as f64
+                + 2.0 * std::f64::consts::PI * k0 as f64 / n as f64
+                + 0.4;
+            z.push(Complex64::from_polar(r, angle));
+        }
+    }
+    z
+}
+
+/// Roots of `sum c[i] z^(n-i)` (descending, `c[0] != 0`, `c[n] != 0`) by Aberth–Ehrlich.
+fn aberth_poly(c: &[f64]) -> Option<Vec<Complex64>> {
+    let n = c.len() - 1;
+    let asc: Vec<f64> = c.iter().rev().copied().collect();
+    let starts = newton_polygon_starts(&asc);
+    if starts.len() != n {
+        return None;
+    }
+    let ratio = |z: Complex64| -> (Complex64, bool) {
+        let zero = Complex64::new(0.0, 0.0);
+        if z.norm() <= 1.0 {
+            // Horner on p, p' and on the bound sum |c_i| |z|^(n-i).
+            let (mut p, mut dp, mut b) = (zero, zero, 0.0);
+            let az = z.norm();
+            for &ci in c {
+                dp = dp * z + p;
+                p = p * z + ci;
+                b = b * az + ci.abs();
+            }
+            (p / dp, p.norm() <= 4.0 * n as f64 * f64::EPSILON * b)
+        } else {
+            // p(z) = z^n r(1/z): p/p' = z r / (n r - w r') with w = 1/z.
+            let w = z.inv();
+            let aw = w.norm();
+            let (mut r, mut dr, mut b) = (zero, zero, 0.0);
+            for &ci in c.iter().rev() {
+                dr = dr * w + r;
+                r = r * w + ci;
+                b = b * aw + ci.abs();
+            }
+            let q = z * r / (r * n as f64 - w * dr);
+            (q, r.norm() <= 4.0 * n as f64 * f64::EPSILON * b)
+        }
+    };
+    aberth(starts, ratio)
+}
+
+/// Roots of a Chebyshev series (ascending, `a[n] != 0`) by Aberth–Ehrlich,
+/// started near the Chebyshev points (slightly off the real axis).
+fn aberth_cheb(a: &[f64]) -> Option<Vec<Complex64>> {
+    let n = a.len() - 1;
+    let d = crate::lti::chebyshev::derivative(a);
+    let abs_a: Vec<f64> = a.iter().map(|v| v.abs()).collect();
+    let starts: Vec<Complex64> = (0..n)
+        .map(|k| {
+            let t = std::f64::consts::PI * (k as f64 + 0.5) / n as f64;
+            Complex64::new(1.05 * t.cos(), 0.1 + 0.05 * t.sin())
+        })
+        .collect();
+    let ratio = |x: Complex64| -> (Complex64, bool) {
+        let p = clenshaw(a, x);
+        let dp = clenshaw(&d, x);
+        // |T_k(x)| <= rho^k with rho = |x| + sqrt(|x|^2 + 1).
+        let ax = x.norm();
+        let rho = ax + (ax * ax + 1.0).sqrt();
+        let bound = abs_a.iter().rev().fold(0.0, |acc, &v| acc * rho + v);
+        (p / dp, p.norm() <= 4.0 * n as f64 * f64::EPSILON * bound)
+    };
+    aberth(starts, ratio)
 }
 
 /// Stable quadratic formula for `a z^2 + b z + c`, `a != 0`.
@@ -64,10 +231,20 @@ pub(crate) fn quadratic(a: f64, b: f64, c: f64) -> [Complex64; 2] {
     }
 }
 
-/// Eigenvalues of a real square matrix, after diagonal balancing.
+/// Eigenvalues of a real square matrix, after diagonal balancing; if the
+/// real Schur iteration stalls, once more after an orthogonal similarity
+/// `Q M Q` (`Q` a fixed Householder reflection), which moves the iteration
+/// off the symmetric configurations where unshifted-looking stalls happen.
 pub(crate) fn eigenvalues(mut m: DMatrix<f64>) -> Result<Vec<Complex64>> {
     balance(&mut m);
-    let schur = Schur::try_new(m, f64::EPSILON, SCHUR_MAX_ITER)
+    if let Some(schur) = Schur::try_new(m.clone(), f64::EPSILON, SCHUR_MAX_ITER) {
+        return Ok(schur.complex_eigenvalues().iter().copied().collect());
+    }
+    let n = m.nrows();
+    let v = nalgebra::DVector::<f64>::from_fn(n, |i, _| 1.0 + ((i * 7919) % 13) as f64 / 13.0);
+    let q = DMatrix::<f64>::identity(n, n) - (&v * v.transpose()) * (2.0 / v.norm_squared());
+    let rotated = &q * &m * &q;
+    let schur = Schur::try_new(rotated, f64::EPSILON, SCHUR_MAX_ITER)
         .ok_or_else(|| Error::NotConverged("eigenvalue iteration (real Schur)".into()))?;
     Ok(schur.complex_eigenvalues().iter().copied().collect())
 }
@@ -190,7 +367,13 @@ pub(crate) fn chebyshev_roots(a: &[f64]) -> Result<Vec<Complex64>> {
                 m[(n - 1, j)] = -a[j] / (2.0 * a[n]);
             }
             m[(n - 1, n - 2)] += 0.5;
-            let eig = eigenvalues(m)?;
+            let eig = match eigenvalues(m) {
+                Ok(e) => e,
+                Err(Error::NotConverged(what)) => aberth_cheb(a).ok_or_else(|| {
+                    Error::NotConverged(format!("{what}, and then the Aberth–Ehrlich iteration"))
+                })?,
+                Err(e) => return Err(e),
+            };
             Ok(eig.into_iter().map(|x| polish_cheb(a, x)).collect())
         }
     }
@@ -252,6 +435,43 @@ mod tests {
         assert!(close(r[0], Complex64::new(-2.0, 0.0), 1e-13));
         assert!(close(r[1], Complex64::new(0.5, 0.0), 1e-13));
         assert!(close(r[2], Complex64::new(1.0, 0.0), 1e-13));
+    }
+
+    #[test]
+    fn aberth_matches_known_roots() {
+        // (z - 1)(z + 2)(z - 0.5)(z^2 + 0.25)
+        let c = [1.0, 0.5, -2.25, 1.125, -0.625, 0.25];
+        let r = aberth_poly(&c).unwrap();
+        assert_eq!(r.len(), 5);
+        let want = [
+            Complex64::new(-2.0, 0.0),
+            Complex64::new(0.0, -0.5),
+            Complex64::new(0.0, 0.5),
+            Complex64::new(0.5, 0.0),
+            Complex64::new(1.0, 0.0),
+        ];
+        for b in &want {
+            assert!(r.iter().any(|a| close(*a, *b, 1e-12)), "{b} not in {r:?}");
+        }
+        // Chebyshev: T3 roots.
+        let mut x = aberth_cheb(&[0.0, 0.0, 0.0, 1.0]).unwrap();
+        x.sort_by(|a, b| a.re.total_cmp(&b.re));
+        assert!(close(x[1], Complex64::new(0.0, 0.0), 1e-13));
+    }
+
+    #[test]
+    fn stalled_schur_falls_back() {
+        // z^40 + 0.5: nalgebra's Schur stalls on this companion matrix.
+        let mut c = vec![0.0; 41];
+        c[0] = 1.0;
+        c[40] = 0.5;
+        let r = poly_roots(&c).unwrap();
+        assert_eq!(r.len(), 40);
+        let rad = 0.5f64.powf(1.0 / 40.0);
+        for z in &r {
+            assert!((z.norm() - rad).abs() < 1e-12, "{z}");
+            assert!((z.powi(40) + 0.5).norm() < 1e-12);
+        }
     }
 
     #[test]

@@ -5,6 +5,13 @@
 //! tan exp log sqrt abs tanh`; the constant `pi`. A small lexer and syntax check
 //! of our own gives every error its position; evaluation is exmex's (compiled
 //! once to a flat expression, evaluated on the stack without allocation).
+//!
+//! Precedence is the usual mathematical one, fixed here rather than left to
+//! exmex: `^` binds tightest and is right-associative (`2^3^2 = 2^9`), unary
+//! minus binds looser than `^` (`-x1^2 = -(x1^2)`, `2^-1 = 0.5`), then `* /`,
+//! then `+ -`, both left-associative. The checked tokens are re-emitted fully
+//! parenthesised, so exmex's own (different) conventions for `-a^b` and
+//! `a^b^c` never apply. Nesting is limited to [`MAX_DEPTH`] levels.
 
 use crate::error::{Error, Result};
 use exmex::prelude::*;
@@ -17,6 +24,9 @@ pub const MAX_VARS: usize = 32;
 
 /// Most lag an expression may use (`y64`, `u64`).
 pub const MAX_LAG: usize = 64;
+
+/// Deepest nesting (parentheses, unary signs, powers) an expression may use.
+pub const MAX_DEPTH: usize = 200;
 
 /// A variable an expression reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,16 +67,13 @@ impl Expr {
     pub fn compile(field: &str, text: &str, order: usize) -> Result<Self> {
         let tokens = lex(field, text)?;
         check_syntax(field, &tokens, order)?;
-        let mut canon = String::with_capacity(text.len() + 8);
-        for t in &tokens {
-            match &t.kind {
-                Tok::Num(v) => canon.push_str(&format!("{v}")),
-                Tok::Ident(s) if s == "pi" => canon.push_str("PI"),
-                Tok::Ident(s) => canon.push_str(s),
-                Tok::Op(c) | Tok::Open(c) | Tok::Close(c) => canon.push(*c),
-            }
-            canon.push(' ');
+        let canon = Canon {
+            field,
+            toks: &tokens,
+            i: 0,
+            depth: 0,
         }
+        .emit()?;
         let flat = FlatEx::<f64>::parse(&canon)
             .map_err(|e| Error::invalid(field, format!("cannot parse '{text}': {}", e.msg())))?;
         let mut vars = Vec::new();
@@ -274,6 +281,134 @@ fn lex(field: &str, text: &str) -> Result<Vec<Token>> {
     Ok(out)
 }
 
+/// Re-emits checked tokens fully parenthesised (see the module docs for the
+/// precedence), by recursive descent with a depth limit.
+struct Canon<'a> {
+    field: &'a str,
+    toks: &'a [Token],
+    i: usize,
+    depth: usize,
+}
+
+impl Canon<'_> {
+    fn emit(mut self) -> Result<String> {
+        let s = self.sum()?;
+        match self.toks.get(self.i) {
+            None => Ok(s),
+            Some(t) => Err(self.unexpected(t)),
+        }
+    }
+
+    fn peek_op(&self) -> Option<char> {
+        match self.toks.get(self.i) {
+            Some(Token {
+                kind: Tok::Op(c), ..
+            }) => Some(*c),
+            _ => None,
+        }
+    }
+
+    fn enter(&mut self) -> Result<()> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            let pos = self.toks.get(self.i).map_or(0, |t| t.pos);
+            return Err(Error::invalid(
+                self.field,
+                format!("nested too deeply at position {pos} (at most {MAX_DEPTH} levels)"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn sum(&mut self) -> Result<String> {
+        let mut s = self.product()?;
+        while let Some(op @ ('+' | '-')) = self.peek_op() {
+            self.i += 1;
+            let r = self.product()?;
+            s = format!("({s} {op} {r})");
+        }
+        Ok(s)
+    }
+
+    fn product(&mut self) -> Result<String> {
+        let mut s = self.unary()?;
+        while let Some(op @ ('*' | '/')) = self.peek_op() {
+            self.i += 1;
+            let r = self.unary()?;
+            s = format!("({s} {op} {r})");
+        }
+        Ok(s)
+    }
+
+    fn unary(&mut self) -> Result<String> {
+        self.enter()?;
+        let out = match self.peek_op() {
+            Some('-') => {
+                self.i += 1;
+                format!("(-{})", self.unary()?)
+            }
+            Some('+') => {
+                self.i += 1;
+                self.unary()?
+            }
+            _ => self.power()?,
+        };
+        self.depth -= 1;
+        Ok(out)
+    }
+
+    fn power(&mut self) -> Result<String> {
+        let base = self.atom()?;
+        if self.peek_op() == Some('^') {
+            self.i += 1;
+            let exp = self.unary()?;
+            return Ok(format!("({base}^{exp})"));
+        }
+        Ok(base)
+    }
+
+    /// Unreachable after `check_syntax`; an error rather than a panic all the same.
+    fn unexpected(&self, t: &Token) -> Error {
+        Error::invalid(
+            self.field,
+            format!("unexpected {} at position {}", describe(t), t.pos),
+        )
+    }
+
+    fn atom(&mut self) -> Result<String> {
+        let Some(t) = self.toks.get(self.i) else {
+            let pos = self.toks.last().map_or(0, |t| t.pos);
+            return Err(Error::invalid(
+                self.field,
+                format!("expression ends early at position {pos}"),
+            ));
+        };
+        self.i += 1;
+        Ok(match &t.kind {
+            Tok::Num(v) => format!("{v}"),
+            Tok::Ident(s) if s == "pi" => "PI".to_string(),
+            Tok::Ident(s) if FUNCTIONS.contains(&s.as_str()) => {
+                // check_syntax guarantees '(' follows.
+                self.i += 1;
+                self.enter()?;
+                let arg = self.sum()?;
+                self.depth -= 1;
+                self.i += 1; // ')'
+                format!("{s}({arg})")
+            }
+            Tok::Ident(s) => s.clone(),
+            Tok::Open(_) => {
+                self.enter()?;
+                let inner = self.sum()?;
+                self.depth -= 1;
+                self.i += 1; // ')'
+                format!("({inner})")
+            }
+            Tok::Op(_) | Tok::Close(_) => return Err(self.unexpected(t)),
+        })
+    }
+}
+
 fn describe(t: &Token) -> String {
     match &t.kind {
         Tok::Num(v) => format!("number {v}"),
@@ -427,6 +562,31 @@ mod tests {
         );
         assert!((ev("-(x1 + 1)", 1) + 2.0).abs() < 1e-15);
         assert_eq!(ev("0", 1), 0.0);
+    }
+
+    #[test]
+    fn precedence_is_mathematical() {
+        assert_eq!(ev("-2^2", 1), -4.0);
+        assert_eq!(ev("2^3^2", 1), 512.0);
+        assert_eq!(ev("2^-1", 1), 0.5);
+        assert_eq!(ev("-x1^2", 1), -1.0);
+        assert_eq!(ev("2*-3 + +1", 1), -5.0);
+        assert_eq!(ev("8/4/2 - 1 - 1", 1), -1.0);
+    }
+
+    #[test]
+    fn nesting_is_limited() {
+        let deep = format!(
+            "{}x1{}",
+            "(".repeat(MAX_DEPTH + 5),
+            ")".repeat(MAX_DEPTH + 5)
+        );
+        let e = Expr::compile("plant.known", &deep, 1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nested too deeply at position"), "{e}");
+        let ok = format!("{}x1{}", "(".repeat(50), ")".repeat(50));
+        assert_eq!(Expr::compile("f", &ok, 1).unwrap().eval(&S), 1.0);
     }
 
     #[test]
