@@ -44,12 +44,28 @@ fn schur_gains(r: &mut Rng, m: usize) -> Vec<f64> {
 
 fn scenario(r: &mut Rng, law: &str, on_reference: bool) -> (ScenarioSpec, Vec<f64>) {
     let order = if r.unit() < 0.5 { 1 } else { 2 };
-    let bounded1 = ["sin(u1)", "x1/(1 + x1^2)", "cos(x1)", "tanh(u1)", "sin(x1)*cos(u1)", "tanh(x1 - u1)"];
-    let bounded2 = ["sin(x2)", "x2/(1 + x1^2 + x2^2)", "tanh(x1*x2)", "cos(x2 - x1)"];
+    let bounded1 = [
+        "sin(u1)",
+        "x1/(1 + x1^2)",
+        "cos(x1)",
+        "tanh(u1)",
+        "sin(x1)*cos(u1)",
+        "tanh(x1 - u1)",
+    ];
+    let bounded2 = [
+        "sin(x2)",
+        "x2/(1 + x1^2 + x2^2)",
+        "tanh(x1*x2)",
+        "cos(x2 - x1)",
+    ];
     let nb = 1 + (r.unit() * 3.0) as usize;
     let mut basis: Vec<String> = Vec::new();
     while basis.len() < nb {
-        let b = if order == 2 && r.unit() < 0.5 { r.pick(&bounded2) } else { r.pick(&bounded1) };
+        let b = if order == 2 && r.unit() < 0.5 {
+            r.pick(&bounded2)
+        } else {
+            r.pick(&bounded1)
+        };
         if !basis.iter().any(|x| x == b) {
             basis.push(b.to_string());
         }
@@ -96,7 +112,11 @@ fn scenario(r: &mut Rng, law: &str, on_reference: bool) -> (ScenarioSpec, Vec<f6
             d: Some(FeedthroughSpec::Value(0.0)),
             alpha: if law == "fel" { Some(-1.0) } else { None },
             gamma: Some(GammaSpec::Diagonal(gamma)),
-            mu: if law == "augmented-fel" { Some(r.range(0.05, 1.95)) } else { None },
+            mu: if law == "augmented-fel" {
+                Some(r.range(0.05, 1.95))
+            } else {
+                None
+            },
             spr_margin: None,
             aux: None,
             basis: None,
@@ -127,7 +147,11 @@ fn parameter_error_never_increases_from_the_reference() {
         let (spec, _) = scenario(&mut r, "augmented-fel", true);
         let out = simulate(&spec);
         assert_eq!(out.summary.outcome, Outcome::Completed, "{spec:?}");
-        assert_eq!(out.summary.lyapunov_increases, Some(0), "theta~' Gamma^-1 theta~ increased: {spec:?}");
+        assert_eq!(
+            out.summary.lyapunov_increases,
+            Some(0),
+            "theta~' Gamma^-1 theta~ increased: {spec:?}"
+        );
         // The same plant, gains and Gamma with the paper's law.
         let mut r2 = Rng(seed);
         let (fel, _) = scenario(&mut r2, "fel", true);
@@ -136,7 +160,9 @@ fn parameter_error_never_increases_from_the_reference() {
         }
         runs += 1;
     }
-    eprintln!("augmented-fel: 0 increases in {runs} runs; fel diverged in {fel_diverged} of the same {runs}");
+    eprintln!(
+        "augmented-fel: 0 increases in {runs} runs; fel diverged in {fel_diverged} of the same {runs}"
+    );
 }
 
 #[test]
@@ -156,12 +182,19 @@ fn zero_gains_and_bad_mu_are_refused_naming_the_field() {
     let (mut spec, _) = scenario(&mut r, "augmented-fel", true);
     let gains = spec.controller.gains.clone();
     spec.controller.gains = vec![0.0; gains.len()];
-    let e = Scenario::from_spec(&spec, &|_, _| unreachable!()).unwrap_err().to_string();
-    assert!(e.contains("controller.gains") && e.contains("feedback error"), "{e}");
+    let e = Scenario::from_spec(&spec, &|_, _| unreachable!())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("controller.gains") && e.contains("feedback error"),
+        "{e}"
+    );
     spec.controller.gains = gains;
     for mu in [0.0, 2.0, -0.5, f64::NAN, 2.5] {
         spec.controller.mu = Some(mu);
-        let e = Scenario::from_spec(&spec, &|_, _| unreachable!()).unwrap_err().to_string();
+        let e = Scenario::from_spec(&spec, &|_, _| unreachable!())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("controller.mu"), "{mu}: {e}");
     }
 }

@@ -8,6 +8,7 @@ use dtfel::lti::{Poly, StateSpace, TransferFunction, characteristic_polynomial, 
 use nalgebra::{DMatrix, DVector, RowDVector};
 use num_complex::Complex64;
 use proptest::prelude::*;
+use std::f64::consts::PI;
 
 fn max_modulus(roots: &[Complex64]) -> f64 {
     roots.iter().map(|r| r.norm()).fold(0.0, f64::max)
@@ -99,7 +100,7 @@ proptest! {
         prop_assert!(dd <= 1e-8, "den distance {dd}: {:?} vs {:?}", back.den().coeffs(), hn.den().coeffs());
         prop_assert!(dn_abs <= 1e-8 * nscale.max(dscale), "num distance {dn}: {:?} vs {:?}", back.num().coeffs(), hn.num().coeffs());
         for _ in 0..5 {
-            let z = Complex64::from_polar(rng.uniform(0.3, 2.0), rng.uniform(-3.14, 3.14));
+            let z = Complex64::from_polar(rng.uniform(0.3, 2.0), rng.uniform(-PI, PI));
             let poles = h.poles().unwrap();
             let dist = poles.iter().map(|p| (p - z).norm()).fold(f64::INFINITY, f64::min);
             if dist < 0.05 { continue; }
@@ -129,7 +130,7 @@ proptest! {
         prop_assert!((tf.feedthrough() - d).abs() <= 1e-12 * (1.0 + d.abs()));
         let eig = characteristic_polynomial(&a).unwrap();
         for _ in 0..5 {
-            let z = Complex64::from_polar(rng.uniform(0.3, 2.0), rng.uniform(-3.14, 3.14));
+            let z = Complex64::from_polar(rng.uniform(0.3, 2.0), rng.uniform(-PI, PI));
             let dist = ss.poles().unwrap().iter().map(|p| (p - z).norm()).fold(f64::INFINITY, f64::min);
             if dist < 0.05 { continue; }
             let x = ss.eval(z).unwrap();
@@ -272,4 +273,32 @@ fn state_space_new_rejects_bad_dimensions_and_values() {
         invalid_field(StateSpace::new(a_bad, b, c, 0.0).unwrap_err()),
         "A"
     );
+}
+
+/// Found by `jury_agrees_with_known_roots`: roots -1 + 5.5e-8, -1 + 9.9e-8 and
+/// 1 - 6.9e-8 (all inside, well separated for their distance to the circle:
+/// rounding the coefficients moves them by ~5e-9). The last reflection
+/// coefficient is 1 - 8.8e-15 exactly, which plain f64 arithmetic in the
+/// recursion rounded to 1: "not Schur".
+#[test]
+fn jury_resolves_clustered_roots_near_the_circle() {
+    let re = |x: f64| Complex64::new(x, 0.0);
+    let inside = [
+        re(-0.9999999454150078),
+        re(-0.9999999006793946),
+        re(0.9999999307847357),
+    ];
+    for lead in [1.0, 0.37, -2.1] {
+        let p = Poly::from_roots(&inside, lead);
+        assert!(is_schur(&p), "lead {lead}: {:?}", p.coeffs());
+        let computed = max_modulus(&p.roots().unwrap());
+        assert!(computed < 1.0);
+    }
+    // Move one of the pair just outside: not Schur.
+    let outside = [
+        re(-1.0 - 5.5e-8),
+        re(-0.9999999006793946),
+        re(0.9999999307847357),
+    ];
+    assert!(!is_schur(&Poly::from_roots(&outside, 1.0)));
 }

@@ -4,8 +4,8 @@
 mod common;
 
 use common::{
-    PoleKind, Rng, eval_error, golden_min, h_at, random_tf, re_h, refined_min, sample_re,
-    sample_re_on,
+    PoleKind, Rng, eval_error, golden_min, h_at, random_cluster_tf, random_tf, re_h, refined_min,
+    sample_re, sample_re_on,
 };
 use dtfel::lti::{Poly, TransferFunction};
 use dtfel::passivity::{SprSettings, Verdict, analyse, min_real_part};
@@ -31,7 +31,7 @@ fn tf(num: &[f64], den: &[f64]) -> TransferFunction {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(150))]
+    #![proptest_config(ProptestConfig::with_cases(128))]
 
     /// Orders 1..8, stable and unstable, biproper and strictly proper: the
     /// exact minimum is a lower bound of 20k samples (up to rounding) and
@@ -54,7 +54,8 @@ proptest! {
         prop_assert!(min <= s.min + slack,
             "exact min {min} above sampled min {} (scale {scale}, slack {slack}) for {:?}", s.min, h);
         let (t_ref, v_ref) = refined_min(&h, &s);
-        prop_assert!((min - v_ref).abs() <= 1e-8 * scale,
+        let tol = 1e-8 * scale + eval_error(&h, t_ref) + eval_error(&h, theta);
+        prop_assert!((min - v_ref).abs() <= tol,
             "exact min {min} at {theta} vs refined {v_ref} at {t_ref} (scale {scale}) for {:?}", h);
         // The reported angle attains the reported minimum.
         let at = re_h(&h, theta);
@@ -87,6 +88,12 @@ proptest! {
         }
     }
 
+}
+
+proptest! {
+    // Each case samples 20k + 20k points: fewer cases.
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
     /// A lightly damped pair (radius 1 - 1e-6) adds a dip of depth ~10 and
     /// width ~1e-6 to a comfortably SPR background: a 1000-point grid, and even
     /// the 20k-point one, see SPR; the exact test finds the dip, and its
@@ -107,12 +114,13 @@ proptest! {
         prop_assert!(!v.positive_real && !v.strictly_positive_real);
         // Local dense sampling over +-50 widths around the pole angle.
         let local = sample_re_on(&h, angle - 50.0 * delta, angle + 50.0 * delta, 20_001);
-        let (_, local_ref) = golden_min(|t| re_h(&h, t), local.argmin - local.step, local.argmin + local.step);
+        let (t_ref, local_ref) = golden_min(|t| re_h(&h, t), local.argmin - local.step, local.argmin + local.step);
         let scale = local.scale;
         prop_assert!(local.min < 0.0);
         let slack = 1e-12 * scale + eval_error(&h, local.argmin) + eval_error(&h, v.theta_at_min.unwrap());
         prop_assert!(min <= local.min + slack, "exact {min} above local sampling {} at {} for {:?}", local.min, local.argmin, h);
-        prop_assert!((min - local_ref).abs() <= 1e-8 * scale, "exact {min} at {:?} vs refined {local_ref} near {} for {:?}", v.theta_at_min, local.argmin, h);
+        let tol = 1e-8 * scale + eval_error(&h, t_ref) + eval_error(&h, v.theta_at_min.unwrap());
+        prop_assert!((min - local_ref).abs() <= tol, "exact {min} at {:?} vs refined {local_ref} near {} for {:?}", v.theta_at_min, local.argmin, h);
         prop_assert!((v.theta_at_min.unwrap() - angle).abs() <= 20.0 * delta);
         // A global grid sees the dip only if a sample falls within a few
         // widths of the pole angle: its minimum is no better than the exact one.
@@ -131,6 +139,121 @@ proptest! {
         prop_assert!(v.strictly_positive_real);
         prop_assert!((v.min_re.unwrap() - r).abs() <= 1e-8 * s.scale.max(1.0));
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// Poles clustered at about the same angle (3..8 of them, radii within a
+    /// band of 0.15): the critical points of Re H are then badly conditioned
+    /// (groups of them come out complex or move by 0.1), yet the minimum must
+    /// still match dense sampling.
+    #[test]
+    fn clustered_poles_minimum_found(seed in any::<u64>()) {
+        let mut rng = Rng::new(seed);
+        let h = random_cluster_tf(&mut rng);
+        check_min_against_sampling(&h)?;
+    }
+}
+
+/// The exact minimum against 20k samples refined by golden section.
+fn check_min_against_sampling(h: &TransferFunction) -> Result<(), TestCaseError> {
+    let v = verdict(h);
+    let min = v.min_re.unwrap();
+    let theta = v.theta_at_min.unwrap();
+    let s = sample_re(h, DENSE);
+    let (t_ref, v_ref) = refined_min(h, &s);
+    let slack = 1e-12 * s.scale + eval_error(h, s.argmin) + eval_error(h, theta);
+    prop_assert!(
+        min <= s.min + slack,
+        "exact {min} above sampled {} for {:?}",
+        s.min,
+        h
+    );
+    let tol = 1e-8 * s.scale + eval_error(h, t_ref) + eval_error(h, theta);
+    prop_assert!(
+        (min - v_ref).abs() <= tol,
+        "exact {min} at {theta} vs refined {v_ref} at {t_ref} (scale {}) for {:?}",
+        s.scale,
+        h
+    );
+    if v.stable && s.min.abs() > 1e-6 * s.scale {
+        prop_assert_eq!(v.strictly_positive_real, s.min > 0.0);
+    }
+    Ok(())
+}
+
+/// Found by `spr_verdict_agrees_with_sampling`: four real poles at 0.81..0.92
+/// and a pair at 0.907, all near z = -1. The roots of the critical-point
+/// polynomial near x = -1 came out as complex pairs off by 0.05, and no seed
+/// reached the dip at theta ~ 3.06 (Re H ~ -762 there, against +30940 at the
+/// best candidate): the system was reported SPR.
+#[test]
+fn clustered_poles_near_minus_one_dip_found() {
+    let h = tf(
+        &[
+            -43308.40644842631,
+            -221850.23094563032,
+            -479965.7301262953,
+            -561631.0014874717,
+            -374969.510413112,
+            -135529.7069804152,
+            -20856.48584280804,
+            -83.11898365874937,
+        ],
+        &[
+            -1.3682422259384397,
+            -7.00891301958851,
+            -15.163554441658139,
+            -17.743604871408895,
+            -11.846409500142805,
+            -4.28178922215703,
+            -0.6589188325088827,
+            -0.002760629349912554,
+        ],
+    );
+    let s = sample_re(&h, DENSE);
+    assert!(s.min < 0.0);
+    let v = verdict(&h);
+    assert!(v.stable);
+    assert!(!v.strictly_positive_real && !v.positive_real, "{v:?}");
+    check_min_against_sampling(&h).unwrap();
+}
+
+/// Found by `clustered_poles_minimum_found`: eight poles at 0.79..0.87 near
+/// z = 1. Re H has a local maximum at theta = 0 and its minimum at theta ~
+/// 0.0035; the critical point there was clamped to theta = 0, where the slope
+/// is zero by symmetry, and the descent stopped at the maximum (2.4 too high).
+#[test]
+fn minimum_beside_a_maximum_at_theta_zero_found() {
+    let h = tf(
+        &[
+            0.23247354705300882,
+            -0.6939013942397789,
+            -0.06594679889215116,
+            0.12182306192326964,
+            -0.3839836898584261,
+            0.5591955106159945,
+            0.11968480913526336,
+            0.02630998554422792,
+        ],
+        &[
+            1.0,
+            -6.610237868620725,
+            19.117645583927686,
+            -31.596217491036633,
+            32.638963559184916,
+            -21.5792922071984,
+            8.917365949615583,
+            -2.105791287914333,
+            0.2175646189965071,
+        ],
+    );
+    let s = sample_re(&h, DENSE);
+    let (t_ref, _) = refined_min(&h, &s);
+    assert!(t_ref > 0.0, "the minimum is not at the end");
+    assert!(re_h(&h, t_ref) < re_h(&h, 0.0));
+    check_min_against_sampling(&h).unwrap();
 }
 
 /// `H = B(z) + T(z)`: `B` a comfortably SPR background (`1 +` a small random

@@ -282,3 +282,36 @@ pub fn eval_error(h: &TransferFunction, theta: f64) -> f64 {
         rel * (n / d).norm()
     }
 }
+
+/// A transfer function whose `n` poles (3..=8) cluster at about the same
+/// angle (0 or pi): radii in a band of width 0.15 somewhere in [0.3, 1), or
+/// (one case in three) in [0.85, 0.995]; real poles and pairs within 0.1 rad
+/// of the axis. Such clusters make the critical-point polynomial of
+/// `Re H` badly conditioned; random strictly proper or biproper numerator.
+pub fn random_cluster_tf(rng: &mut Rng) -> TransferFunction {
+    let n = rng.int(3, 8);
+    let tight = rng.coin(1.0 / 3.0);
+    let a = if tight {
+        rng.uniform(0.85, 0.99)
+    } else {
+        rng.uniform(0.3, 0.95)
+    };
+    let hi = if tight { 0.995 } else { (a + 0.15).min(0.995) };
+    let at_pi = rng.coin(0.5);
+    let mut poles = Vec::with_capacity(n);
+    while poles.len() < n {
+        let r = rng.uniform(a, hi);
+        if n - poles.len() >= 2 && rng.coin(0.3) {
+            let off = rng.uniform(0.0, 0.1);
+            let p = Complex64::from_polar(r, if at_pi { PI - off } else { off });
+            poles.push(p);
+            poles.push(p.conj());
+        } else {
+            poles.push(Complex64::new(if at_pi { -r } else { r }, 0.0));
+        }
+    }
+    let den = Poly::from_roots(&poles, 1.0);
+    let deg = rng.int(0, n);
+    let num = Poly::new(random_coeffs(rng, deg)).unwrap();
+    TransferFunction::from_polys(num, den).unwrap()
+}
