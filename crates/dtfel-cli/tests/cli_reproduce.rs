@@ -34,15 +34,23 @@ fn reproduce_writes_every_artifact_only_inside_out() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     names.sort();
-    let mut expected: Vec<String> = ["fig3", "fig4", "fig5", "regions"]
-        .iter()
-        .flat_map(|b| [format!("{b}.png"), format!("{b}.svg")])
-        .chain(
-            ["summary.json", "report.md", "report.html"]
-                .iter()
-                .map(|s| s.to_string()),
-        )
-        .collect();
+    let mut expected: Vec<String> = [
+        "fig3",
+        "fig4",
+        "fig5",
+        "regions",
+        "sweep-fel",
+        "sweep-composite",
+        "sweep-augmented-fel",
+    ]
+    .iter()
+    .flat_map(|b| [format!("{b}.png"), format!("{b}.svg")])
+    .chain(
+        ["summary.json", "report.md", "report.html"]
+            .iter()
+            .map(|s| s.to_string()),
+    )
+    .collect();
     expected.sort();
     assert_eq!(
         names, expected,
@@ -110,7 +118,8 @@ fn report_lists_all_twelve_errata_with_computed_verdicts() {
     assert!(md.contains("| H(1) | -2.222222 |"));
     let html = std::fs::read_to_string(tmp.path().join("rep/report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
-    assert_eq!(html.matches("<svg").count(), 4, "four figures inlined");
+    assert_eq!(html.matches("<svg").count(), 7, "seven figures inlined");
+    assert!(md.contains("Empirical stability maps of the three laws"));
     assert!(
         !html.contains("src=\""),
         "self-contained: no external images"

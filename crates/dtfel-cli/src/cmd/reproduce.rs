@@ -5,17 +5,51 @@
 use super::fmt_num;
 use crate::cli::ReproduceArgs;
 use crate::cmd::gains::region_figure;
+use crate::cmd::sweep::map_figure;
 use crate::exit::from_lib;
 use crate::figures::{self, LineStyle, Marker, Panel, Series, TimeSeriesFigure, YScale};
 use crate::output;
 use anyhow::Result;
-use dtfel::gains::{Feedthrough, RegionMap};
+use dtfel::gains::{Feedthrough, GridAxis, RegionMap};
 use dtfel::paper::{self, errata};
 use dtfel::sim::{OwnedRow, Run, Scenario, ScenarioSpec, VecTrace, run};
+use dtfel::sim::{SweepCounts, sweep};
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Points per axis of the empirical maps.
+const SWEEP_POINTS: usize = 61;
+
+type Sweeps = [(&'static str, String, SweepCounts)];
+
+fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
+    sweeps
+        .iter()
+        .map(|(law, _, c)| {
+            [
+                law.to_string(),
+                c.converged.to_string(),
+                c.bounded.to_string(),
+                c.diverged.to_string(),
+                c.undefined.to_string(),
+                c.converged_outside_pr.to_string(),
+                c.diverged_inside_pr.to_string(),
+            ]
+        })
+        .collect()
+}
+
+const SWEEP_HEAD: [&str; 7] = [
+    "law",
+    "converged",
+    "bounded",
+    "diverged",
+    "undefined",
+    "converged outside exact PR",
+    "diverged inside exact PR",
+];
 
 /// The laws run for every figure: the paper's law as printed (made causal),
 /// the recommended one, and causal feedback error learning with a guarantee.
@@ -94,7 +128,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         None => output::fresh_out_dir("reproduce"),
     };
     output::prepare_out_dir(&dir)?;
-    let total = FIGURES.len() * LAWS.len() + 3;
+    let total = FIGURES.len() * LAWS.len() + 3 + LAWS.len();
     let mut step = 0;
     let mut progress = |what: &str| {
         step += 1;
@@ -167,21 +201,40 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     figures::region_figure(&dir.join("regions"), &rf)?;
     progress("regions");
 
+    // Empirical stability maps of the three laws on S1's plant, side by side.
+    let mut sweeps = Vec::new();
+    for law in LAWS {
+        let base = Scenario::from_spec(&paper::s1(law), &|_, _| {
+            Err(dtfel::Error::invalid(
+                "reference",
+                "the paper's scenarios read no files",
+            ))
+        })
+        .map_err(from_lib)?;
+        let kp = GridAxis::new("kp", -1.2, 1.2, SWEEP_POINTS).map_err(from_lib)?;
+        let kd = GridAxis::new("kd", -2.2, 2.2, SWEEP_POINTS).map_err(from_lib)?;
+        let m = sweep(&base, &kp, &kd, 1e-2, &|_| {}).map_err(from_lib)?;
+        let id = format!("sweep-{law}");
+        figures::region_figure(&dir.join(&id), &map_figure(&m, "S1", law))?;
+        progress(&format!("sweep {law}"));
+        sweeps.push((law, id, m.counts()));
+    }
+
     let inputs = errata::ErrataInputs::default();
     let all = errata::all(&inputs, &map).map_err(from_lib)?;
     progress("errata");
 
     let summary = summary_json(&results);
     output::write_json(&dir.join("summary.json"), &summary)?;
-    let md = report_md(&results, &map, &all);
+    let md = report_md(&results, &map, &all, &sweeps);
     output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
-    let html = report_html(&results, &map, &all, &dir)?;
+    let html = report_html(&results, &map, &all, &sweeps, &dir)?;
     output::write_atomic(&dir.join("report.html"), html.as_bytes())?;
     progress("report");
 
     print_table(&results, &all);
     println!(
-        "wrote {} (fig3/4/5, regions: .svg and .png; summary.json, report.md, report.html) in {:.1} s",
+        "wrote {} (fig3/4/5, regions, sweep-*: .svg and .png; summary.json, report.md, report.html) in {:.1} s",
         dir.display(),
         t0.elapsed().as_secs_f64()
     );
@@ -360,6 +413,7 @@ fn report_md(
     results: &[(&Figure, Vec<LawRun>)],
     map: &RegionMap,
     all: &[errata::Erratum],
+    sweeps: &Sweeps,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -416,6 +470,25 @@ fn report_md(
         let _ = writeln!(s, "| {name} | {n} | {} |", fmt_num(a));
     }
     let _ = writeln!(s, "\n![regions](regions.svg)\n");
+    let _ = writeln!(
+        s,
+        "## Empirical stability maps of the three laws (S1's plant)\n"
+    );
+    let _ = writeln!(
+        s,
+        "The full simulation at each of {n} x {n} gain pairs (Kp in [-1.2, 1.2], Kd in [-2.2, 2.2]); converged: RMS error over the last quarter below 1e-2.\n",
+        n = SWEEP_POINTS
+    );
+    let _ = writeln!(s, "| {} |", SWEEP_HEAD.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(SWEEP_HEAD.len()));
+    for r in sweep_rows(sweeps) {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    let _ = writeln!(s);
+    for (law, id, _) in sweeps {
+        let _ = writeln!(s, "![{law}]({id}.svg)");
+    }
+    let _ = writeln!(s);
     let _ = writeln!(s, "## Errata (SPEC §7)\n");
     for e in all {
         let _ = writeln!(s, "### {}. {}\n", e.number, e.title);
@@ -466,6 +539,7 @@ fn report_html(
     results: &[(&Figure, Vec<LawRun>)],
     map: &RegionMap,
     all: &[errata::Erratum],
+    sweeps: &Sweeps,
     dir: &Path,
 ) -> Result<String> {
     let mut s = String::new();
@@ -529,6 +603,32 @@ fn report_html(
         "</table><figure>{}</figure>",
         inline_svg(dir, "regions")?
     );
+    let _ = writeln!(
+        s,
+        "<h2>Empirical stability maps of the three laws (S1's plant)</h2><table><tr>"
+    );
+    for h in SWEEP_HEAD {
+        let _ = write!(s, "<th>{}</th>", esc(h));
+    }
+    let _ = writeln!(s, "</tr>");
+    for r in sweep_rows(sweeps) {
+        let _ = writeln!(
+            s,
+            "<tr>{}</tr>",
+            r.iter()
+                .map(|c| format!("<td>{}</td>", esc(c)))
+                .collect::<String>()
+        );
+    }
+    let _ = writeln!(s, "</table><div style=\"display:flex;gap:0.5em\">");
+    for (_, id, _) in sweeps {
+        let _ = writeln!(
+            s,
+            "<figure style=\"flex:1\">{}</figure>",
+            inline_svg(dir, id)?
+        );
+    }
+    let _ = writeln!(s, "</div>");
     let _ = writeln!(s, "<h2>Errata</h2>");
     for e in all {
         let _ = writeln!(s, "<h3>{}. {}</h3>", e.number, esc(&e.title));
