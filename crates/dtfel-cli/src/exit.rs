@@ -36,9 +36,26 @@ pub fn fail(e: anyhow::Error) -> ! {
     } else {
         1
     };
-    let msg = format!("{e:#}").replace('\n', " ");
-    eprintln!("dtfel: error: {msg}");
+    eprintln!("dtfel: error: {}", one_line(&e));
     process::exit(code);
+}
+
+/// The error and its causes on one line, `a: b: c`, skipping a cause whose
+/// text is already in the message (errors that print their source themselves
+/// would otherwise repeat it: "x: not a directory: not a directory").
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || msg.contains(&text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&text);
+    }
+    msg.replace('\n', " ")
 }
 
 /// Clap's errors: help and version print normally (exit 0); usage errors
@@ -89,6 +106,12 @@ pub fn install_panic_hook() {
         } else {
             "unknown".into()
         };
+        // `println!` panics when the reader of stdout has gone (`dtfel ... |
+        // head -1`): an I/O failure (exit 1), not a bug to report.
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            eprintln!("dtfel: error: standard output closed early (broken pipe)");
+            process::exit(1);
+        }
         let loc = info
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
@@ -96,4 +119,36 @@ pub fn install_panic_hook() {
         eprintln!("dtfel: internal error: {msg}{loc} (please report this)");
         process::exit(1);
     }));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug)]
+    struct Wraps(std::io::Error);
+    impl std::fmt::Display for Wraps {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "cannot use output directory x: {}", self.0)
+        }
+    }
+    impl std::error::Error for Wraps {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn causes_are_not_repeated() {
+        let io = std::io::Error::other("it exists and is not a directory");
+        let e = anyhow::Error::new(Wraps(io));
+        assert_eq!(
+            one_line(&e),
+            "cannot use output directory x: it exists and is not a directory"
+        );
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(one_line(&e), "outer: inner");
+        let e = usage("line one\nline two");
+        assert_eq!(one_line(&e), "line one line two");
+    }
 }

@@ -64,10 +64,21 @@ pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
 }
 
 fn toml_message(e: &toml::de::Error, text: &str) -> String {
-    let msg = e.message().trim().replace('\n', " ");
+    let mut msg = e.message().trim().replace('\n', " ");
     match e.span() {
         Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            // (`get`: a span off a character boundary must not panic.)
+            let before = text.get(..span.start.min(text.len())).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            // toml says only "duplicate key": name it (the span is the key).
+            if msg.starts_with("duplicate key") {
+                if let Some(key) = text.get(span.clone()) {
+                    let key = key.trim().trim_matches(['[', ']']).trim();
+                    if !key.is_empty() && key.len() <= 80 && !key.contains('\n') {
+                        msg = format!("{msg} '{key}'");
+                    }
+                }
+            }
             format!("{msg} (line {line})")
         }
         None => msg,

@@ -28,6 +28,52 @@ pub(crate) fn poly_roots(coeffs: &[f64]) -> Result<Vec<Complex64>> {
     let nz = c.iter().rev().take_while(|&&x| x == 0.0).count();
     let c_nz = &c[..c.len() - nz];
     let mut roots = vec![Complex64::new(0.0, 0.0); nz];
+    let lead = c_nz[0];
+    let spread = c_nz[1..]
+        .iter()
+        .fold(0.0_f64, |m, v| m.max((v / lead).abs()));
+    if c_nz.len() > 2 && !(spread <= 1e100) {
+        roots.extend(scaled_roots(c_nz)?);
+    } else {
+        roots.extend(nonzero_roots(c_nz)?);
+    }
+    Ok(roots)
+}
+
+/// Roots of a polynomial with ratios `|c_i / c_0|` beyond `1e100` (where the
+/// companion matrix's arithmetic overflows: `-1e308` as a coefficient gave
+/// roots of modulus 0.9 instead of 1e61): in `z = s w` with
+/// `s = max_i |c_i / c_0|^(1/i)` (a bound on the root moduli), computed
+/// through logarithms, so that every scaled coefficient is at most 1 in
+/// modulus (tiny ones may underflow: roots far below the largest are lost
+/// to zero, which their conditioning makes unavoidable anyway).
+fn scaled_roots(c: &[f64]) -> Result<Vec<Complex64>> {
+    let l0 = c[0].abs().ln();
+    let ln_s = c
+        .iter()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(i, v)| (v.abs().ln() - l0) / i as f64)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let scaled: Vec<f64> = c
+        .iter()
+        .enumerate()
+        .map(|(i, &ci)| {
+            if ci == 0.0 {
+                0.0
+            } else {
+                (ci / c[0]).signum() * (ci.abs().ln() - l0 - i as f64 * ln_s).exp()
+            }
+        })
+        .collect();
+    let s = ln_s.exp();
+    Ok(nonzero_roots(&scaled)?.into_iter().map(|w| w * s).collect())
+}
+
+/// Roots of `c` (descending, `c[0] != 0`, `c[n] != 0`).
+fn nonzero_roots(c_nz: &[f64]) -> Result<Vec<Complex64>> {
+    let mut roots = Vec::with_capacity(c_nz.len());
     let n = c_nz.len() - 1;
     match n {
         0 => {}
@@ -45,7 +91,7 @@ pub(crate) fn poly_roots(coeffs: &[f64]) -> Result<Vec<Complex64>> {
             for i in 1..n {
                 m[(i, i - 1)] = 1.0;
             }
-            let eig = match eigenvalues(m) {
+            let eig = match companion_eigenvalues(m) {
                 Ok(e) => e,
                 Err(Error::NotConverged(what)) => aberth_poly(c_nz).ok_or_else(|| {
                     Error::NotConverged(format!("{what}, and then the Aberth–Ehrlich iteration"))
@@ -231,6 +277,18 @@ pub(crate) fn quadratic(a: f64, b: f64, c: f64) -> [Complex64; 2] {
     }
 }
 
+/// Eigenvalues of a companion or colleague matrix, after balancing, with an
+/// iteration budget scaled to its size (`30 n`, at least 300; Francis
+/// iterations need about `3 n` when they converge), so that a stall falls
+/// back to Aberth–Ehrlich quickly.
+fn companion_eigenvalues(mut m: DMatrix<f64>) -> Result<Vec<Complex64>> {
+    balance(&mut m);
+    let budget = (30 * m.nrows()).clamp(300, SCHUR_MAX_ITER);
+    Schur::try_new(m, f64::EPSILON, budget)
+        .map(|s| s.complex_eigenvalues().iter().copied().collect())
+        .ok_or_else(|| Error::NotConverged("eigenvalue iteration (real Schur)".into()))
+}
+
 /// Eigenvalues of a real square matrix, after diagonal balancing; if the
 /// real Schur iteration stalls, once more after an orthogonal similarity
 /// `Q M Q` (`Q` a fixed Householder reflection), which moves the iteration
@@ -267,7 +325,8 @@ fn balance(m: &mut DMatrix<f64>) {
                     r += m[(i, j)].abs();
                 }
             }
-            if c == 0.0 || r == 0.0 {
+            // (Non-finite sums would make the scaling loops below endless.)
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
                 continue;
             }
             let s = c + r;
@@ -367,7 +426,7 @@ pub(crate) fn chebyshev_roots(a: &[f64]) -> Result<Vec<Complex64>> {
                 m[(n - 1, j)] = -a[j] / (2.0 * a[n]);
             }
             m[(n - 1, n - 2)] += 0.5;
-            let eig = match eigenvalues(m) {
+            let eig = match companion_eigenvalues(m) {
                 Ok(e) => e,
                 Err(Error::NotConverged(what)) => aberth_cheb(a).ok_or_else(|| {
                     Error::NotConverged(format!("{what}, and then the Aberth–Ehrlich iteration"))
@@ -457,6 +516,22 @@ mod tests {
         let mut x = aberth_cheb(&[0.0, 0.0, 0.0, 1.0]).unwrap();
         x.sort_by(|a, b| a.re.total_cmp(&b.re));
         assert!(close(x[1], Complex64::new(0.0, 0.0), 1e-13));
+    }
+
+    #[test]
+    fn extreme_coefficients_are_scaled() {
+        // z^5 - 0.9 z^4 - 1e308: one root near 1e61.6, four on a circle of
+        // the same radius (the fuzzer's input gave radius 0.9 before).
+        let r = poly_roots(&[1.0, -0.9, 0.0, 0.0, 0.0, -1e308]).unwrap();
+        let rad = 1e308f64.powf(0.2);
+        for z in &r {
+            assert!((z.norm() / rad - 1.0).abs() < 1e-10, "{z}");
+        }
+        // A tiny leading coefficient: 1e-300 z^2 + z + 1 has roots -1 and -1e300.
+        let mut r = poly_roots(&[1e-300, 1.0, 1.0]).unwrap();
+        r.sort_by(|a, b| a.re.total_cmp(&b.re));
+        assert!((r[0].re / -1e300 - 1.0).abs() < 1e-12, "{r:?}");
+        assert!((r[1].re + 1.0).abs() < 1e-12, "{r:?}");
     }
 
     #[test]

@@ -20,8 +20,11 @@ pub(crate) use frequency::{pole_seeds, real_part_extrema};
 /// Settings of the PR/SPR decision (kept apart from its result).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SprSettings {
-    /// `Re H` within `zero_tol * max|Re H|` of zero counts as touching zero:
-    /// PR but not SPR. Default `1e-10`.
+    /// `Re H` within `zero_tol * s` of zero counts as touching zero: PR but
+    /// not SPR. The scale `s` is the largest of `|min Re H|`, `|H|` at the
+    /// minimiser and the median of `|H|` on the circle; not `max |Re H|`,
+    /// which a pole near the circle makes huge enough to hide a negative
+    /// minimum. Default `1e-10`.
     pub zero_tol: f64,
     /// Poles with `| |p| - 1 | <= unit_circle_tol` are on the unit circle. Default `1e-9`.
     pub unit_circle_tol: f64,
@@ -42,7 +45,10 @@ impl Default for SprSettings {
 /// The PR/SPR verdict for a SISO `H(z)` (Definitions 1–2 and Theorem 1 of the paper).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verdict {
-    /// All poles strictly inside the unit circle (Jury's test).
+    /// All poles strictly inside the unit circle: Jury's test, and no pole
+    /// within `unit_circle_tol` of the circle (Jury's recursion cannot tell a
+    /// root exactly on the circle, e.g. `z = -1` of `3z^8 + 2z^5 + 2z^3 + 1`,
+    /// from one just inside; such poles are treated as on the circle).
     pub stable: bool,
     /// The largest pole modulus.
     pub spectral_radius: f64,
@@ -78,7 +84,6 @@ pub struct Verdict {
 pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> {
     let h = h.normalized();
     let realization = StateSpace::from_tf(&h);
-    let stable = is_schur(h.den());
     let poles = h.poles()?;
     let spectral_radius = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
     let uc: Vec<Complex64> = poles
@@ -86,6 +91,7 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
         .copied()
         .filter(|p| (p.norm() - 1.0).abs() <= settings.unit_circle_tol)
         .collect();
+    let stable = is_schur(h.den()) && uc.is_empty();
     let outside = poles
         .iter()
         .any(|p| p.norm() > 1.0 + settings.unit_circle_tol);
@@ -106,7 +112,14 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
 
     if stable || uc.is_empty() {
         let ext = real_part_extrema(h.num(), h.den(), &pole_seeds(&poles))?;
-        let tol = settings.zero_tol * ext.max.abs().max(ext.min.abs());
+        if !ext.min.is_finite() {
+            // E.g. a numerator coefficient of 1e308: Re H overflows.
+            return Err(crate::error::Error::IllConditioned(format!(
+                "min Re H evaluates to {} (the coefficients overflow double precision)",
+                ext.min
+            )));
+        }
+        let tol = settings.zero_tol * ext.min.abs().max(zero_scale(&h, ext.theta_at_min));
         verdict.min_re = Some(ext.min);
         verdict.theta_at_min = Some(ext.theta_at_min);
         verdict.tolerance = tol;
@@ -115,6 +128,30 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
             verdict.strictly_positive_real = ext.min > tol;
         }
     } else if let Some((min, theta, tol)) = marginal_min_re(&h, &uc, settings)? {
+        if min.is_nan() {
+            return Err(crate::error::Error::IllConditioned(
+                "min Re H evaluates to NaN (the coefficients overflow double precision)".into(),
+            ));
+        }
+        // Any imaginary part of `Res/p` makes `Re H` dip (like
+        // `Im(rho) cot(delta/2)`, unbounded) beside the pole; the residue
+        // test allows `1e-11` (relative) for rounding. As a safeguard, Re H
+        // itself `1e-2` to either side of each unit-circle pole (far enough
+        // for its rounding error, about `eps / delta^2`) must not go below
+        // the split-off minimum.
+        let (mut min, mut theta) = (min, theta);
+        for p in &uc {
+            let a = p.arg().abs();
+            for t in [a - 1e-2, a + 1e-2] {
+                if !(0.0..=std::f64::consts::PI).contains(&t) {
+                    continue;
+                }
+                let v = h.freq_response(t).re;
+                if v < min {
+                    (min, theta) = (v, t);
+                }
+            }
+        }
         verdict.min_re = Some(min);
         verdict.theta_at_min = Some(theta);
         verdict.tolerance = tol;
@@ -125,6 +162,29 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
         verdict.certificate = kyp::certificate(&verdict.realization, &h)?;
     }
     Ok(verdict)
+}
+
+/// The scale of `H` for the "touches zero" tolerance: the larger of
+/// `|H(e^{j theta})|` at the minimiser and the median of `|H|` over 33
+/// equally spaced angles (a median, so that the narrow peak of a pole near
+/// the circle does not inflate it, as `max |Re H|` did).
+fn zero_scale(h: &TransferFunction, theta: f64) -> f64 {
+    let mut mags: Vec<f64> = (0..33)
+        .map(|i| {
+            h.freq_response(std::f64::consts::PI * i as f64 / 32.0)
+                .norm()
+        })
+        .filter(|m| m.is_finite())
+        .collect();
+    mags.sort_by(f64::total_cmp);
+    let median = mags.get(mags.len() / 2).copied().unwrap_or(0.0);
+    let at = h.freq_response(theta).norm();
+    let s = if at.is_finite() {
+        at.max(median)
+    } else {
+        median
+    };
+    if s.is_finite() { s } else { f64::MAX }
 }
 
 /// `min Re H` for `H` with simple unit-circle poles whose residues satisfy
@@ -148,7 +208,7 @@ fn marginal_min_re(
     for &p in uc {
         let res = h.num().eval_complex(p) / dden.eval_complex(p);
         let rho = res / p;
-        if rho.im.abs() > 1e-7 * scale || rho.re < -1e-9 * scale {
+        if rho.im.abs() > 1e-11 * scale || rho.re < -1e-9 * scale {
             return Ok(None);
         }
         constant += -rho.re / 2.0;
