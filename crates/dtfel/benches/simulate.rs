@@ -205,7 +205,8 @@ fn simulate(c: &mut Criterion) {
     );
 }
 
-/// One expression evaluation (`Expr::eval`, exmex) against the same formula in Rust.
+/// One expression evaluation (`Expr::eval`, our compiled program) against the
+/// same formula in Rust and against exmex (the evaluator used before).
 fn expressions(c: &mut Criterion) {
     let mut h = History::new(1, 1, 2, &[0.0]);
     for k in 0..5 {
@@ -221,8 +222,20 @@ fn expressions(c: &mut Criterion) {
     ] {
         let e = Expr::compile("bench", text, 1).expect("valid expression");
         assert_eq!(e.eval(&h), rust(&h), "{text}");
-        g.bench_function(BenchmarkId::new("exmex", text), |b| {
+        g.bench_function(BenchmarkId::new("compiled", text), |b| {
             b.iter(|| black_box(e.eval(black_box(&h))))
+        });
+        // exmex on the same values (its variables passed as a slice).
+        let flat =
+            <exmex::FlatEx<f64> as exmex::Express<f64>>::parse(text).expect("exmex parses it");
+        let vals = [if text.contains('u') {
+            h.u_past(1)
+        } else {
+            h.x(1)
+        }];
+        assert_eq!(exmex::Express::eval(&flat, &vals).ok(), Some(rust(&h)));
+        g.bench_function(BenchmarkId::new("exmex", text), |b| {
+            b.iter(|| black_box(exmex::Express::eval(&flat, black_box(&vals))))
         });
         g.bench_function(BenchmarkId::new("rust", text), |b| {
             b.iter(|| black_box(rust(black_box(&h))))

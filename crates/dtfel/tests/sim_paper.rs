@@ -40,7 +40,17 @@ fn all_finite(r: &OwnedRow) -> bool {
 fn check_rows(rows: &[OwnedRow]) {
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r.k, i as u64);
-        assert_eq!(r.xd, (2.0 * PI * r.k as f64 / 100.0).sin());
+        // To rounding: here the angle is reduced in integers (exact); the
+        // simulator's k / period rounds once, an angle error of at most
+        // 2 pi (k / 100) 2^-53, about 7e-16 per period elapsed.
+        let want = (2.0 * PI * (r.k % 100) as f64 / 100.0).sin();
+        let tol = 1e-15 * (1.0 + r.k as f64 / 100.0);
+        assert!(
+            (r.xd - want).abs() <= tol,
+            "k = {}: {} vs {want}",
+            r.k,
+            r.xd
+        );
         assert_eq!(r.e, r.y - r.xd);
         assert!(all_finite(r), "row {}: {r:?}", r.k);
     }

@@ -2,19 +2,31 @@
 //!
 //! Names: `x1..xn` (state, `x_i = y(k+i-1)`), `y1, y2, ..` (`y(k-1), y(k-2), ..`),
 //! `u1, u2, ..` (`u(k-1), ..`), `k`; operators `+ - * / ^`; functions `sin cos
-//! tan exp log sqrt abs tanh`; the constant `pi`. A small lexer and syntax check
-//! of our own gives every error its position; evaluation is exmex's (compiled
-//! once to a flat expression, evaluated on the stack without allocation).
+//! tan exp log sqrt abs tanh`; the constant `pi`.
 //!
-//! Precedence is the usual mathematical one, fixed here rather than left to
-//! exmex: `^` binds tightest and is right-associative (`2^3^2 = 2^9`), unary
-//! minus binds looser than `^` (`-x1^2 = -(x1^2)`, `2^-1 = 0.5`), then `* /`,
-//! then `+ -`, both left-associative. The checked tokens are re-emitted fully
-//! parenthesised, so exmex's own (different) conventions for `-a^b` and
-//! `a^b^c` never apply. Nesting is limited to [`MAX_DEPTH`] levels.
+//! A small lexer and syntax check of our own give every error its position; a
+//! recursive-descent compiler then turns the checked tokens into a postfix
+//! program ([`Expr::eval`] runs it on a fixed-size stack, without allocation).
+//! Constant subexpressions are folded at compile time (with the same `f64`
+//! operations the evaluator would do, so the value is unchanged), and an
+//! operator whose operand is a constant or a variable is fused with it, so
+//! `-0.5*x1` is two instructions. This replaces exmex's evaluator, which cost
+//! 25–38 ns for `-0.5*x1` (18x the Rust formula) and made the issue-5 target
+//! of 2·10^7 simulated steps per second unreachable; exmex stays a
+//! dev-dependency as an independent cross-check in the tests.
+//!
+//! The functions (and `^`) are the `libm` crate's, a pure-Rust port of musl's
+//! libm, not the platform's: a scenario gives the same bits on every
+//! platform, and `sin` skips the rounding-mode save and restore that glibc's
+//! does (7 ns against 13 ns a call on this project's benchmark machine).
+//!
+//! Precedence is the usual mathematical one: `^` binds tightest and is
+//! right-associative (`2^3^2 = 2^9`), unary minus binds looser than `^`
+//! (`-x1^2 = -(x1^2)`, `2^-1 = 0.5`), then `* /`, then `+ -`, both
+//! left-associative. Nesting is limited to [`MAX_DEPTH`] levels, so the
+//! compiler's recursion and the evaluator's stack are bounded.
 
 use crate::error::{Error, Result};
-use exmex::prelude::*;
 
 /// The functions an expression may call.
 pub const FUNCTIONS: [&str; 8] = ["sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh"];
@@ -27,6 +39,10 @@ pub const MAX_LAG: usize = 64;
 
 /// Deepest nesting (parentheses, unary signs, powers) an expression may use.
 pub const MAX_DEPTH: usize = 200;
+
+/// The evaluation stack's size for the deepest expressions (a program needing
+/// more is refused at compile time; with [`MAX_DEPTH`] it cannot happen).
+const BIG_STACK: usize = 512;
 
 /// A variable an expression reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,11 +69,152 @@ pub trait Signals {
     fn k(&self) -> f64;
 }
 
+#[inline(always)]
+fn load(v: Var, s: &impl Signals) -> f64 {
+    match v {
+        Var::X(i) => s.x(i),
+        Var::Y(j) => s.y_past(j),
+        Var::U(j) => s.u_past(j),
+        Var::K => s.k(),
+    }
+}
+
+/// A binary operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Bin {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+impl Bin {
+    #[inline(always)]
+    fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Bin::Add => a + b,
+            Bin::Sub => a - b,
+            Bin::Mul => a * b,
+            Bin::Div => a / b,
+            Bin::Pow => libm::pow(a, b),
+        }
+    }
+
+    fn from_char(c: char) -> Self {
+        match c {
+            '+' => Bin::Add,
+            '-' => Bin::Sub,
+            '*' => Bin::Mul,
+            '/' => Bin::Div,
+            _ => Bin::Pow,
+        }
+    }
+}
+
+/// A function of [`FUNCTIONS`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Func {
+    Sin,
+    Cos,
+    Tan,
+    Exp,
+    Log,
+    Sqrt,
+    Abs,
+    Tanh,
+}
+
+impl Func {
+    fn from_name(s: &str) -> Option<Self> {
+        Some(match s {
+            "sin" => Func::Sin,
+            "cos" => Func::Cos,
+            "tan" => Func::Tan,
+            "exp" => Func::Exp,
+            "log" => Func::Log,
+            "sqrt" => Func::Sqrt,
+            "abs" => Func::Abs,
+            "tanh" => Func::Tanh,
+            _ => return None,
+        })
+    }
+
+    #[inline(always)]
+    fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sin => libm::sin(x),
+            Func::Cos => libm::cos(x),
+            Func::Tan => libm::tan(x),
+            Func::Exp => libm::exp(x),
+            Func::Log => libm::log(x),
+            Func::Sqrt => x.sqrt(),
+            Func::Abs => x.abs(),
+            Func::Tanh => libm::tanh(x),
+        }
+    }
+}
+
+/// One instruction of the postfix program; `top` is the top of the stack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    /// Push a constant.
+    Const(f64),
+    /// Push a variable.
+    Load(Var),
+    /// `top = -top`.
+    Neg,
+    /// `top = f(top)`.
+    Call(Func),
+    /// Pop `a`: `top = a op top`.
+    Bin(Bin),
+    /// `top = top op c`.
+    BinK(Bin, f64),
+    /// `top = c op top`.
+    KBin(Bin, f64),
+    /// `top = top op v`.
+    BinV(Bin, Var),
+    /// `top = v op top`.
+    VBin(Bin, Var),
+}
+
+/// The shape of a program, decided at compile time, so that the commonest
+/// expressions skip the interpreter loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    /// `c`.
+    Const(f64),
+    /// `v`.
+    Load(Var),
+    /// `f(v)`, e.g. `sin(u1)`.
+    CallLoad(Func, Var),
+    /// `v op c`, e.g. `x1 / 2`.
+    LoadBinK(Bin, Var, f64),
+    /// `c op v`, e.g. `-0.5*x1`.
+    KBinLoad(Bin, f64, Var),
+    /// Anything else: the stack machine, with this many levels.
+    Program(usize),
+}
+
+impl Shape {
+    fn of(ops: &[Op], stack: usize) -> Self {
+        match *ops {
+            [Op::Const(c)] => Shape::Const(c),
+            [Op::Load(v)] => Shape::Load(v),
+            [Op::Load(v), Op::Call(f)] => Shape::CallLoad(f, v),
+            [Op::Load(v), Op::BinK(b, c)] => Shape::LoadBinK(b, v, c),
+            [Op::Load(v), Op::KBin(b, c)] => Shape::KBinLoad(b, c, v),
+            _ => Shape::Program(stack),
+        }
+    }
+}
+
 /// A compiled expression.
 #[derive(Debug, Clone)]
 pub struct Expr {
     text: String,
-    flat: FlatEx<f64>,
+    shape: Shape,
+    ops: Vec<Op>,
     vars: Vec<Var>,
 }
 
@@ -67,21 +224,26 @@ impl Expr {
     pub fn compile(field: &str, text: &str, order: usize) -> Result<Self> {
         let tokens = lex(field, text)?;
         check_syntax(field, &tokens, order)?;
-        let canon = Canon {
+        let mut c = Compiler {
             field,
+            order,
             toks: &tokens,
             i: 0,
             depth: 0,
+            ops: Vec::new(),
+        };
+        c.sum()?;
+        if let Some(t) = c.toks.get(c.i) {
+            return Err(c.unexpected(t));
         }
-        .emit()?;
-        let flat = FlatEx::<f64>::parse(&canon)
-            .map_err(|e| Error::invalid(field, format!("cannot parse '{text}': {}", e.msg())))?;
-        let mut vars = Vec::new();
-        for name in flat.var_names() {
-            vars.push(
-                classify(name, order)
-                    .ok_or_else(|| Error::invalid(field, format!("unknown name '{name}'")))?,
-            );
+        let ops = c.ops;
+        let mut vars: Vec<Var> = Vec::new();
+        for op in &ops {
+            if let Op::Load(v) | Op::BinV(_, v) | Op::VBin(_, v) = *op {
+                if !vars.contains(&v) {
+                    vars.push(v);
+                }
+            }
         }
         if vars.len() > MAX_VARS {
             return Err(Error::invalid(
@@ -89,9 +251,19 @@ impl Expr {
                 format!("uses {} variables (at most {MAX_VARS})", vars.len()),
             ));
         }
+        let stack = stack_depth(&ops);
+        if stack > BIG_STACK || ops.is_empty() {
+            return Err(Error::invalid(
+                field,
+                format!(
+                    "is too deeply nested to evaluate ({stack} stack levels, at most {BIG_STACK})"
+                ),
+            ));
+        }
         Ok(Self {
             text: text.to_string(),
-            flat,
+            shape: Shape::of(&ops, stack),
+            ops,
             vars,
         })
     }
@@ -127,9 +299,17 @@ impl Expr {
         &self.text
     }
 
-    /// The variables this expression reads.
+    /// The variables this expression reads, in order of first use.
     pub fn vars(&self) -> &[Var] {
         &self.vars
+    }
+
+    /// Whether the expression is a constant (after folding), and its value.
+    pub fn constant(&self) -> Option<f64> {
+        match self.shape {
+            Shape::Const(c) => Some(c),
+            _ => None,
+        }
     }
 
     /// The largest `y` lag used (0 if none).
@@ -153,18 +333,76 @@ impl Expr {
     /// Evaluates on the given signals, without allocating. A non-finite result
     /// (e.g. `log` of a negative number) is returned as is: the simulator
     /// reports it as divergence.
+    #[inline(always)]
     pub fn eval(&self, s: &impl Signals) -> f64 {
-        let mut vals = [0.0_f64; MAX_VARS];
-        for (slot, v) in vals.iter_mut().zip(&self.vars) {
-            *slot = match *v {
-                Var::X(i) => s.x(i),
-                Var::Y(j) => s.y_past(j),
-                Var::U(j) => s.u_past(j),
-                Var::K => s.k(),
-            };
+        match self.shape {
+            // The commonest shapes, without the interpreter loop.
+            Shape::Const(c) => c,
+            Shape::Load(v) => load(v, s),
+            Shape::CallLoad(f, v) => f.apply(load(v, s)),
+            Shape::LoadBinK(b, v, c) => b.apply(load(v, s), c),
+            Shape::KBinLoad(b, c, v) => b.apply(c, load(v, s)),
+            Shape::Program(stack) => program(&self.ops, stack, s),
         }
-        self.flat.eval(&vals[..self.vars.len()]).unwrap_or(f64::NAN)
     }
+}
+
+/// The stack levels a program needs (the top of the stack included).
+fn stack_depth(ops: &[Op]) -> usize {
+    let (mut d, mut max) = (0usize, 0usize);
+    for op in ops {
+        match op {
+            Op::Const(_) | Op::Load(_) => d += 1,
+            Op::Bin(_) => d = d.saturating_sub(1),
+            _ => {}
+        }
+        max = max.max(d);
+    }
+    max
+}
+
+#[inline(never)]
+fn program(ops: &[Op], stack: usize, s: &impl Signals) -> f64 {
+    if stack <= 8 {
+        run::<8>(ops, s)
+    } else if stack <= 32 {
+        run::<32>(ops, s)
+    } else {
+        run::<BIG_STACK>(ops, s)
+    }
+}
+
+/// Runs a program needing at most `S` stack levels (checked at compile time).
+#[inline]
+fn run<const S: usize>(ops: &[Op], s: &impl Signals) -> f64 {
+    let mut st = [0.0_f64; S];
+    let mut sp = 0usize;
+    let mut top = 0.0_f64;
+    for op in ops {
+        match *op {
+            Op::Const(c) => {
+                st[sp] = top;
+                sp += 1;
+                top = c;
+            }
+            Op::Load(v) => {
+                st[sp] = top;
+                sp += 1;
+                top = load(v, s);
+            }
+            Op::Neg => top = -top,
+            Op::Call(f) => top = f.apply(top),
+            Op::Bin(b) => {
+                sp -= 1;
+                top = b.apply(st[sp], top);
+            }
+            Op::BinK(b, c) => top = b.apply(top, c),
+            Op::KBin(b, c) => top = b.apply(c, top),
+            Op::BinV(b, v) => top = b.apply(top, load(v, s)),
+            Op::VBin(b, v) => top = b.apply(load(v, s), top),
+        }
+    }
+    top
 }
 
 fn classify(name: &str, order: usize) -> Option<Var> {
@@ -281,24 +519,19 @@ fn lex(field: &str, text: &str) -> Result<Vec<Token>> {
     Ok(out)
 }
 
-/// Re-emits checked tokens fully parenthesised (see the module docs for the
-/// precedence), by recursive descent with a depth limit.
-struct Canon<'a> {
+/// Compiles checked tokens to a postfix program by recursive descent (the
+/// precedence of the module docs), with a depth limit, folding constants and
+/// fusing simple operands as it goes.
+struct Compiler<'a> {
     field: &'a str,
+    order: usize,
     toks: &'a [Token],
     i: usize,
     depth: usize,
+    ops: Vec<Op>,
 }
 
-impl Canon<'_> {
-    fn emit(mut self) -> Result<String> {
-        let s = self.sum()?;
-        match self.toks.get(self.i) {
-            None => Ok(s),
-            Some(t) => Err(self.unexpected(t)),
-        }
-    }
-
+impl Compiler<'_> {
     fn peek_op(&self) -> Option<char> {
         match self.toks.get(self.i) {
             Some(Token {
@@ -320,51 +553,98 @@ impl Canon<'_> {
         Ok(())
     }
 
-    fn sum(&mut self) -> Result<String> {
-        let mut s = self.product()?;
+    /// Emits `left op right`, the left operand's program starting at
+    /// `left`, the right one's at `right`.
+    fn binary(&mut self, op: Bin, left: usize, right: usize) {
+        let l = &self.ops[left..right];
+        let r = &self.ops[right..];
+        let fused = match (l, r) {
+            ([Op::Const(a)], [Op::Const(b)]) => Some(Op::Const(op.apply(*a, *b))),
+            (_, [Op::Const(b)]) => Some(Op::BinK(op, *b)),
+            (_, [Op::Load(v)]) => Some(Op::BinV(op, *v)),
+            _ => None,
+        };
+        if let Some(f) = fused {
+            self.ops.truncate(right);
+            if let Op::Const(_) = f {
+                self.ops.truncate(left);
+            }
+            self.ops.push(f);
+            return;
+        }
+        // The left operand a single constant or variable: apply it after
+        // the right operand's program.
+        let lead = match l {
+            [Op::Const(a)] => Some(Op::KBin(op, *a)),
+            [Op::Load(v)] => Some(Op::VBin(op, *v)),
+            _ => None,
+        };
+        match lead {
+            Some(f) => {
+                self.ops.remove(left);
+                self.ops.push(f);
+            }
+            None => self.ops.push(Op::Bin(op)),
+        }
+    }
+
+    fn sum(&mut self) -> Result<()> {
+        let start = self.ops.len();
+        self.product()?;
         while let Some(op @ ('+' | '-')) = self.peek_op() {
             self.i += 1;
-            let r = self.product()?;
-            s = format!("({s} {op} {r})");
+            let right = self.ops.len();
+            self.product()?;
+            self.binary(Bin::from_char(op), start, right);
         }
-        Ok(s)
+        Ok(())
     }
 
-    fn product(&mut self) -> Result<String> {
-        let mut s = self.unary()?;
+    fn product(&mut self) -> Result<()> {
+        let start = self.ops.len();
+        self.unary()?;
         while let Some(op @ ('*' | '/')) = self.peek_op() {
             self.i += 1;
-            let r = self.unary()?;
-            s = format!("({s} {op} {r})");
+            let right = self.ops.len();
+            self.unary()?;
+            self.binary(Bin::from_char(op), start, right);
         }
-        Ok(s)
+        Ok(())
     }
 
-    fn unary(&mut self) -> Result<String> {
+    fn unary(&mut self) -> Result<()> {
         self.enter()?;
-        let out = match self.peek_op() {
+        match self.peek_op() {
             Some('-') => {
                 self.i += 1;
-                format!("(-{})", self.unary()?)
+                let start = self.ops.len();
+                self.unary()?;
+                if let [Op::Const(a)] = self.ops[start..] {
+                    self.ops[start] = Op::Const(-a);
+                } else {
+                    self.ops.push(Op::Neg);
+                }
             }
             Some('+') => {
                 self.i += 1;
-                self.unary()?
+                self.unary()?;
             }
             _ => self.power()?,
-        };
+        }
         self.depth -= 1;
-        Ok(out)
+        Ok(())
     }
 
-    fn power(&mut self) -> Result<String> {
-        let base = self.atom()?;
+    fn power(&mut self) -> Result<()> {
+        let start = self.ops.len();
+        self.atom()?;
         if self.peek_op() == Some('^') {
             self.i += 1;
-            let exp = self.unary()?;
-            return Ok(format!("({base}^{exp})"));
+            let right = self.ops.len();
+            self.unary()?;
+            self.binary(Bin::Pow, start, right);
         }
-        Ok(base)
+        Ok(())
     }
 
     /// Unreachable after `check_syntax`; an error rather than a panic all the same.
@@ -375,37 +655,69 @@ impl Canon<'_> {
         )
     }
 
-    fn atom(&mut self) -> Result<String> {
+    fn close(&mut self) -> Result<()> {
+        match self.toks.get(self.i) {
+            Some(Token {
+                kind: Tok::Close(_),
+                ..
+            }) => {
+                self.i += 1;
+                Ok(())
+            }
+            Some(t) => Err(self.unexpected(t)),
+            None => Err(self.ends_early()),
+        }
+    }
+
+    fn ends_early(&self) -> Error {
+        let pos = self.toks.last().map_or(0, |t| t.pos);
+        Error::invalid(
+            self.field,
+            format!("expression ends early at position {pos}"),
+        )
+    }
+
+    fn atom(&mut self) -> Result<()> {
         let Some(t) = self.toks.get(self.i) else {
-            let pos = self.toks.last().map_or(0, |t| t.pos);
-            return Err(Error::invalid(
-                self.field,
-                format!("expression ends early at position {pos}"),
-            ));
+            return Err(self.ends_early());
         };
         self.i += 1;
-        Ok(match &t.kind {
-            Tok::Num(v) => format!("{v}"),
-            Tok::Ident(s) if s == "pi" => "PI".to_string(),
-            Tok::Ident(s) if FUNCTIONS.contains(&s.as_str()) => {
+        match &t.kind {
+            Tok::Num(v) => self.ops.push(Op::Const(*v)),
+            Tok::Ident(s) if s == "pi" => self.ops.push(Op::Const(std::f64::consts::PI)),
+            Tok::Ident(s) if Func::from_name(s).is_some() => {
+                let f = Func::from_name(s).unwrap_or(Func::Abs);
                 // check_syntax guarantees '(' follows.
                 self.i += 1;
                 self.enter()?;
-                let arg = self.sum()?;
+                let start = self.ops.len();
+                self.sum()?;
                 self.depth -= 1;
-                self.i += 1; // ')'
-                format!("{s}({arg})")
+                self.close()?;
+                if let [Op::Const(a)] = self.ops[start..] {
+                    self.ops[start] = Op::Const(f.apply(a));
+                } else {
+                    self.ops.push(Op::Call(f));
+                }
             }
-            Tok::Ident(s) => s.clone(),
+            Tok::Ident(s) => match classify(s, self.order) {
+                Some(v) => self.ops.push(Op::Load(v)),
+                None => {
+                    return Err(Error::invalid(
+                        self.field,
+                        format!("unknown name '{s}' at position {}", t.pos),
+                    ));
+                }
+            },
             Tok::Open(_) => {
                 self.enter()?;
-                let inner = self.sum()?;
+                self.sum()?;
                 self.depth -= 1;
-                self.i += 1; // ')'
-                format!("({inner})")
+                self.close()?;
             }
             Tok::Op(_) | Tok::Close(_) => return Err(self.unexpected(t)),
-        })
+        }
+        Ok(())
     }
 }
 

@@ -6,7 +6,7 @@ use super::scenario::{LawKind, Scenario};
 use crate::error::{Error, Result};
 use crate::gains::ErrorModel;
 use crate::passivity::{self, SprSettings};
-use crate::plant::{DesiredSignals, Expr, History, Plant, Signals};
+use crate::plant::{DesiredSignals, Expr, History, Plant, Ring, Signals};
 use dtfel_core::nalgebra::{SMatrix, SVector};
 use dtfel_core::{AdaptationGain, Controller, Safeguards, StepInput};
 use nalgebra::DMatrix;
@@ -51,6 +51,11 @@ pub struct TraceRow<'a> {
 pub trait TraceSink {
     /// One row (every `every`-th of the scenario).
     fn record(&mut self, row: &TraceRow<'_>);
+    /// Whether the sink wants rows at all (a sink that drops them says no,
+    /// and the loop does not build them).
+    fn wants_rows(&self) -> bool {
+        true
+    }
 }
 
 /// A sink that drops every row.
@@ -58,6 +63,9 @@ pub struct NoTrace;
 
 impl TraceSink for NoTrace {
     fn record(&mut self, _row: &TraceRow<'_>) {}
+    fn wants_rows(&self) -> bool {
+        false
+    }
 }
 
 /// An owned trace row.
@@ -215,24 +223,26 @@ struct Monitor {
     theta: Vec<f64>,
 }
 
-impl Monitor {
-    fn value(&self, e: &[f64], theta_hat: &[f64]) -> f64 {
-        let m = e.len();
-        let mut v = 0.0;
-        for i in 0..m {
-            for j in 0..m {
-                v += e[i] * self.p[(i, j)] * e[j];
-            }
+/// [`Monitor`] in fixed-size matrices, for the loop.
+struct SizedMonitor<const M: usize, const N: usize> {
+    p: SMatrix<f64, M, M>,
+    gamma_inv: SMatrix<f64, N, N>,
+    theta: SVector<f64, N>,
+}
+
+impl<const M: usize, const N: usize> SizedMonitor<M, N> {
+    fn new(m: &Monitor) -> Self {
+        Self {
+            p: SMatrix::from_fn(|i, j| m.p[(i, j)]),
+            gamma_inv: SMatrix::from_fn(|i, j| m.gamma_inv[(i, j)]),
+            theta: SVector::from_fn(|i, _| m.theta[i]),
         }
-        let nb = theta_hat.len();
-        for i in 0..nb {
-            for j in 0..nb {
-                v += (theta_hat[i] - self.theta[i])
-                    * self.gamma_inv[(i, j)]
-                    * (theta_hat[j] - self.theta[j]);
-            }
-        }
-        v
+    }
+
+    #[inline]
+    fn value(&self, e: &SVector<f64, M>, theta_hat: &SVector<f64, N>) -> f64 {
+        let t = theta_hat - self.theta;
+        (e.transpose() * self.p * e)[0] + (t.transpose() * self.gamma_inv * t)[0]
     }
 }
 
@@ -309,8 +319,8 @@ struct Pending<const M: usize, const N: usize> {
     u_fb: f64,
     u_ad: f64,
     g: f64,
-    theta_hat: [f64; N],
-    error_state: [f64; M],
+    theta_hat: SVector<f64, N>,
+    error_state: SVector<f64, M>,
     lyapunov: Option<f64>,
 }
 
@@ -319,8 +329,14 @@ struct Stats {
     sum_sq: f64,
     max_abs: f64,
     increases: u64,
+    /// Rows to skip before the next one goes to the sink (rows come in
+    /// order of `k`, so this is `k % every` without a division).
+    skip: u64,
+    /// Whether the sink takes rows.
+    rows_wanted: bool,
 }
 
+#[inline]
 fn emit<const M: usize, const N: usize>(
     p: &Pending<M, N>,
     e1: Option<f64>,
@@ -342,7 +358,10 @@ fn emit<const M: usize, const N: usize>(
     stats.rows += 1;
     stats.sum_sq += p.e * p.e;
     stats.max_abs = stats.max_abs.max(p.e.abs());
-    if p.k % every == 0 {
+    if stats.skip > 0 {
+        stats.skip -= 1;
+    } else if stats.rows_wanted {
+        stats.skip = every - 1;
         sink.record(&TraceRow {
             k: p.k,
             xd: p.xd,
@@ -354,11 +373,11 @@ fn emit<const M: usize, const N: usize>(
             u_ad: p.u_ad,
             e1: finite(e1),
             v: finite(v),
-            theta_hat: &p.theta_hat,
+            theta_hat: p.theta_hat.as_slice(),
             lyapunov: p.lyapunov,
             lyapunov_change: dv,
             g: p.g,
-            error_state: &p.error_state,
+            error_state: p.error_state.as_slice(),
         });
     }
 }
@@ -374,6 +393,23 @@ fn eval_model<const N: usize>(
         phi[i] = b.eval(sig);
     }
     (f0, phi)
+}
+
+/// `y(k+n) = f0 + theta^T phi + u + w` from values already computed, in the
+/// order of [`ExprPlant::next_output`](crate::plant::ExprPlant).
+#[inline]
+fn model_output<const N: usize>(
+    f0: f64,
+    phi: &SVector<f64, N>,
+    theta: &SVector<f64, N>,
+    u: f64,
+    w: f64,
+) -> f64 {
+    let mut f = f0;
+    for i in 0..N {
+        f += theta[i] * phi[i];
+    }
+    f + u + w
 }
 
 fn run_sized<const M: usize, const N: usize>(
@@ -440,21 +476,50 @@ fn run_sized<const M: usize, const N: usize>(
         .unwrap_or(0);
     let mut hist = History::new(n, py.max(cy), pu.max(cu), &s.initial);
     let (monitor, monitor_note, certificate_residual) = monitor_for(s);
+    let monitor = monitor.as_ref().map(SizedMonitor::<M, N>::new);
     let inverse = c.law == LawKind::InverseModel;
     let xd = |t: i64| s.reference.at(t);
+    // The plant's known part and basis are the controller's and are read on
+    // the same signals: evaluate them once per step (same arithmetic as
+    // `Plant::next_output`, so the result is bit for bit the same).
+    let shared = !inverse && s.matched();
+    let theta_true: SVector<f64, N> = SVector::from_fn(|i, _| s.plant.theta()[i]);
+    let ni = n as i64;
+    // x_d(k .. k+n), each evaluated once: x_d(t) lives at `t & mask`.
+    let mut xd_win = Ring::new(n + 1);
+    for t in 0..ni {
+        xd_win.set(t, xd(t));
+    }
 
     let mut stats = Stats {
         rows: 0,
         sum_sq: 0.0,
         max_abs: 0.0,
         increases: 0,
+        skip: 0,
+        rows_wanted: sink.wants_rows(),
     };
-    let mut pending: Option<Pending<M, N>> = None;
+    // The row of step k waits for step k+1 (its e1, v and dV); updated in place.
+    let mut pending = Pending::<M, N> {
+        k: 0,
+        xd: 0.0,
+        y: 0.0,
+        e: 0.0,
+        u: 0.0,
+        u_ff: 0.0,
+        u_fb: 0.0,
+        u_ad: 0.0,
+        g: 0.0,
+        theta_hat: SVector::zeros(),
+        error_state: SVector::zeros(),
+        lyapunov: None,
+    };
+    let mut have_pending = false;
     let mut diverged_at = None;
     let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
-    let ni = n as i64;
     for k in 0..s.steps {
         let ki = k as i64;
+        xd_win.set(ki + ni, xd(ki + ni));
         let (f0, phi) = if inverse {
             eval_model::<N>(
                 &c.known,
@@ -469,20 +534,21 @@ fn run_sized<const M: usize, const N: usize>(
         };
         let input = StepInput {
             x_n: hist.x_n(),
-            x_d: xd(ki + ni - 1),
-            x_d_preview: xd(ki + ni),
+            x_d: xd_win.get(ki + ni - 1),
+            x_d_preview: xd_win.get(ki + ni),
             f0,
             phi,
         };
         let u = ctrl.step(&input);
-        let rep = *ctrl.report();
-        let error_state: [f64; M] = (*ctrl.error_state()).into();
+        let rep = ctrl.report();
+        let error_state = ctrl.error_state();
         let v_now = monitor
             .as_ref()
-            .map(|mo| mo.value(&error_state, rep.theta_hat.as_slice()))
+            .map(|mo| mo.value(error_state, &rep.theta_hat))
             .filter(|v| v.is_finite());
-        if let Some(p) = pending.take() {
-            emit(&p, rep.e1, rep.v, v_now, s.every, &mut stats, sink);
+        if have_pending {
+            emit(&pending, rep.e1, rep.v, v_now, s.every, &mut stats, sink);
+            have_pending = false;
         }
         if !u.is_finite() || rep.theta_hat.iter().any(|t| !t.is_finite()) {
             diverged_at = Some(k);
@@ -490,29 +556,34 @@ fn run_sized<const M: usize, const N: usize>(
         }
         last_theta = rep.theta_hat;
         let w = s.disturbance.at(k);
-        let y_next = s.plant.next_output(&hist, u, w);
+        let y_next = if shared {
+            model_output(f0, &phi, &theta_true, u, w)
+        } else {
+            s.plant.next_output(&hist, u, w)
+        };
         let yk = hist.y(ki);
-        pending = Some(Pending {
-            k,
-            xd: xd(ki),
-            y: yk,
-            e: yk - xd(ki),
-            u,
-            u_ff: rep.u_ff,
-            u_fb: rep.u_fb,
-            u_ad: rep.u_ad,
-            g: rep.g,
-            theta_hat: rep.theta_hat.into(),
-            error_state,
-            lyapunov: v_now,
-        });
+        let xdk = xd_win.get(ki);
+        pending.k = k;
+        pending.xd = xdk;
+        pending.y = yk;
+        pending.e = yk - xdk;
+        pending.u = u;
+        pending.u_ff = rep.u_ff;
+        pending.u_fb = rep.u_fb;
+        pending.u_ad = rep.u_ad;
+        pending.g = rep.g;
+        pending.theta_hat = rep.theta_hat;
+        pending.error_state = *error_state;
+        pending.lyapunov = v_now;
+        have_pending = true;
         hist.advance(u, y_next);
         if !y_next.is_finite() || y_next.abs() > s.divergence_limit {
             diverged_at = Some(k + n as u64);
             break;
         }
     }
-    if let Some(p) = pending.take() {
+    if have_pending {
+        let p = &pending;
         if diverged_at.is_none() {
             // The last row's update: v(K-1) = e(K-1+n) + K E(K-1), and V(K).
             let kk = s.steps as i64 - 1;
@@ -521,18 +592,18 @@ fn run_sized<const M: usize, const N: usize>(
             let report = ctrl.learn(e_new + ke);
             let theta = *ctrl.theta_hat();
             let mut e_next = p.error_state;
-            e_next.rotate_left(1);
+            e_next.as_mut_slice().rotate_left(1);
             e_next[M - 1] = e_new;
             let v_next = monitor
                 .as_ref()
-                .map(|mo| mo.value(&e_next, theta.as_slice()))
+                .map(|mo| mo.value(&e_next, &theta))
                 .filter(|v| v.is_finite());
             if theta.iter().all(|t| t.is_finite()) {
                 last_theta = theta;
             }
-            emit(&p, report.e1, report.v, v_next, s.every, &mut stats, sink);
+            emit(p, report.e1, report.v, v_next, s.every, &mut stats, sink);
         } else {
-            emit(&p, None, None, None, s.every, &mut stats, sink);
+            emit(p, None, None, None, s.every, &mut stats, sink);
         }
     }
     let rows = stats.rows.max(1) as f64;

@@ -100,6 +100,7 @@ impl Reference {
 
     /// `x_d(k)`; zero for `k < 0`. Past the end of [`Reference::Samples`] the
     /// last value is held (the scenario checks the samples cover the run).
+    #[inline]
     pub fn at(&self, k: i64) -> f64 {
         if k < 0 {
             return 0.0;
@@ -123,7 +124,7 @@ impl Reference {
                 period,
                 phase,
                 offset,
-            } => offset + amplitude * (2.0 * PI * kf / period + phase).sin(),
+            } => offset + amplitude * sine_at(kf, *period, *phase),
             Reference::Square {
                 amplitude,
                 period,
@@ -232,6 +233,7 @@ impl Disturbance {
     }
 
     /// `w(k)`.
+    #[inline]
     pub fn at(&self, k: u64) -> f64 {
         match self {
             Disturbance::None => 0.0,
@@ -247,9 +249,7 @@ impl Disturbance {
                     0.0
                 }
             }
-            Disturbance::Sine { amplitude, period } => {
-                amplitude * (2.0 * PI * k as f64 / period).sin()
-            }
+            Disturbance::Sine { amplitude, period } => amplitude * sine_at(k as f64, *period, 0.0),
             Disturbance::Noise { amplitude, seed } => {
                 let r = splitmix64(seed ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
                 let unit = (r >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
@@ -258,6 +258,26 @@ impl Disturbance {
             Disturbance::Expr(e) => e.eval_at(k as f64),
         }
     }
+}
+
+/// `sin(2 pi k / period + phase)`, with the whole periods taken out first
+/// (`k / period` rounds once; its fractional part is exact), so the argument
+/// stays in `[0, 2 pi) + phase` however long the run: as accurate as the
+/// unreduced formula, and the same cost at `k = 10^8` as at `k = 1`. `sin`
+/// is the `libm` crate's, as in expressions (the same bits on every platform).
+#[inline]
+fn sine_at(k: f64, period: f64, phase: f64) -> f64 {
+    let cycles = k / period;
+    // The fractional part without a call to `trunc` (k >= 0, period > 0);
+    // from 2^52 on every double is a whole number.
+    let frac = if cycles < 4_503_599_627_370_496.0 {
+        cycles - (cycles as u64) as f64
+    } else if cycles.is_finite() {
+        0.0
+    } else {
+        f64::NAN
+    };
+    libm::sin(2.0 * PI * frac + phase)
 }
 
 fn check_period(field: &str, period: f64) -> Result<()> {
