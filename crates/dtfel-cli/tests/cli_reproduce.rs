@@ -42,6 +42,7 @@ fn reproduce_writes_every_artifact_only_inside_out() {
         "sweep-fel",
         "sweep-composite",
         "sweep-augmented-fel",
+        "robust",
     ]
     .iter()
     .flat_map(|b| [format!("{b}.png"), format!("{b}.svg")])
@@ -56,7 +57,7 @@ fn reproduce_writes_every_artifact_only_inside_out() {
         names, expected,
         "no temporary files left, nothing else written"
     );
-    for b in ["fig3", "fig4", "fig5", "regions"] {
+    for b in ["fig3", "fig4", "fig5", "regions", "robust"] {
         let png = std::fs::read(dir.join(format!("{b}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
         let svg = std::fs::read_to_string(dir.join(format!("{b}.svg"))).unwrap();
@@ -118,7 +119,7 @@ fn report_lists_all_twelve_errata_with_computed_verdicts() {
     assert!(md.contains("| H(1) | -2.222222 |"));
     let html = std::fs::read_to_string(tmp.path().join("rep/report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
-    assert_eq!(html.matches("<svg").count(), 7, "seven figures inlined");
+    assert_eq!(html.matches("<svg").count(), 8, "eight figures inlined");
     assert!(md.contains("Empirical stability maps of the three laws"));
     assert!(
         !html.contains("src=\""),
@@ -156,4 +157,98 @@ fn out_that_is_a_file_is_an_io_error() {
     let stderr = String::from_utf8(o.stderr).unwrap();
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     assert!(!stderr.contains("panicked"));
+}
+
+/// The robust scenarios reproduce runs (embedded copies of these files).
+const ROBUST: [(&str, &str, &str); 4] = [
+    ("projection", "robust-projection", "projection"),
+    ("dead-zone", "robust-dead-zone", "dead_zone"),
+    ("leakage", "robust-leakage", "leakage"),
+    ("disturbance", "robust-disturbance", "leakage"),
+];
+
+fn scenario_steps(file: &str) -> u64 {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{file}.toml"));
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix("steps = "))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn robust_figure_summary_and_report_show_each_safeguard() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (stdout, _) = reproduce(tmp.path(), "rep");
+    let dir = tmp.path().join("rep");
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let robust = v["robust"].as_object().expect("summary.json: robust");
+    assert_eq!(robust.len(), ROBUST.len(), "{robust:?}");
+    let svg = std::fs::read_to_string(dir.join("robust.svg")).unwrap();
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for (id, file, safeguard) in ROBUST {
+        let r = &robust[id];
+        assert_eq!(r["scenario"], file, "{id}");
+        assert_eq!(r["safeguard"], safeguard, "{id}");
+        for run in ["with", "without"] {
+            for key in [
+                "outcome",
+                "steps",
+                "diverged_at",
+                "theta_hat_final",
+                "max_abs_theta_hat",
+                "theta_updates",
+            ] {
+                assert!(r[run].get(key).is_some(), "robust.{id}.{run}.{key}");
+            }
+        }
+        // With the safeguard: every step runs and the estimate stays bounded.
+        let with = &r["with"];
+        assert_eq!(with["outcome"], "completed", "{id}: {with}");
+        assert!(with["diverged_at"].is_null());
+        assert_eq!(
+            with["steps"].as_u64().unwrap(),
+            scenario_steps(file),
+            "{id}"
+        );
+        let max = with["max_abs_theta_hat"].as_f64().unwrap();
+        assert!(max.is_finite() && max < 2.0, "{id}: max |theta^| = {max}");
+        let last = with["theta_hat_final"][0].as_f64().unwrap();
+        assert!(last.abs() <= max, "{id}");
+        // Without it: the estimate drifts and the run diverges.
+        let bare = &r["without"];
+        assert_eq!(bare["outcome"], "diverged", "{id}: {bare}");
+        let at = bare["diverged_at"].as_u64().unwrap();
+        assert!(bare["max_abs_theta_hat"].as_f64().unwrap() > 10.0 * max.max(0.1));
+        // The figure marks the step; the report has both runs.
+        assert!(
+            svg.contains(&format!("without: diverged at k = {at}")),
+            "{id}: no divergence mark at {at}"
+        );
+        assert!(md.contains(&format!("| {file} |")), "{id} not in report.md");
+        assert!(md.contains(&format!("diverged at k = {at}")));
+        assert!(
+            html.contains(&format!("<td>{file}</td>")),
+            "{id} not in report.html"
+        );
+        assert!(stdout.contains(&format!("robust {id}")));
+    }
+    // The persistent disturbance drifts slowly: thousands of steps before it diverges.
+    assert!(
+        robust["disturbance"]["without"]["diverged_at"]
+            .as_u64()
+            .unwrap()
+            > 1000
+    );
+    assert!(md.contains("## Robust adaptation"));
+    assert!(md.contains("![robust](robust.svg)"));
+    assert!(md.contains(
+        "4 of 4 scenarios: bounded (completed) with the safeguard, diverged without it."
+    ));
+    assert!(!md.contains("NOT shown"));
+    assert!(html.contains("<h2>Robust adaptation"));
 }

@@ -1,6 +1,9 @@
 //! `dtfel reproduce [--out DIR]`: the paper's Figs. 3–5, the gain-region
 //! figure, `summary.json`, and the errata report (`report.md`, `report.html`)
-//! with every verdict computed during the run.
+//! with every verdict computed during the run, and the robust-adaptation
+//! scenarios with and without their safeguards ([`robust`]).
+
+pub mod robust;
 
 use super::fmt_num;
 use crate::cli::ReproduceArgs;
@@ -128,7 +131,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         None => output::fresh_out_dir("reproduce"),
     };
     output::prepare_out_dir(&dir)?;
-    let total = FIGURES.len() * LAWS.len() + 3 + LAWS.len();
+    let total = FIGURES.len() * LAWS.len() + 3 + LAWS.len() + robust::CASES.len();
     let mut step = 0;
     let mut progress = |what: &str| {
         step += 1;
@@ -220,21 +223,29 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         sweeps.push((law, id, m.counts()));
     }
 
+    // The robust-adaptation scenarios, each with and without its safeguard.
+    let robust = robust::run_all(&mut progress)?;
+    figures::time_series_figure(&dir.join("robust"), &robust::figure(&robust))?;
+
     let inputs = errata::ErrataInputs::default();
     let all = errata::all(&inputs, &map).map_err(from_lib)?;
     progress("errata");
 
-    let summary = summary_json(&results);
+    let mut summary = summary_json(&results);
+    if let Value::Object(m) = &mut summary {
+        m.insert("robust".into(), robust::summary_json(&robust));
+    }
     output::write_json(&dir.join("summary.json"), &summary)?;
-    let md = report_md(&results, &map, &all, &sweeps);
+    let md = report_md(&results, &map, &all, &sweeps, &robust);
     output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
-    let html = report_html(&results, &map, &all, &sweeps, &dir)?;
+    let html = report_html(&results, &map, &all, &sweeps, &robust, &dir)?;
     output::write_atomic(&dir.join("report.html"), html.as_bytes())?;
     progress("report");
 
     print_table(&results, &all);
+    robust::print_table(&robust);
     println!(
-        "wrote {} (fig3/4/5, regions, sweep-*: .svg and .png; summary.json, report.md, report.html) in {:.1} s",
+        "wrote {} (fig3/4/5, regions, sweep-*, robust: .svg and .png; summary.json, report.md, report.html) in {:.1} s",
         dir.display(),
         t0.elapsed().as_secs_f64()
     );
@@ -414,6 +425,7 @@ fn report_md(
     map: &RegionMap,
     all: &[errata::Erratum],
     sweeps: &Sweeps,
+    robust: &[robust::RobustResult],
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -489,6 +501,7 @@ fn report_md(
         let _ = writeln!(s, "![{law}]({id}.svg)");
     }
     let _ = writeln!(s);
+    s.push_str(&robust::report_md(robust));
     let _ = writeln!(s, "## Errata (SPEC §7)\n");
     for e in all {
         let _ = writeln!(s, "### {}. {}\n", e.number, e.title);
@@ -540,6 +553,7 @@ fn report_html(
     map: &RegionMap,
     all: &[errata::Erratum],
     sweeps: &Sweeps,
+    robust: &[robust::RobustResult],
     dir: &Path,
 ) -> Result<String> {
     let mut s = String::new();
@@ -629,6 +643,7 @@ fn report_html(
         );
     }
     let _ = writeln!(s, "</div>");
+    s.push_str(&robust::report_html(robust, &inline_svg(dir, "robust")?));
     let _ = writeln!(s, "<h2>Errata</h2>");
     for e in all {
         let _ = writeln!(s, "<h3>{}. {}</h3>", e.number, esc(&e.title));
