@@ -115,7 +115,11 @@ pub struct Controller<L, const M: usize, const N: usize> {
     theta0: SVector<f64, N>,
     theta_hat: SVector<f64, N>,
     initial_errors: SVector<f64, M>,
-    pending: Option<Pending<N>>,
+    /// The step waiting for its `v` (valid while `has_pending`; kept in
+    /// place rather than as an `Option` that `take` would move out, a copy
+    /// the CPU then stalls on when reading it back).
+    pending: Pending<N>,
+    has_pending: bool,
     k: u64,
     last_update: LearnReport,
     report: StepReport<N>,
@@ -160,7 +164,12 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
             theta0: SVector::zeros(),
             theta_hat: SVector::zeros(),
             initial_errors: SVector::zeros(),
-            pending: None,
+            pending: Pending {
+                phi: SVector::zeros(),
+                feedback: 0.0,
+                g: 0.0,
+            },
+            has_pending: false,
             k: 0,
             last_update: LearnReport::default(),
             report: StepReport::empty(SVector::zeros()),
@@ -226,7 +235,7 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
         self.filter.set_error_state(self.initial_errors);
         self.theta_hat = self.theta0;
         self.law.reset();
-        self.pending = None;
+        self.has_pending = false;
         self.k = 0;
         self.last_update = LearnReport::default();
         self.report = StepReport::empty(self.theta0);
@@ -238,8 +247,10 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
         // theta^ stays in a local across both moments, so u(k) reads the freshly
         // updated estimate from registers rather than reloading what was just stored.
         let mut theta = self.theta_hat;
-        if let Some(p) = self.pending.take() {
-            self.last_update = self.learn_inner(&p, input.error() + p.feedback, &mut theta);
+        if self.has_pending {
+            self.has_pending = false;
+            let v = input.error() + self.pending.feedback;
+            self.last_update = self.learn_inner(v, &mut theta);
             self.theta_hat = theta;
         }
         self.control_inner(input, &theta)
@@ -248,7 +259,7 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
     /// `K E(k-1)` of the step waiting for its `v`, if any: `v(k-1) = e(k+n-1) + K E(k-1)`.
     #[inline]
     pub fn pending_feedback(&self) -> Option<f64> {
-        self.pending.as_ref().map(|p| p.feedback)
+        self.has_pending.then_some(self.pending.feedback)
     }
 
     /// Moment 2 alone: complete learning for the latest `control` with the model
@@ -257,11 +268,12 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
     /// first `control`, or twice for one step).
     #[inline]
     pub fn learn(&mut self, v: f64) -> LearnReport {
-        let Some(p) = self.pending.take() else {
+        if !self.has_pending {
             return LearnReport::default();
-        };
+        }
+        self.has_pending = false;
         let mut theta = self.theta_hat;
-        self.last_update = self.learn_inner(&p, v, &mut theta);
+        self.last_update = self.learn_inner(v, &mut theta);
         self.theta_hat = theta;
         self.last_update
     }
@@ -275,9 +287,10 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
         self.control_inner(input, &theta)
     }
 
-    /// The law's update for the pending sample `p`, through the safeguards, applied to `theta`.
+    /// The law's update for the pending sample, through the safeguards, applied to `theta`.
     #[inline(always)]
-    fn learn_inner(&mut self, p: &Pending<N>, v: f64, theta: &mut SVector<f64, N>) -> LearnReport {
+    fn learn_inner(&mut self, v: f64, theta: &mut SVector<f64, N>) -> LearnReport {
+        let p = &self.pending;
         let sample = Sample {
             k: self.k - 1,
             error_state: self.filter.error_state(),
@@ -339,11 +352,12 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
             frozen: last.frozen,
             theta_hat: *theta,
         };
-        self.pending = Some(Pending {
+        self.pending = Pending {
             phi: input.phi,
             feedback,
             g,
-        });
+        };
+        self.has_pending = true;
         self.k += 1;
         u
     }

@@ -192,6 +192,8 @@ enum Shape {
     LoadBinK(Bin, Var, f64),
     /// `c op v`, e.g. `-0.5*x1`.
     KBinLoad(Bin, f64, Var),
+    /// `a op b` of two variables, e.g. `x1*u1`.
+    LoadBinLoad(Bin, Var, Var),
     /// Anything else: the stack machine, with this many levels.
     Program(usize),
 }
@@ -203,7 +205,10 @@ impl Shape {
             [Op::Load(v)] => Shape::Load(v),
             [Op::Load(v), Op::Call(f)] => Shape::CallLoad(f, v),
             [Op::Load(v), Op::BinK(b, c)] => Shape::LoadBinK(b, v, c),
-            [Op::Load(v), Op::KBin(b, c)] => Shape::KBinLoad(b, c, v),
+            [Op::Load(v), Op::KBin(b, c)] | [Op::Const(c), Op::BinV(b, v)] => {
+                Shape::KBinLoad(b, c, v)
+            }
+            [Op::Load(a), Op::BinV(b, v)] => Shape::LoadBinLoad(b, a, v),
             _ => Shape::Program(stack),
         }
     }
@@ -342,6 +347,7 @@ impl Expr {
             Shape::CallLoad(f, v) => f.apply(load(v, s)),
             Shape::LoadBinK(b, v, c) => b.apply(load(v, s), c),
             Shape::KBinLoad(b, c, v) => b.apply(c, load(v, s)),
+            Shape::LoadBinLoad(b, a, v) => b.apply(load(a, s), load(v, s)),
             Shape::Program(stack) => program(&self.ops, stack, s),
         }
     }

@@ -271,7 +271,7 @@ fn sine_at(k: f64, period: f64, phase: f64) -> f64 {
     // The fractional part without a call to `trunc` (k >= 0, period > 0);
     // from 2^52 on every double is a whole number.
     let frac = if cycles < 4_503_599_627_370_496.0 {
-        cycles - (cycles as u64) as f64
+        cycles - (cycles as i64) as f64
     } else if cycles.is_finite() {
         0.0
     } else {
