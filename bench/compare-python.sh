@@ -9,7 +9,8 @@
 #    `spr_verdict/exact/m=2`) and the 10^6-point grid of the binary, files included.
 # 2. Simulation of S1 (composite law, 1000 steps): `input_output_response` of
 #    the closed loop as a discrete `nlsys` (dt = 1); ours: criterion
-#    `simulate_s1/composite/run/1000 steps`.
+#    `simulate_s1/composite/run/1000 steps` (set-up included) and
+#    `.../100000 steps` (the per-step rate).
 #
 # It also checks that both sides computed the same thing (verdicts agree per
 # point; S1's RMS error and final theta^ agree) and prints per-point / per-step
@@ -44,7 +45,7 @@ cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
 cargo bench --quiet -p dtfel --manifest-path "$root/Cargo.toml" --bench analysis -- \
     --warm-up-time 1 --measurement-time 3 'spr_verdict/exact/m=2' 2>/dev/null | grep -E 'time:|^spr' | grep -v '%' || true
 cargo bench --quiet -p dtfel --manifest-path "$root/Cargo.toml" --bench simulate -- \
-    --warm-up-time 1 --measurement-time 3 'simulate_s1/composite/run/1000 steps' 2>/dev/null | grep -E 'time:|^simulate' | grep -v '%' || true
+    --warm-up-time 1 --measurement-time 3 'simulate_s1/composite/run/' 2>/dev/null | grep -E 'time:|^simulate' | grep -v '%' || true
 t0=$(date +%s.%N)
 "$bin" gains --kp -1.5:1.5:1000 --kd -2.5:2.5:1000 --out "$tmp/grid" >/dev/null
 t1=$(date +%s.%N)
@@ -165,12 +166,14 @@ print(f"  same run as ours: rms {rms:.12f} vs {ours_s1['rms_error']:.12f},"
 # --- ratios -------------------------------------------------------------------
 verdict_ns = crit_ns("spr_verdict", "exact", "m=2")
 run_ns = crit_ns("simulate_s1_composite", "run", "1000 steps")
+run_long_ns = crit_ns("simulate_s1_composite", "run", "100000 steps")
 isp = float(np.median(times))
 step_py = float(np.median(runs)) / steps
 print()
 print(f"{'job':46} {'python-control':>15} {'dtfel':>12} {'ratio':>9}")
 print(f"{'PR check per point (ispassive vs exact verdict)':46} {isp*1e3:12.3f} ms {verdict_ns/1e3:9.2f} us {isp/(verdict_ns*1e-9):8.0f}x")
 print(f"{'  vs the binary grid per point, files incl.':46} {isp*1e3:12.3f} ms {grid_s:9.2f} us {isp/(grid_s*1e-6):8.0f}x")
-print(f"{'S1 step (input_output_response vs run)':46} {step_py*1e6:12.2f} us {run_ns/steps:9.1f} ns {step_py/(run_ns*1e-9/steps):8.0f}x")
+print(f"{'S1 step (input_output_response vs run, 1000)':46} {step_py*1e6:12.2f} us {run_ns/steps:9.1f} ns {step_py/(run_ns*1e-9/steps):8.0f}x")
+print(f"{'  per step (run of 10^5 steps)':46} {step_py*1e6:12.2f} us {run_long_ns/1e5:9.1f} ns {step_py/(run_long_ns*1e-9/1e5):8.0f}x")
 EOF
 echo "load at the end: $(load)"
