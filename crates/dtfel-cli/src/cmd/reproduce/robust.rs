@@ -119,6 +119,8 @@ pub struct ThetaRun {
     pub max_abs_theta: f64,
     /// Steps at which the estimate changed.
     pub updates: u64,
+    /// The last `k` with `theta^(k) != theta^(k - 1)` (None if the estimate never changed).
+    pub last_update: Option<u64>,
 }
 
 impl ThetaRun {
@@ -148,11 +150,13 @@ struct ThetaSink {
     theta: Vec<f64>,
     max_abs: f64,
     updates: u64,
+    last_update: Option<u64>,
     last: Vec<f64>,
 }
 
 impl ThetaSink {
-    fn see(&mut self, th: &[f64]) {
+    /// `th` is `theta^(k)`.
+    fn see(&mut self, k: u64, th: &[f64]) {
         for t in th {
             // (A NaN makes max_abs NaN, which the report shows as it is.)
             if t.is_nan() || t.abs() > self.max_abs {
@@ -161,6 +165,7 @@ impl ThetaSink {
         }
         if !self.last.is_empty() && self.last.as_slice() != th {
             self.updates += 1;
+            self.last_update = Some(k);
         }
         self.last.clear();
         self.last.extend_from_slice(th);
@@ -172,7 +177,7 @@ impl TraceSink for ThetaSink {
         self.k.push(r.k as f64);
         self.theta
             .push(r.theta_hat.first().copied().unwrap_or(f64::NAN));
-        self.see(r.theta_hat);
+        self.see(r.k, r.theta_hat);
     }
 }
 
@@ -190,13 +195,14 @@ fn run_spec(spec: &ScenarioSpec) -> Result<ThetaRun> {
     let mut sink = ThetaSink::default();
     let r = run(&scenario, &mut sink).map_err(from_lib)?;
     // The final estimate theta^(steps) follows the last row's theta^(steps - 1).
-    sink.see(&r.summary.theta_hat_final);
+    sink.see(r.summary.steps, &r.summary.theta_hat_final);
     Ok(ThetaRun {
         summary: r.summary,
         k: sink.k,
         theta: sink.theta,
         max_abs_theta: sink.max_abs,
         updates: sink.updates,
+        last_update: sink.last_update,
     })
 }
 
@@ -297,6 +303,15 @@ fn describe(spec: &ScenarioSpec) -> String {
             "x_d = {} sin(2πk/{})",
             fmt_num(*amplitude),
             fmt_num(*period)
+        ),
+        Some(ReferenceSpec::Step {
+            amplitude,
+            start,
+            initial,
+        }) => format!(
+            "x_d = {} for k < {start}, then {}",
+            fmt_num(*initial),
+            fmt_num(initial + amplitude)
         ),
         Some(_) => "a reference".into(),
     };
@@ -496,7 +511,7 @@ const HEAD: [&str; 8] = [
 const INTRO: &str = "The shipped scenario files `scenarios/robust-*.toml` (embedded in the binary), each run as shipped and once more with its safeguard removed, everything else equal. \
 In the figure a diverged run's curve stops where |θ^| leaves the drawn range; the dashed vertical line marks the step it diverged.";
 
-/// Sentences computed from the runs (e.g. a dead zone that never let the estimate move).
+/// Sentences computed from the runs (e.g. when a dead zone let the estimate move).
 fn notes(results: &[RobustResult]) -> Vec<String> {
     let mut out = Vec::new();
     for r in results {
@@ -514,6 +529,30 @@ fn notes(results: &[RobustResult]) -> Vec<String> {
                 "{}: with {key} = {} the estimate never moved from θ^(0): every error stayed inside the safeguard's threshold, \
                  so here it bounds the estimate by switching adaptation off.",
                 r.name, r.setting
+            ));
+        }
+        if let (Safeguard::DeadZone, Some(last)) = (r.case.safeguard, r.with.last_update) {
+            let steps = r.with.summary.steps;
+            let from = r.with.theta.first().copied().unwrap_or(f64::NAN);
+            let to = r
+                .with
+                .summary
+                .theta_hat_final
+                .first()
+                .copied()
+                .unwrap_or(f64::NAN);
+            out.push(format!(
+                "{}: with {key} = {} the estimate changed at {} of {steps} steps, the last time at k = {last} \
+                 (none in the last {} steps); θ^_1 went from {} to {}{}.",
+                r.name,
+                r.setting,
+                r.with.updates,
+                steps.saturating_sub(last),
+                fmt_num(from),
+                fmt_num(to),
+                r.theta_true
+                    .map(|t| format!(" (true value {})", fmt_num(t)))
+                    .unwrap_or_default()
             ));
         }
     }
@@ -627,10 +666,21 @@ mod tests {
     #[test]
     fn the_sink_counts_updates_and_the_largest_estimate() {
         let mut s = ThetaSink::default();
-        for th in [[0.0, 0.0], [0.0, 0.0], [0.5, -2.0], [0.5, -2.0], [0.1, 0.0]] {
-            s.see(&th);
+        for (k, th) in [
+            [0.0, 0.0],
+            [0.0, 0.0],
+            [0.5, -2.0],
+            [0.5, -2.0],
+            [0.1, 0.0],
+            [0.1, 0.0],
+        ]
+        .iter()
+        .enumerate()
+        {
+            s.see(k as u64, th);
         }
         assert_eq!(s.updates, 2);
+        assert_eq!(s.last_update, Some(4));
         assert_eq!(s.max_abs, 2.0);
     }
 
