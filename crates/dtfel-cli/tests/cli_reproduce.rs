@@ -219,6 +219,9 @@ fn robust_figure_summary_and_report_show_each_safeguard() {
         assert!(max.is_finite() && max < 2.0, "{id}: max |theta^| = {max}");
         let last = with["theta_hat_final"][0].as_f64().unwrap();
         assert!(last.abs() <= max, "{id}");
+        // Bounded by adapting, not by switching adaptation off.
+        let updates = with["theta_updates"].as_u64().unwrap();
+        assert!(updates >= 20, "{id}: only {updates} updates");
         // Without it: the estimate drifts and the run diverges.
         let bare = &r["without"];
         assert_eq!(bare["outcome"], "diverged", "{id}: {bare}");
@@ -244,6 +247,16 @@ fn robust_figure_summary_and_report_show_each_safeguard() {
             .unwrap()
             > 1000
     );
+    // The dead zone: the report says, from the run, how often and until when it let updates through.
+    let dz = &robust["dead-zone"];
+    let updates = dz["with"]["theta_updates"].as_u64().unwrap();
+    let note = format!(
+        "robust-dead-zone: with dead_zone = {} the estimate changed at {updates} of {} steps, the last time at k = ",
+        dz["setting"].as_str().unwrap(),
+        dz["with"]["steps"]
+    );
+    assert!(md.contains(&note), "no dead-zone note: {note}");
+    assert!(!md.contains("never moved"));
     assert!(md.contains("## Robust adaptation"));
     assert!(md.contains("![robust](robust.svg)"));
     assert!(md.contains(

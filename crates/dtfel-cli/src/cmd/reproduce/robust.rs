@@ -89,7 +89,7 @@ pub const CASES: [RobustCase; 4] = [
     },
     RobustCase {
         id: "dead-zone",
-        situation: "unmodelled dynamics, bounded noise",
+        situation: "bounded noise after a loss of excitation",
         safeguard: Safeguard::DeadZone,
         text: include_str!("../../../../../scenarios/robust-dead-zone.toml"),
     },
