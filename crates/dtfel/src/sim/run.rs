@@ -382,6 +382,7 @@ fn emit<const M: usize, const N: usize>(
     }
 }
 
+#[inline(always)]
 fn eval_model<const N: usize>(
     known: &Expr,
     basis: &[Expr],
