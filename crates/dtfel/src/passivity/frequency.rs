@@ -5,11 +5,19 @@
 //! polynomial `z^deg [N(z) D(1/z) + N(1/z) D(z)]` is `2 R` written in `z`). Its
 //! critical points on `(-1, 1)` are the real roots of the Chebyshev series
 //! `R' Q - R Q'`, found as eigenvalues of the colleague matrix; `theta = 0` and
-//! `theta = pi` are critical in `theta` always. Every candidate, plus the pole
-//! angles as safety seeds for lightly damped poles (and, from order 3 on, the
-//! local minima of a uniform sampling, against clustered poles), is then polished by a
-//! safeguarded Newton iteration on `Re H(theta)` itself, evaluated from the
-//! complex polynomials, so the reported minimum is a value the function takes.
+//! `theta = pi` are critical in `theta` always.
+//!
+//! Usually these roots can be proven to enclose every critical point, one in
+//! each of a set of tiny intervals (Gerschgorin discs with the rounding of
+//! the whole computation bounded, see `certify`): then `Re H` is evaluated
+//! once at each, and only those that can hold the minimum are refined by
+//! Newton's method. When the proof fails (clustered or lightly damped poles,
+//! near-multiple critical points), every candidate, plus the pole angles as
+//! safety seeds for lightly damped poles (and, from order 3 on, the local
+//! minima of a uniform sampling, against clustered poles), is polished by a
+//! safeguarded Newton descent on `Re H(theta)` itself. Either way the
+//! reported minimum is a value the function takes, evaluated from the
+//! complex polynomials.
 
 use crate::error::Result;
 use crate::lti::{Poly, chebyshev, roots, unit};
@@ -75,6 +83,11 @@ fn polish_min(num: &Poly, den: &Poly, theta0: f64, leave_maxima: bool) -> (f64, 
         if step.abs() <= 1e-15 * (1.0 + theta) {
             break;
         }
+        // Converged: the quadratic model promises a fall below the rounding
+        // of `f` itself, which no step (nor the 40 halvings below) can show.
+        if h > 0.0 && 0.5 * g * g / h <= 1e-3 * f64::EPSILON * f.abs() {
+            break;
+        }
         let mut accepted = false;
         let mut t = 1.0;
         for _ in 0..40 {
@@ -103,6 +116,15 @@ fn polish_min(num: &Poly, den: &Poly, theta0: f64, leave_maxima: bool) -> (f64, 
 
 /// The exact extrema of `Re N/D` on the unit circle. `D` must have no roots on
 /// the unit circle (the caller checks); `pole_angles` are extra seeds.
+///
+/// First the enclosure of [`certify`]: when every root of the critical-point
+/// series `s` is enclosed in a disc that provably holds exactly one root of
+/// the series the exact coefficients of `N`, `D` define (rounding in forming
+/// `s` included), every critical point of `Re H` on `(0, pi)` lies in a known
+/// tiny interval, and only those that can hold the minimum are refined
+/// ([`extrema_certified`]): no seeds, no descents from maxima. Otherwise
+/// (clustered or repeated poles, near-multiple critical points, poles very
+/// close to the circle) the seeded search of [`extrema_seeded`].
 pub(crate) fn real_part_extrema(
     num: &Poly,
     den: &Poly,
@@ -112,12 +134,341 @@ pub(crate) fn real_part_extrema(
     let d_asc = den.ascending();
     let r = chebyshev::cross_cosine_series(&n_asc, &d_asc);
     let q = chebyshev::cross_cosine_series(&d_asc, &d_asc);
-    let s = chebyshev::sub(
+    let mut s = chebyshev::sub(
         &chebyshev::mul(&chebyshev::derivative(&r), &q),
         &chebyshev::mul(&r, &chebyshev::derivative(&q)),
     );
+    // The top coefficient of `R' Q - R Q'` is `(a - b) r_a q_b` (a, b the
+    // lengths of R, Q less one): zero when a = b, whatever the rounding left.
+    let (a, b) = (r.len() - 1, q.len() - 1);
+    if a == b && a >= 1 && s.len() == a + b {
+        s[a + b - 1] = 0.0;
+    }
+    let roots = roots::chebyshev_roots(&s)?;
+    if let Some(crit) = certify(&n_asc, &d_asc, a, b, &s, &roots) {
+        return Ok(extrema_certified(num, den, &crit));
+    }
+    Ok(extrema_seeded(num, den, &roots, pole_seeds))
+}
+
+/// A critical point of `Re H` enclosed: `theta` its estimate, the exact one
+/// in `[lo, hi]` (angles in `[0, pi]`).
+#[derive(Debug, Clone, Copy)]
+struct Enclosed {
+    theta: f64,
+    lo: f64,
+    hi: f64,
+}
+
+/// Widest enclosure (radians) [`certify`] accepts: wider ones mean a badly
+/// conditioned critical point, left to the seeded search.
+const MAX_ENCLOSURE: f64 = 1e-2;
+
+/// Encloses every critical point of `Re H(theta)` in `(0, pi)`, or `None`.
+///
+/// `Re H = R(x) / Q(x)` with `x = cos(theta)`, and `d/dtheta Re H =
+/// -sin(theta) s(x) / Q(x)^2` with `s = R' Q - R Q'`, so the critical points
+/// in `(0, pi)` are the real roots of `s` in `(-1, 1)`. The argument:
+///
+/// 1. The computed `s` (`p` below) differs from the exact one, `s*` (from the
+///    exact coefficients of `N`, `D`), by at most `E_k` in coefficient `k`
+///    ([`coefficient_error_bound`]); the top coefficient (structurally
+///    `(a - b) r_a q_b`) is exactly zero when `a = b`, and `p` has it zero.
+/// 2. For `x = (w + 1/w) / 2` with `|w| = omega >= 1`, `|T_k(x)| <= omega^k`,
+///    so `|s*(x) - p(x)| <= sum_k E_k omega^k`; Clenshaw's rounding at `x` has
+///    a running error bound (`clenshaw_bound`). Hence `|s*(z_i)|` has an
+///    upper bound at each computed root `z_i` of `p`; and `s*` has degree `K`
+///    exactly (`E_k = 0` above `K`, `|p_K| > 2 E_K`), with leading
+///    coefficient at least `2^(K-1) (|p_K| - E_K)` in modulus.
+/// 3. Gerschgorin on the Durand–Kerner matrix `diag(z) - W 1^T`, whose
+///    characteristic polynomial is `s*` (normalised) when `W_i = s*(z_i) /
+///    (lead prod_{j != i} (z_i - z_j))`: every root of `s*` lies in one of
+///    the discs `|z - z_i| <= K |W_i|`, and a disc that meets no other holds
+///    exactly one. With the upper bounds of step 2 in place of `|W_i|` the
+///    (larger) discs hold for `s*` whatever the rounding.
+/// 4. Every disc meeting the segment `[-1, 1]` must meet no other disc, and
+///    neither may its mirror image: then its one root is real (the conjugate
+///    root lies in the mirror disc, hence in this one). The real points of
+///    the disc, mapped by `acos`, enclose the critical point. Any other
+///    outcome (discs that touch near the segment, a wide enclosure) fails.
+///
+/// So every critical point in `(0, pi)` is in one of the returned intervals,
+/// each holding exactly one, a simple root of `s*`: a strict local extremum.
+fn certify(
+    n_asc: &[f64],
+    d_asc: &[f64],
+    a: usize,
+    b: usize,
+    s: &[f64],
+    roots: &[Complex64],
+) -> Option<Vec<Enclosed>> {
+    let eps = f64::EPSILON;
+    let err = coefficient_error_bound(n_asc, d_asc, a, b);
+    if err.iter().any(|e| !e.is_finite()) {
+        return None;
+    }
+    let Some(k) = s.iter().rposition(|&c| c != 0.0) else {
+        // s = 0 in floating point: only a constant `Re H` (a = b = 0) is certain.
+        return (a == 0 && b == 0).then(Vec::new);
+    };
+    // Above `k` the exact coefficients must be zero too, and the top one
+    // certainly nonzero: then `s*` has degree `k` exactly.
+    if err[k + 1..].iter().any(|&e| e != 0.0) || s[k].abs() <= 2.0 * err[k] {
+        return None;
+    }
+    let p = &s[..=k];
+    let delta = err[k];
+    if k == 0 {
+        // s* is a nonzero constant: no critical points.
+        return Some(Vec::new());
+    }
+    if roots.len() != k {
+        return None;
+    }
+    // |lead of s*| >= 2^(K-1) (|p_K| - delta).
+    let lead = (k as f64 - 1.0).exp2() * (p[k].abs() - delta);
+    let kf = k as f64;
+    let mut radius = Vec::with_capacity(k);
+    for (i, &zi) in roots.iter().enumerate() {
+        if !zi.is_finite() {
+            return None;
+        }
+        let (val, eval_err) = clenshaw_bound(p, zi);
+        let omega = joukowski_modulus(zi);
+        let mut coef_err = 0.0;
+        let mut wj = 1.0;
+        for &e in &err[..=k] {
+            coef_err += e * wj;
+            wj *= omega;
+        }
+        let mut prod = 1.0;
+        for (j, &zj) in roots.iter().enumerate() {
+            if j != i {
+                prod *= (zi - zj).norm();
+            }
+        }
+        // (The factor covers the rounding of the product and the quotient.)
+        let w = (val.norm() + eval_err + coef_err) / (lead * prod) * (1.0 + 4.0 * (kf + 2.0) * eps);
+        let rho = kf * w;
+        if !rho.is_finite() {
+            return None;
+        }
+        radius.push(rho);
+    }
+    // Gerschgorin: every root of `s*` is in the union of the discs, and a
+    // disc that meets no other holds exactly one. Only discs meeting the
+    // segment [-1, 1] matter; each must be isolated, and so must its mirror
+    // image (then its root is real: the conjugate root is in the mirror disc,
+    // which meets no disc but this one).
+    let mut out = Vec::new();
+    let apart = |z: Complex64, r: f64, j: usize| {
+        (z - roots[j]).norm() > (r + radius[j]) * (1.0 + 4.0 * eps)
+    };
+    for (i, (&zi, &ri)) in roots.iter().zip(&radius).enumerate() {
+        // Distance from the disc centre to the segment [-1, 1].
+        let dx = (zi.re.abs() - 1.0).max(0.0);
+        if dx.hypot(zi.im) > ri {
+            continue;
+        }
+        if !(0..k).all(|j| j == i || (apart(zi, ri, j) && apart(zi.conj(), ri, j))) {
+            return None;
+        }
+        // Real points of the disc: |x - Re z| <= sqrt(r^2 - Im^2) <= r.
+        let lo = (zi.re - ri).max(-1.0);
+        let hi = (zi.re + ri).min(1.0);
+        if lo > hi {
+            continue;
+        }
+        let x = zi.re.clamp(lo, hi);
+        let (t_lo, t_hi) = (hi.acos(), lo.acos());
+        if t_hi - t_lo > MAX_ENCLOSURE || t_hi.is_nan() || t_lo.is_nan() {
+            return None;
+        }
+        out.push(Enclosed {
+            theta: x.acos().clamp(t_lo, t_hi),
+            lo: t_lo,
+            hi: t_hi,
+        });
+    }
+    Some(out)
+}
+
+/// Coefficientwise bounds `E_k >= |s*_k - s_k|` of the rounding in forming
+/// `s = R' Q - R Q'` from `N`, `D` (ascending coefficients): every operation
+/// repeated on the moduli of its inputs gives the sum of the moduli of the
+/// terms summed into each coefficient, and a sum of `m` rounded products is
+/// off by at most `gamma_m` of that sum. Forming `R` and `Q` (sums of at most
+/// `2L` products, `L` the longer list), the derivative (at most `a` sums, by
+/// a recurrence with nonnegative weights, which carries the moduli through),
+/// the products (at most `2L` sums) and the difference add up to at most
+/// `(7L + 3) eps` times the modulus series `|R|' |Q| + |R| |Q|'`; the bound
+/// doubles that. The top coefficient of `s*` is exactly zero when `a = b`.
+fn coefficient_error_bound(n_asc: &[f64], d_asc: &[f64], a: usize, b: usize) -> Vec<f64> {
+    let abs = |v: &[f64]| v.iter().map(|c| c.abs()).collect::<Vec<_>>();
+    let (n, d) = (abs(n_asc), abs(d_asc));
+    let r = chebyshev::cross_cosine_series(&n, &d);
+    let q = chebyshev::cross_cosine_series(&d, &d);
+    let x = chebyshev::mul(&chebyshev::derivative(&r), &q);
+    let y = chebyshev::mul(&r, &chebyshev::derivative(&q));
+    let len = n_asc.len().max(d_asc.len()) as f64;
+    let c = 2.0 * (7.0 * len + 3.0) * f64::EPSILON;
+    let mut e = vec![0.0; x.len().max(y.len())];
+    for (i, v) in x.iter().enumerate() {
+        e[i] += c * v;
+    }
+    for (i, v) in y.iter().enumerate() {
+        e[i] += c * v;
+    }
+    if a == b && a >= 1 && e.len() == a + b {
+        e[a + b - 1] = 0.0;
+    }
+    e
+}
+
+/// `max(|w|, 1/|w|)` for `x = (w + 1/w) / 2`: `|T_k(x)| <= omega^k` and
+/// `|U_k(x)| <= (k + 1) omega^k` (1 on `[-1, 1]`), with a margin for rounding.
+fn joukowski_modulus(x: Complex64) -> f64 {
+    let one = Complex64::new(1.0, 0.0);
+    let w = x + (x - one).sqrt() * (x + one).sqrt();
+    let m = w.norm();
+    let m = if m >= 1.0 { m } else { 1.0 / m };
+    if m.is_finite() {
+        m * (1.0 + 1e-12)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Clenshaw at a complex point with a running bound on its rounding error:
+/// step `k` commits an error `e_k` of at most `c eps mu_k` (`mu_k` the sum
+/// of the moduli of its terms, `c = 8` for a complex product and two sums),
+/// which enters the result exactly as a change of `a_k` would, times
+/// `T_k(x)`, `|T_k| <= omega^k`. The bound is doubled (first order).
+fn clenshaw_bound(a: &[f64], x: Complex64) -> (Complex64, f64) {
+    let zero = Complex64::new(0.0, 0.0);
+    let omega = joukowski_modulus(x);
+    let ax = x.norm();
+    let (mut b1, mut b2) = (zero, zero);
+    let mut bound = 0.0;
+    let mut wk = omega.powi(a.len() as i32 - 1);
+    for &ak in a[1..].iter().rev() {
+        let b0 = x * b1 * 2.0 - b2 + ak;
+        bound += (ak.abs() + 2.0 * ax * b1.norm() + b2.norm()) * wk;
+        b2 = b1;
+        b1 = b0;
+        wk /= omega;
+    }
+    let y = x * b1 - b2 + a[0];
+    bound += a[0].abs() + ax * b1.norm() + b2.norm();
+    (y, 16.0 * f64::EPSILON * bound)
+}
+
+/// Extrema from enclosed critical points: `Re H` at `0`, `pi` and every
+/// enclosed critical point, in ascending order of value. Each is a strict
+/// local extremum (a simple root of `s*`), and the minimum over `[0, pi]` is
+/// at one of them, so no descent from a maximum and no seed is needed.
+///
+/// A candidate is refined (Newton within its interval) unless a lower bound
+/// of `Re H` on its interval is above the best refined value: Taylor's bound
+/// `f - |g| w - |h| w^2` (`f`, `g`, `h` value, slope and curvature at the
+/// estimate, `w` the distance to the farther end of the interval), which
+/// allows `|Re H''|` up to twice `|h|` on the interval. It is used only for
+/// intervals narrower than `NARROW` (1e-6 rad): were `Re H''` to grow beyond
+/// that within so short a distance, the minimum could still be off by no
+/// more than the fall of `Re H` within the interval, itself at most `|g| w +
+/// max|Re H''| w^2 / 2`, far below the tolerances. On a narrow interval a
+/// negative curvature marks the maximum; on a wider one a candidate whose
+/// Newton refinement does not settle is also polished by the safeguarded
+/// descent of the seeded search.
+fn extrema_certified(num: &Poly, den: &Poly, crit: &[Enclosed]) -> RealPartExtrema {
+    let mut cands: Vec<(Enclosed, f64, f64, f64)> = Vec::with_capacity(crit.len() + 2);
+    for e in [0.0, PI]
+        .iter()
+        .map(|&t| Enclosed {
+            theta: t,
+            lo: t,
+            hi: t,
+        })
+        .chain(crit.iter().copied())
+    {
+        let (f, g, h) = re_h_derivatives(num, den, e.theta);
+        cands.push((e, f, g, h));
+    }
+    let max = cands.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max);
+    cands.sort_by(|x, y| x.1.total_cmp(&y.1));
+    let mut best = (f64::INFINITY, 0.0);
+    let consider = |best: &mut (f64, f64), t: f64, v: f64| {
+        if v < best.0 || (v == best.0 && t < best.1) {
+            *best = (v, t);
+        }
+    };
+    for &(e, f, g, h) in &cands {
+        let w = (e.theta - e.lo).max(e.hi - e.theta);
+        let narrow = w <= NARROW;
+        if narrow && f - (g.abs() * w + h.abs() * w * w) > best.0 {
+            continue;
+        }
+        let (t, v, settled) = refine_within(num, den, e, f, g, h);
+        consider(&mut best, t, v);
+        if !settled && !narrow {
+            let (t, v) = polish_min(num, den, e.theta, true);
+            consider(&mut best, t, v);
+        }
+    }
+    RealPartExtrema {
+        min: best.0,
+        theta_at_min: best.1,
+        max,
+    }
+}
+
+/// Intervals up to this width (radians) get the Taylor band of [`extrema_certified`].
+const NARROW: f64 = 1e-6;
+
+/// Newton's method on `d/dtheta Re H` from `e.theta`, kept in `[e.lo,
+/// e.hi]`, accepting only steps that lower `Re H` (a maximum stays put).
+/// Returns the angle, the value, and whether the iteration settled: the last
+/// Newton step (taken or not) below `1e-7` rad, or stopped by an end of the
+/// interval, or at a point of zero slope.
+fn refine_within(num: &Poly, den: &Poly, e: Enclosed, f: f64, g: f64, h: f64) -> (f64, f64, bool) {
+    let (mut theta, mut f, mut g, mut h) = (e.theta, f, g, h);
+    for _ in 0..40 {
+        if g == 0.0 {
+            return (theta, f, true);
+        }
+        if h.is_nan() || h <= 0.0 {
+            // A maximum (or a point of no curvature): settled if at it.
+            return (theta, f, (g / h).abs() <= 1e-7);
+        }
+        let cand = (theta - g / h).clamp(e.lo, e.hi);
+        let step = (cand - theta).abs();
+        if cand == theta {
+            return (theta, f, true);
+        }
+        let (fc, gc, hc) = re_h_derivatives(num, den, cand);
+        if fc.is_nan() || fc >= f {
+            return (theta, f, step <= 1e-7);
+        }
+        (theta, f, g, h) = (cand, fc, gc, hc);
+        if step <= 1e-15 * (1.0 + theta) {
+            return (theta, f, true);
+        }
+    }
+    (theta, f, false)
+}
+
+/// The seeded search (the fallback of [`real_part_extrema`]): every real-ish
+/// root of `s`, plus the pole angles as safety seeds for lightly damped poles
+/// (and, from order 3 on, the local minima of a uniform sampling, against
+/// clustered poles), polished by a safeguarded Newton descent on `Re H`.
+fn extrema_seeded(
+    num: &Poly,
+    den: &Poly,
+    roots: &[Complex64],
+    pole_seeds: &[(f64, f64)],
+) -> RealPartExtrema {
     let mut candidates: Vec<f64> = vec![0.0, PI];
-    for x in roots::chebyshev_roots(&s)? {
+    for x in roots {
         if x.im.abs() <= 0.05 * (1.0 + x.re.abs()) && x.re.abs() <= 1.05 {
             candidates.push(x.re.clamp(-1.0, 1.0).acos());
         }
@@ -165,11 +516,11 @@ pub(crate) fn real_part_extrema(
             best = (v, t);
         }
     }
-    Ok(RealPartExtrema {
+    RealPartExtrema {
         min: best.0,
         theta_at_min: best.1,
         max,
-    })
+    }
 }
 
 /// Seeds for the polishing from pole locations: `(angle, 1 - |p|)` for poles
@@ -185,4 +536,157 @@ pub(crate) fn pole_seeds(poles: &[Complex64]) -> Vec<(f64, f64)> {
         .filter(|p| p.im >= 0.0 && (p.norm() - 1.0).abs() < band)
         .map(|p| (p.arg(), (1.0 - p.norm()).abs().max(1e-12)))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64, uniform in `[0, 1)`.
+    struct Rng(u64);
+    impl Rng {
+        fn unit(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.unit()
+        }
+    }
+
+    /// The series, roots and enclosure `real_part_extrema` would use.
+    fn enclose(num: &Poly, den: &Poly) -> (Vec<Complex64>, Option<Vec<Enclosed>>) {
+        let (n_asc, d_asc) = (num.ascending(), den.ascending());
+        let r = chebyshev::cross_cosine_series(&n_asc, &d_asc);
+        let q = chebyshev::cross_cosine_series(&d_asc, &d_asc);
+        let mut s = chebyshev::sub(
+            &chebyshev::mul(&chebyshev::derivative(&r), &q),
+            &chebyshev::mul(&r, &chebyshev::derivative(&q)),
+        );
+        let (a, b) = (r.len() - 1, q.len() - 1);
+        if a == b && a >= 1 && s.len() == a + b {
+            s[a + b - 1] = 0.0;
+        }
+        let roots = roots::chebyshev_roots(&s).unwrap();
+        let crit = certify(&n_asc, &d_asc, a, b, &s, &roots);
+        (roots, crit)
+    }
+
+    /// A random stable system of order `n` (poles up to radius 0.995, often
+    /// near the circle), with a random numerator of degree `n`.
+    fn random_system(rng: &mut Rng, n: usize) -> (Poly, Poly) {
+        let mut poles = Vec::new();
+        while poles.len() < n {
+            let r = if rng.unit() < 0.4 {
+                rng.uniform(0.8, 0.995)
+            } else {
+                rng.uniform(0.0, 0.95)
+            };
+            if n - poles.len() >= 2 && rng.unit() < 0.5 {
+                let p = Complex64::from_polar(r, rng.uniform(0.02, PI - 0.02));
+                poles.push(p);
+                poles.push(p.conj());
+            } else {
+                let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+                poles.push(Complex64::new(sign * r, 0.0));
+            }
+        }
+        let den = Poly::from_roots(&poles, 1.0);
+        let num = Poly::from_vec_unchecked((0..=n).map(|_| rng.uniform(-1.0, 1.0)).collect());
+        (num, den)
+    }
+
+    /// Wherever the enclosure succeeds, its minimum equals the seeded
+    /// search's (which polishes every root, pole seed and sample seed), to
+    /// 1e-12 of the scale; and the enclosures bracket every critical point a
+    /// sampling of the slope finds.
+    #[test]
+    fn enclosed_minimum_equals_seeded_search() {
+        let mut rng = Rng(7);
+        let mut enclosed = 0;
+        for i in 0..1500 {
+            let (num, den) = random_system(&mut rng, 1 + i % 8);
+            let poles = den.roots().unwrap();
+            let (roots, crit) = enclose(&num, &den);
+            let Some(crit) = crit else { continue };
+            enclosed += 1;
+            let c = extrema_certified(&num, &den, &crit);
+            let s = extrema_seeded(&num, &den, &roots, &pole_seeds(&poles));
+            let scale = c.max.abs().max(c.min.abs());
+            assert!(
+                (c.min - s.min).abs() <= 1e-12 * scale,
+                "enclosed {c:?} vs seeded {s:?} for {num:?} / {den:?}"
+            );
+            // Every sign change of the slope on a 2000-point grid is
+            // bracketed by an enclosure.
+            let m = 2000;
+            let at = |j: usize| PI * j as f64 / m as f64;
+            let slope = |j: usize| re_h_derivatives(&num, &den, at(j)).1;
+            let noise = 1e-9 * scale;
+            for j in 0..m {
+                let (g0, g1) = (slope(j), slope(j + 1));
+                if g0.abs() > noise && g1.abs() > noise && (g0 > 0.0) != (g1 > 0.0) {
+                    assert!(
+                        crit.iter().any(|e| e.hi >= at(j) && e.lo <= at(j + 1)),
+                        "slope changes sign in [{}, {}], not enclosed: {crit:?}",
+                        at(j),
+                        at(j + 1)
+                    );
+                }
+            }
+        }
+        // Most of them are proven (the rest take the seeded search).
+        assert!(enclosed > 1000, "only {enclosed} of 1500 enclosed");
+    }
+
+    /// A double critical point (`Re H = (cos theta - x0)^4 + 1`, so `s` has a
+    /// triple root) cannot be enclosed: the discs touch, and the seeded
+    /// search decides.
+    #[test]
+    fn multiple_critical_point_is_left_to_the_seeded_search() {
+        // H(z) = sum_k t_k z^-k has Re H = sum_k t_k cos(k theta), so with
+        // t the Chebyshev coefficients of (x - x0)^4 + 1 it is that quartic.
+        let x0: f64 = 0.3;
+        let t = [
+            x0.powi(4) + 3.0 * x0 * x0 + 3.0 / 8.0 + 1.0,
+            -4.0 * x0.powi(3) - 3.0 * x0,
+            3.0 * x0 * x0 + 0.5,
+            -x0,
+            1.0 / 8.0,
+        ];
+        let num = Poly::from_vec_unchecked(t.to_vec());
+        let den = Poly::from_vec_unchecked(vec![1.0, 0.0, 0.0, 0.0, 0.0]);
+        for theta in [0.2_f64, 1.0, 2.5] {
+            let want = (theta.cos() - x0).powi(4) + 1.0;
+            assert!((re_h(&num, &den, theta) - want).abs() < 1e-14);
+        }
+        let (_, crit) = enclose(&num, &den);
+        assert!(crit.is_none());
+        let ext = real_part_extrema(&num, &den, &[]).unwrap();
+        assert!((ext.min - 1.0).abs() <= 1e-12);
+        assert!((ext.theta_at_min - x0.acos()).abs() <= 1e-3);
+    }
+
+    /// The paper's S1 gains and a clean fourth-order system are enclosed.
+    #[test]
+    fn ordinary_systems_are_enclosed() {
+        // G = (z + 0.8) / (z^2 + z + 0.8) (K = [0.8, 1.0]).
+        let num = Poly::from_vec_unchecked(vec![1.0, 0.8]);
+        let den = Poly::from_vec_unchecked(vec![1.0, 1.0, 0.8]);
+        let (_, crit) = enclose(&num, &den);
+        assert!(crit.is_some());
+        let p = [
+            Complex64::from_polar(0.7, 0.5),
+            Complex64::from_polar(0.7, -0.5),
+            Complex64::from_polar(0.5, 2.0),
+            Complex64::from_polar(0.5, -2.0),
+        ];
+        let den = Poly::from_roots(&p, 1.0);
+        let num = Poly::from_vec_unchecked(vec![0.3, -0.2, 0.5, 0.1, 1.0]);
+        let (_, crit) = enclose(&num, &den);
+        assert!(crit.is_some());
+    }
 }
