@@ -2,8 +2,9 @@
 //! against areas computed here by an independent route, and grid-axis parsing.
 
 use dtfel::Error;
-use dtfel::gains::{ErrorModel, Feedthrough, GridAxis, RegionMap, classify_grid};
+use dtfel::gains::{ErrorModel, Feedthrough, GridAxis, RegionMap, classify_grid, classify_point};
 use dtfel::passivity::{SprSettings, analyse};
+use proptest::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 // ---------- the regions as predicates, written out here ----------
@@ -298,6 +299,104 @@ fn grid_cells_agree_with_single_point_analysis() {
                 Err(e) => {
                     // Poles on the circle: not PR with these gains either way.
                     assert!(!c.pr, "({kp}, {kd}): {e}");
+                }
+            }
+        }
+    }
+}
+
+/// A point of the Schur triangle `|Kp| < 1`, `|Kd| < 1 + Kp` from `u, v` in
+/// `[0, 1)`, uniform over its area; with `edge > 0`, pushed within
+/// `10^-edge` (relative) of the edges `|Kd| = 1 + Kp`, and with `corner >
+/// 0`, `Kp` within `10^-corner` of 1 (poles near the circle, the double
+/// poles at the corners `(1, +-2)`).
+fn schur_point(u: f64, v: f64, edge: i32, corner: i32) -> (f64, f64) {
+    let mut kp = -1.0 + 2.0 * u.sqrt();
+    if corner > 0 {
+        kp = 1.0 - 10f64.powi(-corner) * (0.5 + u);
+    }
+    let w = 1.0 + kp;
+    let mut kd = w * (2.0 * v - 1.0);
+    if edge > 0 {
+        kd = (2.0 * v - 1.0).signum() * w * (1.0 - 10f64.powi(-edge) * (0.5 + v));
+    }
+    (kp, kd)
+}
+
+fn choice_of(i: usize, value: f64) -> Feedthrough {
+    match i {
+        0 => Feedthrough::Paper,
+        1 => Feedthrough::Spr { margin: 0.1 },
+        // d = d* exactly: min Re H = 0, the tolerance decides.
+        2 => Feedthrough::Spr { margin: 0.0 },
+        3 => Feedthrough::Value(value),
+        _ => Feedthrough::Value(0.0),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    /// A grid cell's PR/SPR flags are `analyse`'s on `H = G + d`, for every
+    /// feedthrough choice, inside the Schur triangle and near its edges and
+    /// corners (where `d = d*` or the paper's `d` put `min Re H` at zero).
+    #[test]
+    fn grid_point_flags_equal_analyse(
+        u in 0.0f64..1.0, v in 0.0f64..1.0, edge in 0i32..=12, corner in 0i32..=10,
+        which in 0usize..5, value in -2.0f64..4.0,
+    ) {
+        let settings = SprSettings { certificate: false, ..SprSettings::default() };
+        let edge = if edge > 6 { edge - 6 } else { 0 };
+        let corner = if corner > 6 { corner - 4 } else { 0 };
+        let (kp, kd) = schur_point(u, v, edge, corner);
+        let choice = choice_of(which, value);
+        let cell = classify_point(kp, kd, choice, &settings);
+        let model = ErrorModel::new(&[kp, kd]).unwrap();
+        prop_assert_eq!(cell.schur, schur(kp, kd));
+        match model.feedthrough(choice) {
+            Ok(d) => {
+                prop_assert!(cell.d_defined || !cell.schur);
+                match analyse(&model.transfer_function(d), &settings) {
+                    Ok(verdict) => {
+                        prop_assert_eq!(cell.pr, verdict.positive_real,
+                            "PR at ({}, {}) with {:?}: {:?}", kp, kd, choice, verdict);
+                        prop_assert_eq!(cell.spr, verdict.strictly_positive_real,
+                            "SPR at ({}, {}) with {:?}: {:?}", kp, kd, choice, verdict);
+                    }
+                    Err(_) => prop_assert!(!cell.pr && !cell.spr),
+                }
+            }
+            Err(_) => prop_assert!(!cell.pr && !cell.spr),
+        }
+    }
+}
+
+#[test]
+fn grid_flags_equal_analyse_on_a_grid_with_every_choice() {
+    // The whole box (inside and outside the triangle), 61 x 61, each choice.
+    let settings = SprSettings {
+        certificate: false,
+        ..SprSettings::default()
+    };
+    let kp = GridAxis::new("kp", BOX_KP.0, BOX_KP.1, 61).unwrap();
+    let kd = GridAxis::new("kd", BOX_KD.0, BOX_KD.1, 61).unwrap();
+    for which in 0..5 {
+        let choice = choice_of(which, 0.7);
+        let map = classify_grid(&kp, &kd, choice, &settings, &|_| {});
+        for j in 0..61 {
+            for i in 0..61 {
+                let (kpv, kdv) = (map.kp[i], map.kd[j]);
+                let c = map.cell(i, j);
+                let model = ErrorModel::new(&[kpv, kdv]).unwrap();
+                let verdict = model
+                    .feedthrough(choice)
+                    .and_then(|d| analyse(&model.transfer_function(d), &settings));
+                match verdict {
+                    Ok(v) => {
+                        assert_eq!(c.pr, v.positive_real, "({kpv}, {kdv}) {choice:?}");
+                        assert_eq!(c.spr, v.strictly_positive_real, "({kpv}, {kdv}) {choice:?}");
+                    }
+                    Err(_) => assert!(!c.pr && !c.spr, "({kpv}, {kdv}) {choice:?}"),
                 }
             }
         }

@@ -2,7 +2,7 @@
 
 use super::{ErrorModel, Feedthrough, PaperConditions};
 use crate::error::{Error, Result};
-use crate::passivity::{SprSettings, pole_seeds, real_part_extrema};
+use crate::passivity::{self, SprSettings};
 use rayon::prelude::*;
 
 /// `n` points from `lo` to `hi` inclusive.
@@ -169,6 +169,11 @@ impl RegionMap {
 }
 
 /// Classifies one gain pair `(Kp, Kd) = (K1, K2)`.
+///
+/// The PR and SPR flags are those of [`passivity::analyse`] on
+/// `ErrorModel::transfer_function(d)` (the same decision function, on the
+/// same `H = G + d`, with the same tolerance rule); only `schur` is the
+/// closed form of Jury's test, `|Kp| < 1` and `|Kd| < 1 + Kp`.
 pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSettings) -> RegionCell {
     let paper = PaperConditions::new(kp, kd).all();
     // Jury's test for z^2 + Kd z + Kp in closed form: |Kp| < 1 and |Kd| < 1 + Kp.
@@ -179,31 +184,48 @@ pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSetti
         ..Default::default()
     };
     if !schur {
-        // PR and SPR need a stable A; d matters only for whether it is defined.
+        // d matters only for whether it is defined.
         cell.d_defined = match choice {
             Feedthrough::Paper => (1.0 - kd + kp) != 0.0,
             Feedthrough::Spr { .. } => true,
             Feedthrough::Value(_) => true,
         };
-        return cell;
     }
     let model = ErrorModel {
         gains: vec![kp, kd],
     };
-    let d = match model.feedthrough(choice) {
-        Ok(d) => d,
-        Err(_) => return cell,
-    };
-    cell.d_defined = true;
-    let g = model.strictly_proper();
-    let Ok(poles) = g.poles() else { return cell };
-    let Ok(ext) = real_part_extrema(g.num(), g.den(), &pole_seeds(&poles)) else {
+    let Ok(poles) = model.poles() else {
         return cell;
     };
-    let min_re = d + ext.min;
-    let tol = settings.zero_tol * (d + ext.max).abs().max(min_re.abs());
-    cell.pr = min_re >= -tol;
-    cell.spr = min_re > tol;
+    if !schur {
+        // PR and SPR need a stable A, or poles on the circle (Definition 1),
+        // whatever d is; `analyse` decides stability as `stability` does
+        // (which agrees with the closed form but for poles within
+        // `unit_circle_tol` of the circle). A pole clearly outside (the
+        // quadratic's roots are good to about 1e-8 even when double) makes
+        // `analyse` say neither PR (Jury fails, and `outside` holds) nor SPR.
+        if poles.iter().any(|p| p.norm() > 1.0 + 1e-6) {
+            return cell;
+        }
+        let (stable, uc, _) =
+            passivity::stability(&model.characteristic_polynomial(), &poles, settings);
+        if !stable && uc.is_empty() {
+            return cell;
+        }
+    }
+    let Ok(d) = model.feedthrough(choice) else {
+        return cell;
+    };
+    if schur {
+        cell.d_defined = true;
+    }
+    // `analyse` normalises H; its denominator is monic already (a division
+    // by 1 changes nothing), so this is the same H, and its poles are `poles`.
+    let h = model.transfer_function(d);
+    if let Ok(v) = passivity::decide(&h, &poles, settings, false) {
+        cell.pr = v.positive_real;
+        cell.spr = v.strictly_positive_real;
+    }
     cell
 }
 

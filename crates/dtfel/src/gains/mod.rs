@@ -5,7 +5,7 @@
 pub mod design;
 mod grid;
 
-pub use grid::{GridAxis, RegionCell, RegionCounts, RegionMap, classify_grid};
+pub use grid::{GridAxis, RegionCell, RegionCounts, RegionMap, classify_grid, classify_point};
 
 use crate::error::{Error, Result, check_finite};
 use crate::lti::{Poly, StateSpace, TransferFunction, is_schur};

@@ -244,8 +244,11 @@ fn certify(
         let mut prod = 1.0;
         for (j, &zj) in roots.iter().enumerate() {
             if j != i {
-                prod *= (zi - zj).norm();
+                prod *= (zi - zj).norm_sqr().sqrt();
             }
+        }
+        if !(prod.is_finite() && prod > 0.0) {
+            return None;
         }
         // (The factor covers the rounding of the product and the quotient.)
         let w = (val.norm() + eval_err + coef_err) / (lead * prod) * (1.0 + 4.0 * (kf + 2.0) * eps);
@@ -262,7 +265,7 @@ fn certify(
     // which meets no disc but this one).
     let mut out = Vec::new();
     let apart = |z: Complex64, r: f64, j: usize| {
-        (z - roots[j]).norm() > (r + radius[j]) * (1.0 + 4.0 * eps)
+        (z - roots[j]).norm_sqr() > ((r + radius[j]) * (1.0 + 4.0 * eps)).powi(2)
     };
     for (i, (&zi, &ri)) in roots.iter().zip(&radius).enumerate() {
         // Distance from the disc centre to the segment [-1, 1].
@@ -347,19 +350,21 @@ fn joukowski_modulus(x: Complex64) -> f64 {
 fn clenshaw_bound(a: &[f64], x: Complex64) -> (Complex64, f64) {
     let zero = Complex64::new(0.0, 0.0);
     let omega = joukowski_modulus(x);
-    let ax = x.norm();
+    // (|re| + |im| bounds the modulus from above, and costs no hypot.)
+    let abs1 = |c: Complex64| c.re.abs() + c.im.abs();
+    let ax = abs1(x);
     let (mut b1, mut b2) = (zero, zero);
     let mut bound = 0.0;
     let mut wk = omega.powi(a.len() as i32 - 1);
     for &ak in a[1..].iter().rev() {
         let b0 = x * b1 * 2.0 - b2 + ak;
-        bound += (ak.abs() + 2.0 * ax * b1.norm() + b2.norm()) * wk;
+        bound += (ak.abs() + 2.0 * ax * abs1(b1) + abs1(b2)) * wk;
         b2 = b1;
         b1 = b0;
         wk /= omega;
     }
     let y = x * b1 - b2 + a[0];
-    bound += a[0].abs() + ax * b1.norm() + b2.norm();
+    bound += a[0].abs() + ax * abs1(b1) + abs1(b2);
     (y, 16.0 * f64::EPSILON * bound)
 }
 

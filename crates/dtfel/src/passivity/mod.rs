@@ -22,9 +22,11 @@ pub(crate) use frequency::{pole_seeds, real_part_extrema};
 pub struct SprSettings {
     /// `Re H` within `zero_tol * s` of zero counts as touching zero: PR but
     /// not SPR. The scale `s` is the largest of `|min Re H|`, `|H|` at the
-    /// minimiser and the median of `|H|` on the circle; not `max |Re H|`,
-    /// which a pole near the circle makes huge enough to hide a negative
-    /// minimum. Default `1e-10`.
+    /// minimiser and the median of `|H|` on the circle (33 angles); not
+    /// `max |Re H|`, which a pole near the circle makes huge enough to hide
+    /// a negative minimum. With poles on the circle, `|H|` is that of the
+    /// part left after splitting off the lossless terms, and `s` is at least
+    /// `|Re|` of those. The gain grid uses the same rule. Default `1e-10`.
     pub zero_tol: f64,
     /// Poles with `| |p| - 1 | <= unit_circle_tol` are on the unit circle. Default `1e-9`.
     pub unit_circle_tol: f64,
@@ -86,32 +88,81 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
     let realization = StateSpace::from_tf(&h);
     let poles = h.poles()?;
     let spectral_radius = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
-    let uc: Vec<Complex64> = poles
-        .iter()
-        .copied()
-        .filter(|p| (p.norm() - 1.0).abs() <= settings.unit_circle_tol)
-        .collect();
-    let stable = is_schur(h.den()) && uc.is_empty();
-    let outside = poles
-        .iter()
-        .any(|p| p.norm() > 1.0 + settings.unit_circle_tol);
-
+    let d = decide(&h, &poles, settings, true)?;
     let mut verdict = Verdict {
-        stable,
+        stable: d.stable,
         spectral_radius,
+        positive_real: d.positive_real,
+        strictly_positive_real: d.strictly_positive_real,
+        min_re: d.min_re,
+        theta_at_min: d.theta_at_min,
+        tolerance: d.tolerance,
+        poles,
+        unit_circle_poles: d.unit_circle_poles,
+        certificate: None,
+        realization,
+    };
+    if verdict.strictly_positive_real && settings.certificate {
+        verdict.certificate = kyp::certificate(&verdict.realization, &h)?;
+    }
+    Ok(verdict)
+}
+
+/// Stability as [`analyse`] decides it: Jury's test on `den`, and no pole
+/// within `unit_circle_tol` of the circle; returns `(stable, unit-circle
+/// poles, any pole outside)`.
+pub(crate) fn stability(
+    den: &Poly,
+    poles: &[Complex64],
+    settings: &SprSettings,
+) -> (bool, Vec<Complex64>, bool) {
+    let mut uc = Vec::new();
+    let mut outside = false;
+    for &p in poles {
+        let r = p.norm();
+        if (r - 1.0).abs() <= settings.unit_circle_tol {
+            uc.push(p);
+        }
+        outside |= r > 1.0 + settings.unit_circle_tol;
+    }
+    let stable = uc.is_empty() && is_schur(den);
+    (stable, uc, outside)
+}
+
+/// The PR/SPR decision of [`analyse`] without realisation and certificate.
+pub(crate) struct Decision {
+    pub(crate) stable: bool,
+    pub(crate) positive_real: bool,
+    pub(crate) strictly_positive_real: bool,
+    pub(crate) min_re: Option<f64>,
+    pub(crate) theta_at_min: Option<f64>,
+    pub(crate) tolerance: f64,
+    pub(crate) unit_circle_poles: Vec<Complex64>,
+}
+
+/// Decides PR and SPR for a normalised `h` with poles `poles` (its
+/// denominator's roots): what [`analyse`] reports, and what the gain grid
+/// classifies, so that the two always agree. With `min_if_unstable` false,
+/// `min Re H` of an unstable `h` without unit-circle poles (which is neither
+/// PR nor SPR whatever it is) is not computed.
+pub(crate) fn decide(
+    h: &TransferFunction,
+    poles: &[Complex64],
+    settings: &SprSettings,
+    min_if_unstable: bool,
+) -> Result<Decision> {
+    let (stable, uc, outside) = stability(h.den(), poles, settings);
+    let mut d = Decision {
+        stable,
         positive_real: false,
         strictly_positive_real: false,
         min_re: None,
         theta_at_min: None,
         tolerance: 0.0,
-        poles: poles.clone(),
-        unit_circle_poles: uc.clone(),
-        certificate: None,
-        realization,
+        unit_circle_poles: uc,
     };
-
-    if stable || uc.is_empty() {
-        let ext = real_part_extrema(h.num(), h.den(), &pole_seeds(&poles))?;
+    if stable || (d.unit_circle_poles.is_empty() && min_if_unstable) {
+        let ext = real_part_extrema(h.num(), h.den(), &pole_seeds(poles))?;
         if !ext.min.is_finite() {
             // E.g. a numerator coefficient of 1e308: Re H overflows.
             return Err(crate::error::Error::IllConditioned(format!(
@@ -119,15 +170,18 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
                 ext.min
             )));
         }
-        let tol = settings.zero_tol * ext.min.abs().max(zero_scale(&h, ext.theta_at_min));
-        verdict.min_re = Some(ext.min);
-        verdict.theta_at_min = Some(ext.theta_at_min);
-        verdict.tolerance = tol;
+        let tol = zero_tolerance(h, ext.min, ext.theta_at_min, settings.zero_tol);
+        d.min_re = Some(ext.min);
+        d.theta_at_min = Some(ext.theta_at_min);
+        d.tolerance = tol;
         if stable {
-            verdict.positive_real = ext.min >= -tol;
-            verdict.strictly_positive_real = ext.min > tol;
+            (d.positive_real, d.strictly_positive_real) = touches_zero(ext.min, tol);
         }
-    } else if let Some((min, theta, tol)) = marginal_min_re(&h, &uc, settings)? {
+    } else if d.unit_circle_poles.is_empty() {
+        // Unstable, min Re H not wanted: neither PR nor SPR.
+    } else if let Some((min, theta, tol)) =
+        marginal_min_re(h, &d.unit_circle_poles, settings.zero_tol)?
+    {
         if min.is_nan() {
             return Err(crate::error::Error::IllConditioned(
                 "min Re H evaluates to NaN (the coefficients overflow double precision)".into(),
@@ -140,7 +194,7 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
         // for its rounding error, about `eps / delta^2`) must not go below
         // the split-off minimum.
         let (mut min, mut theta) = (min, theta);
-        for p in &uc {
+        for p in &d.unit_circle_poles {
             let a = p.arg().abs();
             for t in [a - 1e-2, a + 1e-2] {
                 if !(0.0..=std::f64::consts::PI).contains(&t) {
@@ -152,32 +206,56 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
                 }
             }
         }
-        verdict.min_re = Some(min);
-        verdict.theta_at_min = Some(theta);
-        verdict.tolerance = tol;
-        verdict.positive_real = !outside && min >= -tol;
+        d.min_re = Some(min);
+        d.theta_at_min = Some(theta);
+        d.tolerance = tol;
+        d.positive_real = !outside && touches_zero(min, tol).0;
     }
-
-    if verdict.strictly_positive_real && settings.certificate {
-        verdict.certificate = kyp::certificate(&verdict.realization, &h)?;
-    }
-    Ok(verdict)
+    Ok(d)
 }
 
-/// The scale of `H` for the "touches zero" tolerance: the larger of
-/// `|H(e^{j theta})|` at the minimiser and the median of `|H|` over 33
-/// equally spaced angles (a median, so that the narrow peak of a pole near
-/// the circle does not inflate it, as `max |Re H|` did).
+/// The "touches zero" tolerance, the one rule for every PR/SPR decision
+/// ([`analyse`], the gain grid): `zero_tol * max(|min Re H|, zero_scale)`,
+/// `zero_scale` the larger of `|H|` at the minimiser and the median of `|H|`
+/// over 33 equally spaced angles (a median, so that the narrow peak of a
+/// pole near the circle does not inflate it, as `max |Re H|` did, hiding
+/// negative minima).
+pub(crate) fn zero_tolerance(h: &TransferFunction, min: f64, theta: f64, zero_tol: f64) -> f64 {
+    zero_tol * min.abs().max(zero_scale(h, theta))
+}
+
+/// `(PR, SPR)` of a stable `H` from `min Re H` and the tolerance of
+/// [`zero_tolerance`]: within the tolerance of zero is PR, not SPR.
+pub(crate) fn touches_zero(min: f64, tol: f64) -> (bool, bool) {
+    (min >= -tol, min > tol)
+}
+
+/// `e^{j pi i / 32}`, `i = 0..=32`, as [`crate::lti::unit`] gives them.
+fn zero_scale_angles() -> &'static [Complex64; 33] {
+    static ANGLES: std::sync::OnceLock<[Complex64; 33]> = std::sync::OnceLock::new();
+    ANGLES.get_or_init(|| {
+        std::array::from_fn(|i| crate::lti::unit(std::f64::consts::PI * i as f64 / 32.0))
+    })
+}
+
+/// The scale of `H` for the "touches zero" tolerance (see [`zero_tolerance`]).
 fn zero_scale(h: &TransferFunction, theta: f64) -> f64 {
-    let mut mags: Vec<f64> = (0..33)
-        .map(|i| {
-            h.freq_response(std::f64::consts::PI * i as f64 / 32.0)
-                .norm()
-        })
-        .filter(|m| m.is_finite())
-        .collect();
-    mags.sort_by(f64::total_cmp);
-    let median = mags.get(mags.len() / 2).copied().unwrap_or(0.0);
+    let mut mags = [0.0; 33];
+    let mut n = 0;
+    for &z in zero_scale_angles() {
+        // |N| / |D|: no complex division.
+        let m = modulus(h.num().eval_complex(z)) / modulus(h.den().eval_complex(z));
+        if m.is_finite() {
+            mags[n] = m;
+            n += 1;
+        }
+    }
+    let median = if n == 0 {
+        0.0
+    } else {
+        // The element a sort would put at n / 2.
+        *mags[..n].select_nth_unstable_by(n / 2, f64::total_cmp).1
+    };
     let at = h.freq_response(theta).norm();
     let s = if at.is_finite() {
         at.max(median)
@@ -187,13 +265,24 @@ fn zero_scale(h: &TransferFunction, theta: f64) -> f64 {
     if s.is_finite() { s } else { f64::MAX }
 }
 
+/// `|v|`: the root of `|v|^2` where that neither overflows nor underflows
+/// (within an ulp or two of `hypot`, and much cheaper), else `hypot`.
+fn modulus(v: Complex64) -> f64 {
+    let q = v.norm_sqr();
+    if (1e-290..1e290).contains(&q) {
+        q.sqrt()
+    } else {
+        v.norm()
+    }
+}
+
 /// `min Re H` for `H` with simple unit-circle poles whose residues satisfy
 /// Definition 1 (`Res/p` real, nonnegative); `None` when the residue condition
 /// fails or poles are repeated (then `H` is not PR).
 fn marginal_min_re(
     h: &TransferFunction,
     uc: &[Complex64],
-    settings: &SprSettings,
+    zero_tol: f64,
 ) -> Result<Option<(f64, f64, f64)>> {
     // Simple poles only.
     for (i, p) in uc.iter().enumerate() {
@@ -253,9 +342,14 @@ fn marginal_min_re(
         let seeds = pole_seeds(&ds.roots()?);
         real_part_extrema(&rest_num, &ds, &seeds)?
     };
+    // The tolerance rule of `zero_tolerance`, on the part whose minimum is
+    // taken (`|H|` itself is unbounded at the unit-circle poles, where the
+    // minimiser may lie), and at least `|constant|` (`Re` of the split-off part).
     let min = ext.min + constant;
-    let tol = settings.zero_tol * ext.max.abs().max(ext.min.abs()).max(constant.abs());
-    Ok(Some((min, ext.theta_at_min, tol)))
+    let theta = ext.theta_at_min;
+    let rest = TransferFunction::from_polys(rest_num, ds)?;
+    let tol = zero_tolerance(&rest, min, theta, zero_tol).max(zero_tol * constant.abs());
+    Ok(Some((min, theta, tol)))
 }
 
 /// `min_theta Re H` alone (no verdict), for `H = N/D` with no unit-circle poles.
