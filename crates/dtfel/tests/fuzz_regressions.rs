@@ -300,3 +300,57 @@ fn nearly_real_residues_on_the_circle_are_not_lossless() {
     assert!(v.positive_real, "{:?} tol {}", v.min_re, v.tolerance);
     assert!((v.min_re.unwrap() - 0.5).abs() < 1e-12);
 }
+
+/// The stable driver's `spr` run after the enclosure of critical points
+/// (`real_part_extrema` on proven root enclosures, seed 7): a denominator
+/// led by `+-1e308` normalises to subnormal coefficients, where the relative
+/// rounding bounds of the enclosure do not hold and `g^2` underflows in the
+/// seeded search's convergence test; `min_re` came out above `Re H`
+/// elsewhere (by 3e-5 relative). Such coefficients are now left to the
+/// seeded search, whose test stays off near underflow.
+#[test]
+fn subnormal_normalised_coefficients_keep_min_re_a_lower_bound() {
+    for (num, den) in [
+        (
+            vec![1.0, 0.626804720857817, -1.0, -0.626804720857817],
+            vec![
+                1e308,
+                0.6913433654569207,
+                -0.8220243706476176,
+                -0.519066173318361,
+            ],
+        ),
+        (
+            vec![
+                1.0884942749804014,
+                -0.8650022946242297,
+                0.045831629607780776,
+                0.21641459275777458,
+            ],
+            vec![
+                1e308,
+                -1.0236782799918442,
+                -0.08250821685335095,
+                0.10618649684519531,
+            ],
+        ),
+        (
+            vec![
+                0.38630438739520134,
+                -0.2624350130349298,
+                -0.37777777081101704,
+                0.27096162962078646,
+            ],
+            vec![
+                -1e308,
+                -0.6793477413096285,
+                -0.3398714273356213,
+                0.20561014467777405,
+            ],
+        ),
+        (vec![1.0, 0.11, 0.2, 0.3], vec![1e308, -0.1, 0.05, 90.01]),
+    ] {
+        // `check` asserts min_re against dense sampling.
+        let _ = check(&num, &den);
+    }
+}

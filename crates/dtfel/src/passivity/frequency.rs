@@ -85,7 +85,9 @@ fn polish_min(num: &Poly, den: &Poly, theta0: f64, leave_maxima: bool) -> (f64, 
         }
         // Converged: the quadratic model promises a fall below the rounding
         // of `f` itself, which no step (nor the 40 halvings below) can show.
-        if h > 0.0 && 0.5 * g * g / h <= 1e-3 * f64::EPSILON * f.abs() {
+        // (Not near underflow, where `g^2` and `eps f` vanish.)
+        if h > 0.0 && f.abs() > 1e-280 && 0.5 * (g * (g / h)).abs() <= 1e-3 * f64::EPSILON * f.abs()
+        {
             break;
         }
         let mut accepted = false;
@@ -203,6 +205,16 @@ fn certify(
     roots: &[Complex64],
 ) -> Option<Vec<Enclosed>> {
     let eps = f64::EPSILON;
+    // The bounds below are relative ones: they need products of up to four
+    // coefficients to stay clear of underflow and overflow (a denominator
+    // led by 1e308, normalised, has subnormal coefficients).
+    if n_asc
+        .iter()
+        .chain(d_asc)
+        .any(|&c| c != 0.0 && !(1e-70..=1e70).contains(&c.abs()))
+    {
+        return None;
+    }
     let err = coefficient_error_bound(n_asc, d_asc, a, b);
     if err.iter().any(|e| !e.is_finite()) {
         return None;
@@ -365,7 +377,9 @@ fn clenshaw_bound(a: &[f64], x: Complex64) -> (Complex64, f64) {
     }
     let y = x * b1 - b2 + a[0];
     bound += a[0].abs() + ax * abs1(b1) + abs1(b2);
-    (y, 16.0 * f64::EPSILON * bound)
+    // (Plus a floor far above what underflow in the products could add.)
+    let floor = 1e-300 * a.len() as f64 * omega.powi(a.len() as i32);
+    (y, 16.0 * f64::EPSILON * bound + floor)
 }
 
 /// Extrema from enclosed critical points: `Re H` at `0`, `pi` and every
