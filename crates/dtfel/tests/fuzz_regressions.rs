@@ -354,3 +354,66 @@ fn subnormal_normalised_coefficients_keep_min_re_a_lower_bound() {
         let _ = check(&num, &den);
     }
 }
+
+/// `fuzz/artifacts/spr-stable/crash-0db70392...` and the `spr-stable2/`
+/// inputs left open: a pole at radius `1 + 6.3e-10` (or `1 + 2e-12`) is
+/// within `unit_circle_tol = 1e-9` of the circle, so it was taken as on it,
+/// and Definition 1 (a positive residue) let `H` be called PR although it
+/// has a pole outside the circle. A root-inclusion disc `n |D(p)| / |D'(p)|`
+/// now proves such poles off the circle: outside is not PR, inside is an
+/// `IllConditioned` error; poles exactly on the circle stay on it.
+#[test]
+fn poles_just_off_the_circle_are_not_taken_as_on_it() {
+    let parse =
+        |s: &str| -> Vec<f64> { s.split_whitespace().map(|t| t.parse().unwrap()).collect() };
+    for (num, den) in [
+        // crash-0db70392...: the pole at -1.000000000632711.
+        (
+            "1e0 0.41585143505778577 -0.6468009052399226 -0.387224344650284",
+            "3.7091784183443877 1.9805499172781083 -2.790785460791758 -1.062156956956956959726096",
+        ),
+        // spr-stable2/crash-4640b631...: poles at 1 + 2.3e-12 and -1 - 8.7e-12.
+        (
+            "1.143476737004845e0 0.8369202377080692 -6.927924645874225e-1 -0.5944672493419039 \
+             0.003615490425994586 0.13476727966168886 0.04406538981556451",
+            "1 0.6600788147140888 -8.92000681542977e-1 -6.756877757807396e-1 \
+             -0.11285006112893246 1.5608961066650735e-2 0.004850742663909428",
+        ),
+    ] {
+        let v = check(&parse(num), &parse(den)).verdict();
+        assert!(
+            !v.stable && !v.positive_real && !v.strictly_positive_real,
+            "{den}"
+        );
+        assert!(v.unit_circle_poles.is_empty(), "{:?}", v.unit_circle_poles);
+        assert!(v.spectral_radius > 1.0);
+    }
+    // H = 2 + 1e-3 (z + r) / (z - r): for r = 1 a lossless pole with
+    // Res/p = 2e-3 > 0 (PR, not SPR); r = 1 + 5e-10 puts it outside (not
+    // PR), r = 1 - 5e-10 inside, 5e-10 from the circle (no verdict).
+    let h = |r: f64| (vec![2.0 + 1e-3, -2.0 * r + 1e-3 * r], vec![1.0, -r]);
+    let (num, den) = h(1.0);
+    let v = check(&num, &den).verdict();
+    assert!(v.positive_real && !v.strictly_positive_real, "{v:?}");
+    assert_eq!(v.unit_circle_poles.len(), 1);
+    let (num, den) = h(1.0 + 5e-10);
+    let v = check(&num, &den).verdict();
+    assert!(!v.positive_real && !v.stable, "{v:?}");
+    let (num, den) = h(1.0 - 5e-10);
+    match analyse(
+        &TransferFunction::new(&num, &den).unwrap(),
+        &SprSettings::default(),
+    ) {
+        Err(dtfel::Error::IllConditioned(msg)) => assert!(msg.contains("inside"), "{msg}"),
+        other => panic!("expected IllConditioned, got {other:?}"),
+    }
+    // Roots exactly on the circle of a higher-degree denominator stay on
+    // it: (z^2 - 1) / (z^2 + 1) + 0.5 and z / (z^2 + z + 1) + 1 (poles at
+    // e^{+-2 pi j / 3}, Res/p complex: not PR, but on the circle).
+    let v = check(&[1.5, 0.0, -0.5], &[1.0, 0.0, 1.0]).verdict();
+    assert_eq!(v.unit_circle_poles.len(), 2);
+    assert!(v.positive_real);
+    let v = check(&[1.0, 2.0, 1.0], &[1.0, 1.0, 1.0]).verdict();
+    assert_eq!(v.unit_circle_poles.len(), 2);
+    assert!(!v.positive_real);
+}

@@ -207,9 +207,8 @@ pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSetti
         if poles.iter().any(|p| p.norm() > 1.0 + 1e-6) {
             return cell;
         }
-        let (stable, uc, _) =
-            passivity::stability(&model.characteristic_polynomial(), &poles, settings);
-        if !stable && uc.is_empty() {
+        let st = passivity::stability(&model.characteristic_polynomial(), &poles, settings);
+        if !st.stable && st.unit_circle.is_empty() && st.inside_band.is_none() {
             return cell;
         }
     }

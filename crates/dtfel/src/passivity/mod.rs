@@ -28,7 +28,11 @@ pub struct SprSettings {
     /// part left after splitting off the lossless terms, and `s` is at least
     /// `|Re|` of those. The gain grid uses the same rule. Default `1e-10`.
     pub zero_tol: f64,
-    /// Poles with `| |p| - 1 | <= unit_circle_tol` are on the unit circle. Default `1e-9`.
+    /// Poles with `| |p| - 1 | <= unit_circle_tol` are on the unit circle,
+    /// unless a root-inclusion disc proves them off it: then provably
+    /// outside counts as outside (not PR), provably inside is an
+    /// `IllConditioned` error (no confident verdict so close to a pole).
+    /// Default `1e-9`.
     pub unit_circle_tol: f64,
     /// Whether to compute a KYP certificate for SPR systems. Default `true`.
     pub certificate: bool,
@@ -50,7 +54,8 @@ pub struct Verdict {
     /// All poles strictly inside the unit circle: Jury's test, and no pole
     /// within `unit_circle_tol` of the circle (Jury's recursion cannot tell a
     /// root exactly on the circle, e.g. `z = -1` of `3z^8 + 2z^5 + 2z^3 + 1`,
-    /// from one just inside; such poles are treated as on the circle).
+    /// from one just inside; such poles are treated as on the circle unless
+    /// provably off it, see [`SprSettings::unit_circle_tol`]).
     pub stable: bool,
     /// The largest pole modulus.
     pub spectral_radius: f64,
@@ -108,25 +113,89 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
     Ok(verdict)
 }
 
-/// Stability as [`analyse`] decides it: Jury's test on `den`, and no pole
-/// within `unit_circle_tol` of the circle; returns `(stable, unit-circle
-/// poles, any pole outside)`.
-pub(crate) fn stability(
-    den: &Poly,
-    poles: &[Complex64],
-    settings: &SprSettings,
-) -> (bool, Vec<Complex64>, bool) {
-    let mut uc = Vec::new();
-    let mut outside = false;
+/// Stability as [`analyse`] decides it.
+pub(crate) struct Stability {
+    /// Jury's test on the denominator holds, and no pole is on (or within
+    /// `unit_circle_tol` of) the circle.
+    pub(crate) stable: bool,
+    /// Poles taken as on the unit circle: within `unit_circle_tol` of it,
+    /// and not provably off it.
+    pub(crate) unit_circle: Vec<Complex64>,
+    /// Some pole outside: beyond `1 + unit_circle_tol`, or within the band
+    /// and provably outside.
+    pub(crate) outside: bool,
+    /// A pole within `unit_circle_tol` of the circle and provably inside it.
+    pub(crate) inside_band: Option<Complex64>,
+}
+
+/// Stability as [`analyse`] decides it: Jury's test on `den` (which in
+/// double-double still cannot tell a root exactly on the circle, like
+/// `z = -1` of `3z^8 + 2z^5 + 2z^3 + 1`, from one just inside), and the
+/// poles within `unit_circle_tol` of the circle sorted by [`side_of_circle`]:
+/// provably outside (`1 + 6e-10` is not on the circle), provably inside, or
+/// undecided, which is taken as on the circle (Definition 1).
+pub(crate) fn stability(den: &Poly, poles: &[Complex64], settings: &SprSettings) -> Stability {
+    let mut st = Stability {
+        stable: false,
+        unit_circle: Vec::new(),
+        outside: false,
+        inside_band: None,
+    };
+    let mut band_outside = false;
     for &p in poles {
         let r = p.norm();
         if (r - 1.0).abs() <= settings.unit_circle_tol {
-            uc.push(p);
+            match side_of_circle(den, p) {
+                Some(true) => band_outside = true,
+                Some(false) => st.inside_band = Some(p),
+                None => st.unit_circle.push(p),
+            }
         }
-        outside |= r > 1.0 + settings.unit_circle_tol;
+        st.outside |= r > 1.0 + settings.unit_circle_tol;
     }
-    let stable = uc.is_empty() && is_schur(den);
-    (stable, uc, outside)
+    st.outside |= band_outside;
+    st.stable =
+        st.unit_circle.is_empty() && st.inside_band.is_none() && !band_outside && is_schur(den);
+    st
+}
+
+/// Whether the computed root `p` of `den` is provably outside (`Some(true)`)
+/// or inside (`Some(false)`) the unit circle. Some root of `den` lies within
+/// `n |D(p)| / |D'(p)|` of `p` (as `D'/D = sum 1/(z - r_i)`); with the
+/// rounding of Horner's scheme bounded (`8 (n + 1) eps` times the sums of the
+/// moduli of the terms), a disc of that radius that misses the circle puts a
+/// root on that side of it. Roots exactly on the circle, and multiple ones,
+/// give discs that meet it: `None`.
+fn side_of_circle(den: &Poly, p: Complex64) -> Option<bool> {
+    let c = den.coeffs();
+    let n = c.len() - 1;
+    if n == 0 {
+        return None;
+    }
+    let [v, dv, _] = den.eval_with_derivatives(p);
+    let ap = p.norm();
+    // Horner in moduli: sum |c_i| |p|^(n-i) and its derivative.
+    let (mut m0, mut m1) = (0.0_f64, 0.0_f64);
+    for &ci in c {
+        m1 = m1 * ap + m0;
+        m0 = m0 * ap + ci.abs();
+    }
+    let g = 8.0 * (n as f64 + 1.0) * f64::EPSILON;
+    let upper = v.norm() + g * m0 + f64::MIN_POSITIVE;
+    let lower = dv.norm() - g * m1 - f64::MIN_POSITIVE;
+    if lower.is_nan() || lower <= 0.0 {
+        return None;
+    }
+    let r = n as f64 * upper / lower * (1.0 + 1e-12) + 4.0 * f64::EPSILON;
+    if !r.is_finite() {
+        None
+    } else if ap - r > 1.0 {
+        Some(true)
+    } else if ap + r < 1.0 {
+        Some(false)
+    } else {
+        None
+    }
 }
 
 /// The PR/SPR decision of [`analyse`] without realisation and certificate.
@@ -151,7 +220,19 @@ pub(crate) fn decide(
     settings: &SprSettings,
     min_if_unstable: bool,
 ) -> Result<Decision> {
-    let (stable, uc, outside) = stability(h.den(), poles, settings);
+    let st = stability(h.den(), poles, settings);
+    if let (Some(p), false) = (st.inside_band, st.outside) {
+        // Re H swings by |Res| / (1 - |p|) within that distance of the pole's
+        // angle, far beyond what double precision resolves at the 1e-10 the
+        // tolerance asks for: no confident verdict.
+        return Err(crate::error::Error::IllConditioned(format!(
+            "a pole at radius 1 - {:.1e} lies within unit_circle_tol = {:e} of the unit circle \
+             (provably inside it): the verdict would rest on Re H within that distance of a pole",
+            1.0 - p.norm(),
+            settings.unit_circle_tol
+        )));
+    }
+    let (stable, uc, outside) = (st.stable, st.unit_circle, st.outside);
     let mut d = Decision {
         stable,
         positive_real: false,
