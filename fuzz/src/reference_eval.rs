@@ -137,7 +137,7 @@ impl<S: Signals> P<'_, S> {
         let b = self.atom()?;
         if self.eat('^') {
             let e = self.unary()?;
-            return Some(b.powf(e));
+            return Some(libm::pow(b, e));
         }
         Some(b)
     }
@@ -155,14 +155,16 @@ impl<S: Signals> P<'_, S> {
             T::Name(n) => {
                 self.i += 1;
                 let f: Option<fn(f64) -> f64> = match n.as_str() {
-                    "sin" => Some(f64::sin),
-                    "cos" => Some(f64::cos),
-                    "tan" => Some(f64::tan),
-                    "exp" => Some(f64::exp),
-                    "log" => Some(f64::ln),
+                    // The same functions as dtfel's (the libm crate), so
+                    // that only parsing and evaluation order are compared.
+                    "sin" => Some(libm::sin),
+                    "cos" => Some(libm::cos),
+                    "tan" => Some(libm::tan),
+                    "exp" => Some(libm::exp),
+                    "log" => Some(libm::log),
                     "sqrt" => Some(f64::sqrt),
                     "abs" => Some(f64::abs),
-                    "tanh" => Some(f64::tanh),
+                    "tanh" => Some(libm::tanh),
                     _ => None,
                 };
                 if let Some(f) = f {
