@@ -77,7 +77,7 @@ pub fn scenario(data: &[u8]) -> u64 {
     let Ok(text) = std::str::from_utf8(data) else {
         return 2;
     };
-    let spec = match scenario_file::parse_spec("fuzz.toml", text) {
+    let mut spec = match scenario_file::parse_spec("fuzz.toml", text) {
         Ok(s) => s,
         Err(e) => {
             let msg = format!("{e:#}");
@@ -85,6 +85,12 @@ pub fn scenario(data: &[u8]) -> u64 {
             return hash_str(&format!("parse:{}", shape(&msg)));
         }
     };
+    // Loading checks an expression reference at every step, so a valid but
+    // huge step count is cut to what is simulated (the "too many steps"
+    // error stays reachable: counts above the limit are kept).
+    if spec.steps <= dtfel::sim::scenario::MAX_STEPS {
+        spec.steps = spec.steps.min(MAX_SIM_STEPS);
+    }
     // A CSV loader that never touches files: a deterministic series whose
     // length depends on the name (so both "too short" and "long enough" occur).
     let loader = |file: &str, _col: Option<&str>| -> dtfel::Result<Vec<f64>> {

@@ -672,6 +672,20 @@ fn catalogue() -> Vec<Case> {
             &["'x2'", "position 1"],
         ),
         expression("unknown function", "plant.basis[1]", "foo(u1)", &["'foo'"]),
+        // Values that are not finite at some step: a scenario error naming the
+        // step, not a divergence of the loop.
+        expression(
+            "reference NaN before k = 10",
+            "reference.expr",
+            "sqrt(k - 10)",
+            &["NaN", "k = 0"],
+        ),
+        expression(
+            "disturbance infinite at k = 3",
+            "disturbance.expr",
+            "1/(k - 3)",
+            &["inf", "k = 3"],
+        ),
         expression(
             "number overflows",
             "plant.known",

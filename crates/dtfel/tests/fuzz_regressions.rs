@@ -417,3 +417,27 @@ fn poles_just_off_the_circle_are_not_taken_as_on_it() {
     assert_eq!(v.unit_circle_poles.len(), 2);
     assert!(!v.positive_real);
 }
+
+/// Found by the stable driver's `scenario` target (session 2, seed 13): when
+/// the controller has more basis functions than the plant (an over-
+/// parametrised model), the simulator's copy of the true `theta` was indexed
+/// past the plant's parameters (a panic, "index out of bounds: the len is 1
+/// but the index is 1"). Such a run must simply run.
+#[test]
+fn controller_with_more_basis_functions_than_the_plant_runs() {
+    use dtfel::paper;
+    use dtfel::sim::{NoTrace, Outcome, Scenario, run};
+    for law in ["fel", "composite", "fixed"] {
+        let mut spec = paper::s1(law);
+        spec.steps = 200;
+        spec.controller.basis = Some(vec!["sin(u1)".into(), "x1".into(), "u2".into()]);
+        let s = Scenario::from_spec(&spec, &|_, _| unreachable!()).expect("valid");
+        assert!(!s.matched());
+        let r = run(&s, &mut NoTrace).expect("runs");
+        assert_eq!(r.summary.theta_hat_final.len(), 3, "{law}");
+        if r.summary.outcome == Outcome::Completed {
+            assert_eq!(r.summary.steps, 200);
+        }
+        assert!(!r.info.monitor, "theta~ is undefined: no monitor");
+    }
+}

@@ -305,6 +305,22 @@ fn monitor_for(s: &Scenario) -> (Option<Monitor>, Option<String>, Option<f64>) {
     )
 }
 
+/// A reference or disturbance value, which must be finite: a `NaN` from an
+/// expression such as `sqrt(k - 10)` is an error in the scenario (naming the
+/// field and the step), not a divergence of the loop. The built-in kinds are
+/// validated finite when the scenario is read, so only `expr` can fail here.
+#[inline]
+fn finite_signal(field: &str, v: f64, k: i64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("evaluates to {v} at k = {k} (it must be a finite number at every step)"),
+        ))
+    }
+}
+
 fn finite(x: Option<f64>) -> Option<f64> {
     x.filter(|v| v.is_finite())
 }
@@ -484,12 +500,15 @@ fn run_sized<const M: usize, const N: usize>(
     // the same signals: evaluate them once per step (same arithmetic as
     // `Plant::next_output`, so the result is bit for bit the same).
     let shared = !inverse && s.matched();
-    let theta_true: SVector<f64, N> = SVector::from_fn(|i, _| s.plant.theta()[i]);
+    // (Only used when shared; the plant may have fewer basis functions than
+    // the controller otherwise.)
+    let theta_true: SVector<f64, N> =
+        SVector::from_fn(|i, _| s.plant.theta().get(i).copied().unwrap_or(0.0));
     let ni = n as i64;
     // x_d(k .. k+n), each evaluated once: x_d(t) lives at `t & mask`.
     let mut xd_win = Ring::new(n + 1);
     for t in 0..ni {
-        xd_win.set(t, xd(t));
+        xd_win.set(t, finite_signal("reference.expr", xd(t), t)?);
     }
 
     let mut stats = Stats {
@@ -520,7 +539,10 @@ fn run_sized<const M: usize, const N: usize>(
     let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
     for k in 0..s.steps {
         let ki = k as i64;
-        xd_win.set(ki + ni, xd(ki + ni));
+        xd_win.set(
+            ki + ni,
+            finite_signal("reference.expr", xd(ki + ni), ki + ni)?,
+        );
         let (f0, phi) = if inverse {
             eval_model::<N>(
                 &c.known,
@@ -556,7 +578,7 @@ fn run_sized<const M: usize, const N: usize>(
             break;
         }
         last_theta = rep.theta_hat;
-        let w = s.disturbance.at(k);
+        let w = finite_signal("disturbance.expr", s.disturbance.at(k), ki)?;
         let y_next = if shared {
             model_output(f0, &phi, &theta_true, u, w)
         } else {

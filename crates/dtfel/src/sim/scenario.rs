@@ -212,6 +212,20 @@ impl Scenario {
             Some(d) => disturbance(d)?,
         };
         disturbance.validate("disturbance")?;
+        // An expression in k can leave the reals at some step (`sqrt(k - 10)`,
+        // `1/(k - 3)`): that is an error in the file, found here before any
+        // output is written, not a divergence of the loop. The other kinds are
+        // finite by the checks above.
+        if let Reference::Expr(e) = &reference {
+            check_finite_over("reference.expr", 0..spec.steps as i64 + n as i64 + 1, |k| {
+                e.eval_at(k as f64)
+            })?;
+        }
+        if let Disturbance::Expr(e) = &disturbance {
+            check_finite_over("disturbance.expr", 0..spec.steps as i64, |k| {
+                e.eval_at(k as f64)
+            })?;
+        }
         let controller = controller(&spec.controller, &plant)?;
         let every = spec.output.as_ref().and_then(|o| o.every).unwrap_or(1);
         if every == 0 {
@@ -277,6 +291,24 @@ impl Scenario {
         s.controller.d = d;
         Ok(s)
     }
+}
+
+/// The first step of `steps` where `f` is not finite, as an error naming `field`.
+fn check_finite_over(
+    field: &str,
+    steps: std::ops::Range<i64>,
+    f: impl Fn(i64) -> f64,
+) -> Result<()> {
+    for k in steps {
+        let v = f(k);
+        if !v.is_finite() {
+            return Err(Error::invalid(
+                field,
+                format!("evaluates to {v} at k = {k} (it must be a finite number at every step)"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn reference(r: &ReferenceSpec, load_csv: &CsvLoader<'_>) -> Result<Reference> {
