@@ -672,6 +672,28 @@ fn catalogue() -> Vec<Case> {
             &["'x2'", "position 1"],
         ),
         expression("unknown function", "plant.basis[1]", "foo(u1)", &["'foo'"]),
+        // Found by the scenario fuzzer (session 2): a start beyond the
+        // divergence limit made a "completed" run with an infinite RMS error.
+        edited(
+            "initial state beyond the divergence limit",
+            "initial = [0.0]",
+            "initial = [-1e308]",
+            &["plant.initial", "divergence limit"],
+        ),
+        // Also from the fuzzer: a reference of amplitude 1e308 (finite) gave a
+        // "completed" run with an infinite RMS error.
+        edited(
+            "reference beyond the divergence limit",
+            "amplitude = 1.0\nperiod = 100",
+            "amplitude = -1e308\nperiod = 100",
+            &["reference", "divergence limit"],
+        ),
+        expression(
+            "reference expression beyond the divergence limit",
+            "reference.expr",
+            "10^(k/2)",
+            &["k = 13", "divergence limit"],
+        ),
         // Values that are not finite at some step: a scenario error naming the
         // step, not a divergence of the loop.
         expression(

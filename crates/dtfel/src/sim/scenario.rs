@@ -186,6 +186,15 @@ impl Scenario {
                     ));
                 }
                 check_finite("plant.initial", v)?;
+                // A start beyond the divergence limit would be a run that has
+                // diverged before its first step (and whose error statistics
+                // overflow): refused.
+                if let Some(y) = v.iter().find(|y| y.abs() > divergence_limit) {
+                    return Err(Error::invalid(
+                        "plant.initial",
+                        format!("{y} is beyond the divergence limit {divergence_limit}"),
+                    ));
+                }
                 v.clone()
             }
         };
@@ -216,10 +225,31 @@ impl Scenario {
         // `1/(k - 3)`): that is an error in the file, found here before any
         // output is written, not a divergence of the loop. The other kinds are
         // finite by the checks above.
+        // A reference beyond the divergence limit cannot be tracked without
+        // "diverging" (and its error statistics overflow): refused.
+        if let Some(b) = reference.bound() {
+            if b > divergence_limit {
+                return Err(Error::invalid(
+                    "reference",
+                    format!("|x_d| reaches {b}, beyond the divergence limit {divergence_limit}"),
+                ));
+            }
+        }
         if let Reference::Expr(e) = &reference {
             check_finite_over("reference.expr", 0..spec.steps as i64 + n as i64 + 1, |k| {
                 e.eval_at(k as f64)
             })?;
+            if let Some((k, v)) = (0..spec.steps as i64 + n as i64 + 1)
+                .map(|k| (k, e.eval_at(k as f64)))
+                .find(|(_, v)| v.abs() > divergence_limit)
+            {
+                return Err(Error::invalid(
+                    "reference.expr",
+                    format!(
+                        "evaluates to {v} at k = {k}, beyond the divergence limit {divergence_limit}"
+                    ),
+                ));
+            }
         }
         if let Disturbance::Expr(e) = &disturbance {
             check_finite_over("disturbance.expr", 0..spec.steps as i64, |k| {

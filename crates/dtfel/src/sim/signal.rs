@@ -98,6 +98,25 @@ impl Reference {
         }
     }
 
+    /// An upper bound of `|x_d(k)|` over all `k` (None for an expression, which
+    /// the scenario checks step by step).
+    pub fn bound(&self) -> Option<f64> {
+        match self {
+            Reference::Constant { value } => Some(value.abs()),
+            Reference::Step {
+                amplitude, initial, ..
+            } => Some(initial.abs().max((initial + amplitude).abs())),
+            Reference::Sine {
+                amplitude, offset, ..
+            }
+            | Reference::Square {
+                amplitude, offset, ..
+            } => Some(offset.abs() + amplitude.abs()),
+            Reference::Expr(_) => None,
+            Reference::Samples(v) => Some(v.iter().fold(0.0, |m, x| m.max(x.abs()))),
+        }
+    }
+
     /// `x_d(k)`; zero for `k < 0`. Past the end of [`Reference::Samples`] the
     /// last value is held (the scenario checks the samples cover the run).
     #[inline]
