@@ -691,8 +691,7 @@ impl Compiler<'_> {
         match &t.kind {
             Tok::Num(v) => self.ops.push(Op::Const(*v)),
             Tok::Ident(s) if s == "pi" => self.ops.push(Op::Const(std::f64::consts::PI)),
-            Tok::Ident(s) if Func::from_name(s).is_some() => {
-                let f = Func::from_name(s).unwrap_or(Func::Abs);
+            Tok::Ident(s) if let Some(f) = Func::from_name(s) => {
                 // check_syntax guarantees '(' follows.
                 self.i += 1;
                 self.enter()?;

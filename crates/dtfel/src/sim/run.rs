@@ -2,7 +2,7 @@
 //! an online summary and the Lyapunov monitor of SPEC §3.
 
 use super::laws::AnyLaw;
-use super::scenario::{LawKind, Scenario};
+use super::scenario::{LawKind, Scenario, finite_signal};
 use crate::error::{Error, Result};
 use crate::gains::ErrorModel;
 use crate::passivity::{self, SprSettings};
@@ -303,22 +303,6 @@ fn monitor_for(s: &Scenario) -> (Option<Monitor>, Option<String>, Option<f64>) {
         None,
         Some(residual),
     )
-}
-
-/// A reference or disturbance value, which must be finite: a `NaN` from an
-/// expression such as `sqrt(k - 10)` is an error in the scenario (naming the
-/// field and the step), not a divergence of the loop. The built-in kinds are
-/// validated finite when the scenario is read, so only `expr` can fail here.
-#[inline]
-fn finite_signal(field: &str, v: f64, k: i64) -> Result<f64> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(Error::invalid(
-            field,
-            format!("evaluates to {v} at k = {k} (it must be a finite number at every step)"),
-        ))
-    }
 }
 
 fn finite(x: Option<f64>) -> Option<f64> {

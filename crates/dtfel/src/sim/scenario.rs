@@ -236,23 +236,13 @@ impl Scenario {
             }
         }
         if let Reference::Expr(e) = &reference {
-            check_finite_over("reference.expr", 0..spec.steps as i64 + n as i64 + 1, |k| {
+            let steps = 0..spec.steps as i64 + n as i64 + 1;
+            check_signal_over("reference.expr", steps, Some(divergence_limit), |k| {
                 e.eval_at(k as f64)
             })?;
-            if let Some((k, v)) = (0..spec.steps as i64 + n as i64 + 1)
-                .map(|k| (k, e.eval_at(k as f64)))
-                .find(|(_, v)| v.abs() > divergence_limit)
-            {
-                return Err(Error::invalid(
-                    "reference.expr",
-                    format!(
-                        "evaluates to {v} at k = {k}, beyond the divergence limit {divergence_limit}"
-                    ),
-                ));
-            }
         }
         if let Disturbance::Expr(e) = &disturbance {
-            check_finite_over("disturbance.expr", 0..spec.steps as i64, |k| {
+            check_signal_over("disturbance.expr", 0..spec.steps as i64, None, |k| {
                 e.eval_at(k as f64)
             })?;
         }
@@ -323,18 +313,36 @@ impl Scenario {
     }
 }
 
-/// The first step of `steps` where `f` is not finite, as an error naming `field`.
-fn check_finite_over(
+/// A reference or disturbance value, which must be finite: a `NaN` from an
+/// expression such as `sqrt(k - 10)` is an error in the scenario (naming the
+/// field and the step), not a divergence of the loop. Used when a scenario is
+/// read and, as a guard, by the simulation loop.
+#[inline]
+pub(crate) fn finite_signal(field: &str, v: f64, k: i64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("evaluates to {v} at k = {k} (it must be a finite number at every step)"),
+        ))
+    }
+}
+
+/// One pass over `steps`: the first step where `f` is not finite, or (with
+/// `limit`) beyond `limit` in magnitude, as an error naming `field`.
+fn check_signal_over(
     field: &str,
     steps: std::ops::Range<i64>,
+    limit: Option<f64>,
     f: impl Fn(i64) -> f64,
 ) -> Result<()> {
     for k in steps {
-        let v = f(k);
-        if !v.is_finite() {
+        let v = finite_signal(field, f(k), k)?;
+        if let Some(l) = limit.filter(|l| v.abs() > *l) {
             return Err(Error::invalid(
                 field,
-                format!("evaluates to {v} at k = {k} (it must be a finite number at every step)"),
+                format!("evaluates to {v} at k = {k}, beyond the divergence limit {l}"),
             ));
         }
     }
