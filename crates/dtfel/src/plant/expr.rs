@@ -55,6 +55,99 @@ pub enum Var {
     U(usize),
     /// The time step `k`.
     K,
+    /// A named value (a state, input, parameter, `let` binding, `t`, or a
+    /// time-indexed channel signal such as `y1[k-1]`): slot `i` of the
+    /// evaluator's table, see [`Signals::slot`] and [`Names`].
+    Slot(u16),
+}
+
+/// How an expression's names are resolved when it is compiled.
+pub trait Names {
+    /// The variable `name` stands for (a time-indexed name arrives normalised
+    /// as `y1[k]`, `r2[k+2]`, `u1[k-1]`), or None if it is not allowed here.
+    fn resolve(&self, name: &str) -> Option<Var>;
+    /// The allowed names, for error messages.
+    fn allowed(&self) -> String;
+    /// What an error message adds after an unknown `name`.
+    fn hint(&self, _name: &str) -> String {
+        format!(" (allowed: {})", self.allowed())
+    }
+}
+
+/// The names of a SPEC §6 normal-form expression for a plant of relative
+/// degree `order` (`x1..xn`, `y1, y2, ..`, `u1, u2, ..`, `k`, and the
+/// time-indexed `y1[k+j]`, `y1[k-j]`, `u1[k-j]` of a one-channel plant);
+/// order 0 means expressions in `k` alone.
+#[derive(Debug, Clone, Copy)]
+pub struct OrderNames(pub usize);
+
+impl Names for OrderNames {
+    fn resolve(&self, name: &str) -> Option<Var> {
+        classify(name, self.0)
+    }
+    fn allowed(&self) -> String {
+        allowed_names(self.0)
+    }
+    fn hint(&self, name: &str) -> String {
+        match name.chars().next() {
+            Some('x') => format!(
+                " (the plant has order {}: {})",
+                self.0,
+                allowed_names(self.0)
+            ),
+            _ => format!(" (allowed: {})", allowed_names(self.0)),
+        }
+    }
+}
+
+/// Names resolved by a closure, with a description of what is allowed.
+pub struct FnNames<F: Fn(&str) -> Option<Var>> {
+    /// The resolver.
+    pub resolve: F,
+    /// What the error message lists as allowed.
+    pub allowed: String,
+}
+
+impl<F: Fn(&str) -> Option<Var>> Names for FnNames<F> {
+    fn resolve(&self, name: &str) -> Option<Var> {
+        (self.resolve)(name)
+    }
+    fn allowed(&self) -> String {
+        self.allowed.clone()
+    }
+}
+
+/// [`Signals`] over a slot table alone (for plants and controllers whose
+/// expressions use only named slots and `k`).
+#[derive(Debug, Clone, Copy)]
+pub struct SlotSignals<'a> {
+    /// The slot values.
+    pub slots: &'a [f64],
+    /// `k`.
+    pub k: f64,
+}
+
+impl Signals for SlotSignals<'_> {
+    #[inline(always)]
+    fn x(&self, _: usize) -> f64 {
+        f64::NAN
+    }
+    #[inline(always)]
+    fn y_past(&self, _: usize) -> f64 {
+        f64::NAN
+    }
+    #[inline(always)]
+    fn u_past(&self, _: usize) -> f64 {
+        f64::NAN
+    }
+    #[inline(always)]
+    fn k(&self) -> f64 {
+        self.k
+    }
+    #[inline(always)]
+    fn slot(&self, i: usize) -> f64 {
+        self.slots[i]
+    }
 }
 
 /// Values of the named signals at one time step, for [`Expr::eval`].
@@ -67,6 +160,13 @@ pub trait Signals {
     fn u_past(&self, j: usize) -> f64;
     /// `k`.
     fn k(&self) -> f64;
+    /// Slot `i` of a named-value table ([`Var::Slot`]); signals without
+    /// one read NaN (which the simulator reports as divergence), but an
+    /// expression compiled for them never names a slot.
+    #[inline(always)]
+    fn slot(&self, _i: usize) -> f64 {
+        f64::NAN
+    }
 }
 
 #[inline(always)]
@@ -76,6 +176,7 @@ fn load(v: Var, s: &impl Signals) -> f64 {
         Var::Y(j) => s.y_past(j),
         Var::U(j) => s.u_past(j),
         Var::K => s.k(),
+        Var::Slot(i) => s.slot(i as usize),
     }
 }
 
@@ -227,11 +328,17 @@ impl Expr {
     /// Compiles `text` for a plant of relative degree `order`; errors name
     /// `field` and give the 1-based character position.
     pub fn compile(field: &str, text: &str, order: usize) -> Result<Self> {
+        Self::compile_with(field, text, &OrderNames(order))
+    }
+
+    /// Compiles `text` with the names `names` resolves; errors name `field`
+    /// and give the 1-based character position.
+    pub fn compile_with(field: &str, text: &str, names: &dyn Names) -> Result<Self> {
         let tokens = lex(field, text)?;
-        check_syntax(field, &tokens, order)?;
+        check_syntax(field, &tokens, names)?;
         let mut c = Compiler {
             field,
-            order,
+            names,
             toks: &tokens,
             i: 0,
             depth: 0,
@@ -415,6 +522,19 @@ fn classify(name: &str, order: usize) -> Option<Var> {
     if name == "k" {
         return Some(Var::K);
     }
+    if let Some((base, j)) = split_index(name) {
+        // One channel: `y1[k+j]` is the state x_{j+1} (0 <= j <= n-1),
+        // `y1[k-j]` and `u1[k-j]` the history (j >= 1).
+        if order == 0 {
+            return None;
+        }
+        return match (base, j) {
+            ("y1", j) if j >= 0 && (j as usize) < order => Some(Var::X(j as usize + 1)),
+            ("y1", j) if j < 0 && (-j as usize) <= MAX_LAG => Some(Var::Y(-j as usize)),
+            ("u1", j) if j < 0 && (-j as usize) <= MAX_LAG => Some(Var::U(-j as usize)),
+            _ => None,
+        };
+    }
     let (head, tail) = name.split_at(1.min(name.len()));
     if tail.is_empty() || !tail.chars().all(|c| c.is_ascii_digit()) || tail.starts_with('0') {
         return None;
@@ -432,6 +552,22 @@ fn classify(name: &str, order: usize) -> Option<Var> {
     }
 }
 
+/// Splits a normalised time-indexed name `y1[k-2]` into `("y1", -2)`.
+pub fn split_index(name: &str) -> Option<(&str, i64)> {
+    let open = name.find('[')?;
+    let base = &name[..open];
+    let idx = name[open + 1..].strip_suffix(']')?;
+    let rest = idx.strip_prefix('k')?;
+    let j = if rest.is_empty() {
+        0
+    } else if let Some(d) = rest.strip_prefix('+') {
+        d.parse::<i64>().ok()?
+    } else {
+        -rest.strip_prefix('-')?.parse::<i64>().ok()?
+    };
+    Some((base, j))
+}
+
 #[derive(Debug, Clone, PartialEq)]
 enum Tok {
     Num(f64),
@@ -446,6 +582,29 @@ struct Token {
     kind: Tok,
     /// 1-based character position.
     pos: usize,
+}
+
+/// `k`, `k+j`, `k-j` (no spaces) in the canonical form (`k+0` is `k`).
+fn normalise_index(s: &str) -> Option<String> {
+    let rest = s.strip_prefix('k')?;
+    if rest.is_empty() {
+        return Some("k".into());
+    }
+    let sign = rest.chars().next()?;
+    let digits = &rest[1..];
+    if !(sign == '+' || sign == '-')
+        || digits.is_empty()
+        || !digits.chars().all(|c| c.is_ascii_digit())
+        || digits.len() > 6
+    {
+        return None;
+    }
+    let j: u64 = digits.parse().ok()?;
+    Some(if j == 0 {
+        "k".into()
+    } else {
+        format!("k{sign}{j}")
+    })
 }
 
 fn lex(field: &str, text: &str) -> Result<Vec<Token>> {
@@ -493,8 +652,37 @@ fn lex(field: &str, text: &str) -> Result<Vec<Token>> {
             while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
                 i += 1;
             }
+            let mut name: String = chars[start..i].iter().collect();
+            // A time index `[k]`, `[k+j]`, `[k-j]` (spaces allowed) belongs to the name.
+            let mut j = i;
+            while j < chars.len() && chars[j].is_whitespace() {
+                j += 1;
+            }
+            if j < chars.len() && chars[j] == '[' {
+                let open = j + 1;
+                let Some(len) = chars[j..].iter().position(|&c| c == ']') else {
+                    return Err(Error::invalid(
+                        field,
+                        format!("unclosed '[' at position {open}"),
+                    ));
+                };
+                let inner: String = chars[j + 1..j + len]
+                    .iter()
+                    .filter(|c| !c.is_whitespace())
+                    .collect();
+                let norm = normalise_index(&inner).ok_or_else(|| {
+                    Error::invalid(
+                        field,
+                        format!(
+                            "bad time index '[{inner}]' at position {open} (k, k+j or k-j with j an integer)"
+                        ),
+                    )
+                })?;
+                name = format!("{name}[{norm}]");
+                i = j + len + 1;
+            }
             out.push(Token {
-                kind: Tok::Ident(chars[start..i].iter().collect()),
+                kind: Tok::Ident(name),
                 pos,
             });
         } else if "+-*/^".contains(c) {
@@ -530,7 +718,7 @@ fn lex(field: &str, text: &str) -> Result<Vec<Token>> {
 /// fusing simple operands as it goes.
 struct Compiler<'a> {
     field: &'a str,
-    order: usize,
+    names: &'a dyn Names,
     toks: &'a [Token],
     i: usize,
     depth: usize,
@@ -705,7 +893,7 @@ impl Compiler<'_> {
                     self.ops.push(Op::Call(f));
                 }
             }
-            Tok::Ident(s) => match classify(s, self.order) {
+            Tok::Ident(s) => match self.names.resolve(s) {
                 Some(v) => self.ops.push(Op::Load(v)),
                 None => {
                     return Err(Error::invalid(
@@ -749,7 +937,7 @@ fn allowed_names(order: usize) -> String {
     )
 }
 
-fn check_syntax(field: &str, toks: &[Token], order: usize) -> Result<()> {
+fn check_syntax(field: &str, toks: &[Token], names: &dyn Names) -> Result<()> {
     if toks.is_empty() {
         return Err(Error::invalid(field, "empty expression"));
     }
@@ -775,15 +963,10 @@ fn check_syntax(field: &str, toks: &[Token], order: usize) -> Result<()> {
                                 ));
                             }
                         }
-                    } else if name == "pi" || classify(name, order).is_some() {
+                    } else if name == "pi" || names.resolve(name).is_some() {
                         expect_operand = false;
                     } else {
-                        let hint = match name.chars().next() {
-                            Some('x') => {
-                                format!(" (the plant has order {order}: {})", allowed_names(order))
-                            }
-                            _ => format!(" (allowed: {})", allowed_names(order)),
-                        };
+                        let hint = names.hint(name);
                         return err(format!("unknown name '{name}' at position {}{hint}", t.pos));
                     }
                 }

@@ -8,9 +8,12 @@
 //! Rust closure ([`FnPlant`]).
 
 pub mod expr;
+pub mod general;
 mod history;
+pub mod ode;
 
-pub use expr::{Expr, Signals, Var};
+pub use expr::{Expr, FnNames, Names, OrderNames, Signals, SlotSignals, Var};
+pub use general::{GeneralKind, GeneralPlant, GeneralPlantText, Integrator};
 pub use history::{DesiredSignals, History, Ring};
 
 use crate::error::{Error, Result, check_finite};

@@ -1,5 +1,6 @@
 //! Simulation (SPEC §3, §6): scenarios, runs, traces, the Lyapunov monitor.
 
+pub mod general;
 pub mod laws;
 mod run;
 pub mod scenario;
@@ -7,6 +8,10 @@ pub mod signal;
 pub mod spec;
 pub mod sweep;
 
+pub use general::{
+    GeneralRow, GeneralRun, GeneralScenario, GeneralSink, GeneralSummary, GeneralVecTrace,
+    NoGeneralTrace, run_general,
+};
 pub use run::{
     NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
 };

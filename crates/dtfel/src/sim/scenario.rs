@@ -3,7 +3,8 @@
 
 use super::signal::{Disturbance, Reference};
 use super::spec::{
-    ControllerSpec, DisturbanceSpec, FeedthroughSpec, GammaSpec, ReferenceSpec, ScenarioSpec,
+    ControllerSpec, DisturbanceSpec, FeedthroughSpec, GammaSpec, ProjectionSpec, ReferenceSpec,
+    ScenarioSpec,
 };
 use crate::error::{Error, Result, check_finite};
 use crate::gains::{DEFAULT_SPR_MARGIN, ErrorModel, Feedthrough};
@@ -542,76 +543,18 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
             ));
         }
     }
-    let leakage = match c.leakage {
-        None => None,
-        Some(s) if (0.0..1.0).contains(&s) => Some(s),
-        Some(s) => {
-            return Err(Error::invalid(
-                "controller.leakage",
-                format!("{s} is outside [0, 1)"),
-            ));
-        }
-    };
-    let dead_zone = match c.dead_zone {
-        None => None,
-        Some(s) if s.is_finite() && s >= 0.0 => Some(s),
-        Some(s) => {
-            return Err(Error::invalid(
-                "controller.dead_zone",
-                format!("{s} must be a finite number >= 0"),
-            ));
-        }
-    };
-    let projection = match &c.projection {
-        None => None,
-        Some(p) => {
-            if p.min.len() != nb || p.max.len() != nb {
-                return Err(Error::invalid(
-                    "controller.projection",
-                    format!("min and max need {nb} values each (one per basis function)"),
-                ));
-            }
-            for (i, (lo, hi)) in p.min.iter().zip(&p.max).enumerate() {
-                let bad = lo.is_nan()
-                    || hi.is_nan()
-                    || lo > hi
-                    || *lo == f64::INFINITY
-                    || *hi == f64::NEG_INFINITY;
-                if bad {
-                    return Err(Error::invalid(
-                        "controller.projection",
-                        format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
-                    ));
-                }
-                if !(theta0[i] >= *lo && theta0[i] <= *hi) {
-                    return Err(Error::invalid(
-                        "controller.projection",
-                        format!(
-                            "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
-                            i + 1,
-                            theta0[i]
-                        ),
-                    ));
-                }
-            }
-            Some((p.min.clone(), p.max.clone()))
-        }
-    };
-    let u_limits = match &c.u_limits {
-        None => None,
-        Some(v) => {
-            if v.len() != 2 {
-                return Err(Error::invalid("controller.u_limits", "needs [lo, hi]"));
-            }
-            if v[0].is_nan() || v[1].is_nan() || v[0] >= v[1] {
-                return Err(Error::invalid(
-                    "controller.u_limits",
-                    format!("[{}, {}] is empty", v[0], v[1]),
-                ));
-            }
-            Some((v[0], v[1]))
-        }
-    };
+    let Safeguarded {
+        leakage,
+        dead_zone,
+        projection,
+        u_limits,
+    } = safeguards_of(
+        c.leakage,
+        c.dead_zone,
+        c.projection.as_ref(),
+        c.u_limits.as_deref(),
+        &theta0,
+    )?;
     Ok(ControllerConfig {
         law,
         gains: c.gains.clone(),
@@ -686,4 +629,115 @@ pub fn gamma_matrix(g: Option<&GammaSpec>, nb: usize) -> Result<DMatrix<f64>> {
         }
     }
     Ok(m)
+}
+
+/// The safeguard options of SPEC §3, validated (one check for every plant kind).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Safeguarded {
+    pub leakage: Option<f64>,
+    pub dead_zone: Option<f64>,
+    pub projection: Option<(Vec<f64>, Vec<f64>)>,
+    pub u_limits: Option<(f64, f64)>,
+}
+
+/// Validates the safeguards against `theta0` (its length is the number of
+/// basis functions).
+pub(crate) fn safeguards_of(
+    leakage: Option<f64>,
+    dead_zone: Option<f64>,
+    projection: Option<&ProjectionSpec>,
+    u_limits: Option<&[f64]>,
+    theta0: &[f64],
+) -> Result<Safeguarded> {
+    let nb = theta0.len();
+    let leakage = match leakage {
+        None => None,
+        Some(s) if (0.0..1.0).contains(&s) => Some(s),
+        Some(s) => {
+            return Err(Error::invalid(
+                "controller.leakage",
+                format!("{s} is outside [0, 1)"),
+            ));
+        }
+    };
+    let dead_zone = match dead_zone {
+        None => None,
+        Some(s) if s.is_finite() && s >= 0.0 => Some(s),
+        Some(s) => {
+            return Err(Error::invalid(
+                "controller.dead_zone",
+                format!("{s} must be a finite number >= 0"),
+            ));
+        }
+    };
+    let projection = match projection {
+        None => None,
+        Some(p) => {
+            if p.min.len() != nb || p.max.len() != nb {
+                return Err(Error::invalid(
+                    "controller.projection",
+                    format!("min and max need {nb} values each (one per basis function)"),
+                ));
+            }
+            for (i, (lo, hi)) in p.min.iter().zip(&p.max).enumerate() {
+                let bad = lo.is_nan()
+                    || hi.is_nan()
+                    || lo > hi
+                    || *lo == f64::INFINITY
+                    || *hi == f64::NEG_INFINITY;
+                if bad {
+                    return Err(Error::invalid(
+                        "controller.projection",
+                        format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
+                    ));
+                }
+                if !(theta0[i] >= *lo && theta0[i] <= *hi) {
+                    return Err(Error::invalid(
+                        "controller.projection",
+                        format!(
+                            "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
+                            i + 1,
+                            theta0[i]
+                        ),
+                    ));
+                }
+            }
+            Some((p.min.clone(), p.max.clone()))
+        }
+    };
+    let u_limits = match u_limits {
+        None => None,
+        Some(v) => {
+            if v.len() != 2 {
+                return Err(Error::invalid("controller.u_limits", "needs [lo, hi]"));
+            }
+            if v[0].is_nan() || v[1].is_nan() || v[0] >= v[1] {
+                return Err(Error::invalid(
+                    "controller.u_limits",
+                    format!("[{}, {}] is empty", v[0], v[1]),
+                ));
+            }
+            Some((v[0], v[1]))
+        }
+    };
+    Ok(Safeguarded {
+        leakage,
+        dead_zone,
+        projection,
+        u_limits,
+    })
+}
+
+/// A §6 reference of one channel (`field` names it in errors of its own).
+pub(crate) fn reference_of(
+    r: &ReferenceSpec,
+    _field: &str,
+    load_csv: &CsvLoader<'_>,
+) -> Result<Reference> {
+    reference(r, load_csv)
+}
+
+/// A §6 disturbance of one channel.
+pub(crate) fn disturbance_of(d: &DisturbanceSpec, _field: &str) -> Result<Disturbance> {
+    disturbance(d)
 }

@@ -253,3 +253,221 @@ pub struct OutputSpec {
 fn one() -> f64 {
     1.0
 }
+
+/// The control laws' names in scenario files (SPEC §3's table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LawName {
+    /// `fel`.
+    Fel,
+    /// `composite`.
+    Composite,
+    /// `oracle`.
+    Oracle,
+    /// `normalized-gradient`.
+    NormalizedGradient,
+    /// `augmented-fel`.
+    AugmentedFel,
+    /// `inverse-model`.
+    InverseModel,
+    /// `fixed`.
+    Fixed,
+}
+
+impl LawName {
+    /// The name in scenario files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            LawName::Fel => "fel",
+            LawName::Composite => "composite",
+            LawName::Oracle => "oracle",
+            LawName::NormalizedGradient => "normalized-gradient",
+            LawName::AugmentedFel => "augmented-fel",
+            LawName::InverseModel => "inverse-model",
+            LawName::Fixed => "fixed",
+        }
+    }
+}
+
+/// `[plant] kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantKindSpec {
+    /// The SPEC §2 normal form (the default).
+    NormalForm,
+    /// `x(k+1) = F(x, u, k)`, `y = h(x)`.
+    Discrete,
+    /// `M(x) dx/dt = F(x, u, t)`, `y = h(x)`, under a zero-order hold.
+    Continuous,
+}
+
+/// One value, or one per channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrMany<T> {
+    /// One (a one-channel plant).
+    One(T),
+    /// One per channel, in channel order.
+    Many(Vec<T>),
+}
+
+impl<T: Clone> OneOrMany<T> {
+    /// As a list.
+    pub fn to_vec(&self) -> Vec<T> {
+        match self {
+            OneOrMany::One(t) => vec![t.clone()],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// `[plant] integrator` of a continuous plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "lowercase", deny_unknown_fields)]
+pub enum IntegratorSpec {
+    /// Classical Runge–Kutta with `substeps` per sample (default 10).
+    Rk4 {
+        /// Steps per sample.
+        #[serde(default)]
+        substeps: Option<u32>,
+    },
+    /// Adaptive Dormand–Prince 5(4) (defaults `rtol = 1e-9`, `atol = 1e-12`).
+    Dopri5 {
+        /// Relative tolerance.
+        #[serde(default)]
+        rtol: Option<f64>,
+        /// Absolute tolerance.
+        #[serde(default)]
+        atol: Option<f64>,
+    },
+}
+
+/// `[plant]` of a `discrete` or `continuous` plant (docs/plants.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeneralPlantSpec {
+    /// `discrete` or `continuous`.
+    pub kind: PlantKindSpec,
+    /// Sample time (required for continuous plants).
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// State names.
+    pub states: Vec<String>,
+    /// Input names (`p`).
+    pub inputs: Vec<String>,
+    /// Output expressions (`p`; states, params and the clock).
+    pub outputs: Vec<String>,
+    /// `x(0)` (default zeros).
+    #[serde(default)]
+    pub initial: Option<Vec<f64>>,
+    /// True parameter values (unknown to the controller).
+    #[serde(default)]
+    pub params: std::collections::BTreeMap<String, f64>,
+    /// `[name, expression]` bindings, evaluated in order.
+    #[serde(default, rename = "let")]
+    pub lets: Vec<(String, String)>,
+    /// The mass matrix (continuous; default identity).
+    #[serde(default)]
+    pub mass: Option<Vec<Vec<String>>>,
+    /// `F(x, u, t)`, one per state (continuous).
+    #[serde(default)]
+    pub rates: Option<Vec<String>>,
+    /// `x(k+1)`, one per state (discrete).
+    #[serde(default)]
+    pub next: Option<Vec<String>>,
+    /// The integrator (continuous; default rk4 with 10 substeps).
+    #[serde(default)]
+    pub integrator: Option<IntegratorSpec>,
+}
+
+/// Gains: one list (one channel) or one list per channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GainsSpec {
+    /// `K1 .. Km` of a one-channel plant.
+    Flat(Vec<f64>),
+    /// One gain vector per channel.
+    PerChannel(Vec<Vec<f64>>),
+}
+
+/// `[controller]` of a `discrete` or `continuous` plant: the regressor form.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeneralControllerSpec {
+    /// `fel`, `inverse-model` or `fixed` (the others need the normal form).
+    pub law: LawName,
+    /// `n_i` per channel: bounds the reference preview `r_i[k+n_i]`.
+    pub relative_degree: OneOrMany<usize>,
+    /// Gains per channel, K1 on the oldest measured error.
+    pub gains: GainsSpec,
+    /// `alpha` of `fel` (default -1).
+    #[serde(default)]
+    pub alpha: Option<f64>,
+    /// `Gamma` (default 0.1).
+    #[serde(default)]
+    pub gamma: Option<GammaSpec>,
+    /// `kappa`, one expression per channel (default zeros).
+    #[serde(default)]
+    pub feedforward: Option<OneOrMany<String>>,
+    /// `W`: one row of `N` expressions per channel (a single row when `p = 1`).
+    #[serde(default)]
+    pub regressor: Option<GainsLike<String>>,
+    /// `theta^(0)` (default zeros).
+    #[serde(default)]
+    pub theta0: Option<Vec<f64>>,
+    /// `[name, expression]` bindings, evaluated in order before `kappa` and `W`.
+    #[serde(default, rename = "let")]
+    pub lets: Vec<(String, String)>,
+    /// Divide updates by `1 + trace G`.
+    #[serde(default)]
+    pub normalize: Option<bool>,
+    /// sigma-modification towards `theta0`.
+    #[serde(default)]
+    pub leakage: Option<f64>,
+    /// Projection onto a box.
+    #[serde(default)]
+    pub projection: Option<ProjectionSpec>,
+    /// Dead zone on the Euclidean norm of `u_fb`.
+    #[serde(default)]
+    pub dead_zone: Option<f64>,
+    /// Saturation `[lo, hi]` of every `u_i`.
+    #[serde(default)]
+    pub u_limits: Option<Vec<f64>>,
+}
+
+/// A row (one channel) or rows (one per channel).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GainsLike<T> {
+    /// One row.
+    Row(Vec<T>),
+    /// One row per channel.
+    Rows(Vec<Vec<T>>),
+}
+
+/// A scenario file with a `discrete` or `continuous` plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeneralScenarioSpec {
+    /// Name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Number of samples.
+    pub steps: u64,
+    /// `|y_i|` above this ends the run as diverged (default 1e6).
+    #[serde(default)]
+    pub divergence_limit: Option<f64>,
+    /// The plant.
+    pub plant: GeneralPlantSpec,
+    /// One reference per channel (`[[reference]]`; a single table when `p = 1`).
+    #[serde(default)]
+    pub reference: Option<OneOrMany<ReferenceSpec>>,
+    /// One disturbance per channel, added to the input.
+    #[serde(default)]
+    pub disturbance: Option<OneOrMany<DisturbanceSpec>>,
+    /// The controller.
+    pub controller: GeneralControllerSpec,
+    /// Trace output options.
+    #[serde(default)]
+    pub output: Option<OutputSpec>,
+}

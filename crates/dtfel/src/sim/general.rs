@@ -1,0 +1,1135 @@
+//! Scenarios and runs of `discrete` and `continuous` plants under the
+//! regressor-form controller (docs/plants.md):
+//!
+//! ```text
+//! u(k) = kappa(k) + W(k) theta^(k) - u_fb(k) + u_ad(k),    u_fb,i(k) = K_i E_i(k),
+//! E_i(k) = [e_i(k-m_i+1) .. e_i(k)],                        e_i = y_i - r_i,
+//! ```
+//!
+//! `fel`: `theta^(k+1) = theta^(k) - Gamma W(k)^T u_fb(k)` (Kawato's rule: the
+//! feedback command is the error signal of the feedforward model) and
+//! `u_ad = alpha G u_fb` with `G = W Gamma W^T`; `inverse-model`: the same
+//! update, `u_ad = 0`; `fixed`: no update. The laws that need the normal
+//! form's one-step model error (`composite`, `oracle`, `normalized-gradient`,
+//! `augmented-fel`) are refused for these plants.
+//!
+//! The controller here is the library's own loop on `nalgebra` values
+//! preallocated once per run; nothing is allocated per step.
+
+use super::Outcome;
+use super::scenario::{CsvLoader, MAX_STEPS, gamma_matrix};
+use super::signal::{Disturbance, Reference};
+use super::spec::{
+    DisturbanceSpec, GainsLike, GainsSpec, GeneralScenarioSpec, IntegratorSpec, LawName, OneOrMany,
+    PlantKindSpec, ReferenceSpec,
+};
+use crate::error::{Error, Result, check_finite};
+use crate::plant::expr::{FUNCTIONS, split_index};
+use crate::plant::general::{GeneralKind, GeneralPlant, GeneralPlantText, Integrator, check_name};
+use crate::plant::{Expr, FnNames, Ring, SlotSignals, Var};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+/// Most basis functions (columns of `W`) a regressor may have.
+pub const MAX_REGRESSORS: usize = 64;
+/// Most error taps per channel.
+pub const MAX_TAPS: usize = 8;
+
+/// The laws a regressor-form controller takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RegressorLaw {
+    /// `theta^ += -Gamma W^T u_fb`, `u_ad = alpha G u_fb`.
+    Fel {
+        /// `alpha`.
+        alpha: f64,
+    },
+    /// `theta^ += -Gamma W^T u_fb`, `u_ad = 0`.
+    InverseModel,
+    /// No update.
+    Fixed,
+}
+
+impl RegressorLaw {
+    /// The name in scenario files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RegressorLaw::Fel { .. } => "fel",
+            RegressorLaw::InverseModel => "inverse-model",
+            RegressorLaw::Fixed => "fixed",
+        }
+    }
+}
+
+/// A reference or disturbance of one channel: a SPEC §6 signal in `k`, or an
+/// expression that may also name `t = k dt`.
+#[derive(Debug, Clone)]
+pub enum ChannelSignal {
+    /// A signal of §6 (an expression in `k` alone included).
+    Std(Reference),
+    /// A disturbance of §6.
+    Dist(Disturbance),
+    /// An expression in `k` and `t` (slot 0 is `t`).
+    Timed(Expr, f64),
+}
+
+impl ChannelSignal {
+    /// The value at step `k` (0 before `k = 0`).
+    #[inline]
+    pub fn at(&self, k: i64) -> f64 {
+        if k < 0 {
+            return 0.0;
+        }
+        match self {
+            ChannelSignal::Std(r) => r.at(k),
+            ChannelSignal::Dist(d) => d.at(k as u64),
+            ChannelSignal::Timed(e, dt) => e.eval(&SlotSignals {
+                slots: &[k as f64 * dt],
+                k: k as f64,
+            }),
+        }
+    }
+}
+
+/// Where a controller slot's value comes from at each step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Source {
+    /// `y_i[k-j]`.
+    Y(usize, usize),
+    /// `r_i[k+j]`.
+    R(usize, i64),
+    /// `u_i[k-j]`, `j >= 1`.
+    U(usize, usize),
+    /// A plant state at `k`.
+    State(usize),
+    /// `t = k dt`.
+    T,
+    /// `dt`.
+    Dt,
+    /// A `let` binding (evaluated in order).
+    Let,
+}
+
+/// The regressor-form controller's configuration, validated.
+#[derive(Debug, Clone)]
+pub struct RegressorController {
+    /// The law.
+    pub law: RegressorLaw,
+    /// `K_i` per channel, K1 on the oldest sample.
+    pub gains: Vec<Vec<f64>>,
+    /// `n_i` per channel.
+    pub relative_degree: Vec<usize>,
+    /// `Gamma`.
+    pub gamma: DMatrix<f64>,
+    /// `theta^(0)`.
+    pub theta0: Vec<f64>,
+    sources: Vec<Source>,
+    lets: Vec<(usize, Expr)>,
+    kappa: Vec<Expr>,
+    /// Row-major `p x N`.
+    regressor: Vec<Expr>,
+    n: usize,
+    /// Divide updates by `1 + trace G`.
+    pub normalize: bool,
+    /// sigma-modification.
+    pub leakage: Option<f64>,
+    /// Projection box.
+    pub projection: Option<(Vec<f64>, Vec<f64>)>,
+    /// Dead zone on `|u_fb|`.
+    pub dead_zone: Option<f64>,
+    /// Saturation of every `u_i`.
+    pub u_limits: Option<(f64, f64)>,
+}
+
+impl RegressorController {
+    /// Basis functions `N` (columns of `W`).
+    pub fn basis_len(&self) -> usize {
+        self.n
+    }
+}
+
+/// A validated scenario with a `discrete` or `continuous` plant.
+#[derive(Debug, Clone)]
+pub struct GeneralScenario {
+    /// Name.
+    pub name: String,
+    /// Samples.
+    pub steps: u64,
+    /// `|y_i|` above this is divergence.
+    pub divergence_limit: f64,
+    /// The plant.
+    pub plant: GeneralPlant,
+    /// `x(0)`.
+    pub initial: Vec<f64>,
+    /// References, one per channel.
+    pub reference: Vec<ChannelSignal>,
+    /// Input disturbances, one per channel.
+    pub disturbance: Vec<ChannelSignal>,
+    /// Disturbance windows (for figures), per channel.
+    pub disturbance_windows: Vec<(u64, u64)>,
+    /// The controller.
+    pub controller: RegressorController,
+    /// Write every N-th trace row.
+    pub every: u64,
+    /// Sample time, if the plant has one.
+    pub dt: Option<f64>,
+}
+
+fn channel_reference(
+    field: &str,
+    r: &ReferenceSpec,
+    dt: Option<f64>,
+    load_csv: &CsvLoader<'_>,
+) -> Result<ChannelSignal> {
+    if let ReferenceSpec::Expr { expr } = r {
+        return timed(&format!("{field}.expr"), expr, dt);
+    }
+    let one = super::scenario::reference_of(r, field, load_csv)?;
+    one.validate(field)?;
+    Ok(ChannelSignal::Std(one))
+}
+
+fn timed(field: &str, text: &str, dt: Option<f64>) -> Result<ChannelSignal> {
+    let names = FnNames {
+        resolve: |s: &str| match s {
+            "k" => Some(Var::K),
+            "t" if dt.is_some() => Some(Var::Slot(0)),
+            _ => None,
+        },
+        allowed: format!(
+            "k{}, pi, and the functions {}",
+            if dt.is_some() { ", t" } else { "" },
+            FUNCTIONS.join(" ")
+        ),
+    };
+    Ok(ChannelSignal::Timed(
+        Expr::compile_with(field, text, &names)?,
+        dt.unwrap_or(0.0),
+    ))
+}
+
+fn channel_disturbance(field: &str, d: &DisturbanceSpec, dt: Option<f64>) -> Result<ChannelSignal> {
+    if let DisturbanceSpec::Expr { expr } = d {
+        return timed(&format!("{field}.expr"), expr, dt);
+    }
+    let one = super::scenario::disturbance_of(d, field)?;
+    one.validate(field)?;
+    Ok(ChannelSignal::Dist(one))
+}
+
+fn per_channel<T: Clone>(field: &str, v: &OneOrMany<T>, p: usize) -> Result<Vec<T>> {
+    let list = v.to_vec();
+    if list.len() != p {
+        return Err(Error::invalid(
+            field,
+            format!("{} given for {p} channels (one per channel)", list.len()),
+        ));
+    }
+    Ok(list)
+}
+
+impl GeneralScenario {
+    /// Validates a scenario file's data (every field checked once, here).
+    pub fn from_spec(spec: &GeneralScenarioSpec, load_csv: &CsvLoader<'_>) -> Result<Self> {
+        let name = spec.name.clone().unwrap_or_else(|| "scenario".into());
+        if spec.steps == 0 {
+            return Err(Error::invalid("steps", "must be at least 1"));
+        }
+        if spec.steps > MAX_STEPS {
+            return Err(Error::invalid("steps", format!("at most {MAX_STEPS}")));
+        }
+        let divergence_limit = spec.divergence_limit.unwrap_or(1e6);
+        if !divergence_limit.is_finite() || divergence_limit <= 0.0 {
+            return Err(Error::invalid(
+                "divergence_limit",
+                "must be a positive number",
+            ));
+        }
+        let ps = &spec.plant;
+        let dt = match ps.dt {
+            None => None,
+            Some(d) if d.is_finite() && d > 0.0 => Some(d),
+            Some(d) => {
+                return Err(Error::invalid(
+                    "plant.dt",
+                    format!("{d} must be a positive number"),
+                ));
+            }
+        };
+        let (kind, dynamics, field) = match ps.kind {
+            PlantKindSpec::NormalForm => {
+                return Err(Error::invalid(
+                    "plant.kind",
+                    "a normal-form plant takes order/known/basis/theta, not states",
+                ));
+            }
+            PlantKindSpec::Discrete => {
+                for (bad, present) in [
+                    ("plant.rates", ps.rates.is_some()),
+                    ("plant.mass", ps.mass.is_some()),
+                    ("plant.integrator", ps.integrator.is_some()),
+                ] {
+                    if present {
+                        return Err(Error::invalid(
+                            bad,
+                            "only continuous plants take it (a discrete plant gives next = [...])",
+                        ));
+                    }
+                }
+                let Some(next) = &ps.next else {
+                    return Err(Error::invalid(
+                        "plant.next",
+                        "a discrete plant needs next = [x(k+1) per state]",
+                    ));
+                };
+                (GeneralKind::Discrete { dt }, next, "plant.next")
+            }
+            PlantKindSpec::Continuous => {
+                if ps.next.is_some() {
+                    return Err(Error::invalid(
+                        "plant.next",
+                        "only discrete plants take it (a continuous plant gives rates = [...])",
+                    ));
+                }
+                let Some(dt) = dt else {
+                    return Err(Error::invalid(
+                        "plant.dt",
+                        "a continuous plant needs the sample time dt",
+                    ));
+                };
+                let Some(rates) = &ps.rates else {
+                    return Err(Error::invalid(
+                        "plant.rates",
+                        "a continuous plant needs rates = [F(x, u, t) per state]",
+                    ));
+                };
+                let integrator = match &ps.integrator {
+                    None => Integrator::Rk4 { substeps: 10 },
+                    Some(IntegratorSpec::Rk4 { substeps }) => {
+                        let s = substeps.unwrap_or(10);
+                        if !(1..=100_000).contains(&s) {
+                            return Err(Error::invalid(
+                                "plant.integrator.substeps",
+                                format!("{s} is outside 1..100000"),
+                            ));
+                        }
+                        Integrator::Rk4 { substeps: s }
+                    }
+                    Some(IntegratorSpec::Dopri5 { rtol, atol }) => {
+                        let rtol = rtol.unwrap_or(1e-9);
+                        let atol = atol.unwrap_or(1e-12);
+                        if !(rtol.is_finite() && rtol >= 1e-15 && rtol < 1.0) {
+                            return Err(Error::invalid(
+                                "plant.integrator.rtol",
+                                format!("{rtol} is outside [1e-15, 1)"),
+                            ));
+                        }
+                        if !(atol.is_finite() && atol > 0.0) {
+                            return Err(Error::invalid(
+                                "plant.integrator.atol",
+                                format!("{atol} must be a positive number"),
+                            ));
+                        }
+                        Integrator::Dopri5 { rtol, atol }
+                    }
+                };
+                (
+                    GeneralKind::Continuous { dt, integrator },
+                    rates,
+                    "plant.rates",
+                )
+            }
+        };
+        let params: Vec<(String, f64)> = ps.params.iter().map(|(k, v)| (k.clone(), *v)).collect();
+        let plant = GeneralPlant::new(
+            kind,
+            &GeneralPlantText {
+                states: &ps.states,
+                inputs: &ps.inputs,
+                outputs: &ps.outputs,
+                params: &params,
+                lets: &ps.lets,
+                mass: ps.mass.as_deref(),
+                dynamics,
+                dynamics_field: field,
+            },
+        )?;
+        let ns = ps.states.len();
+        let p = plant.channels();
+        let initial = match &ps.initial {
+            None => vec![0.0; ns],
+            Some(v) => {
+                if v.len() != ns {
+                    return Err(Error::invalid(
+                        "plant.initial",
+                        format!("has {} values for {ns} states", v.len()),
+                    ));
+                }
+                check_finite("plant.initial", v)?;
+                v.clone()
+            }
+        };
+        let reference = match &spec.reference {
+            None => (0..p)
+                .map(|_| ChannelSignal::Std(Reference::Constant { value: 0.0 }))
+                .collect(),
+            Some(r) => per_channel("reference", r, p)?
+                .iter()
+                .enumerate()
+                .map(|(i, r)| channel_reference(&chan_field("reference", i, p), r, dt, load_csv))
+                .collect::<Result<Vec<_>>>()?,
+        };
+        let (disturbance, disturbance_windows) = match &spec.disturbance {
+            None => (
+                (0..p)
+                    .map(|_| ChannelSignal::Dist(Disturbance::None))
+                    .collect(),
+                Vec::new(),
+            ),
+            Some(d) => {
+                let list = per_channel("disturbance", d, p)?;
+                let sigs = list
+                    .iter()
+                    .enumerate()
+                    .map(|(i, d)| channel_disturbance(&chan_field("disturbance", i, p), d, dt))
+                    .collect::<Result<Vec<_>>>()?;
+                let windows = sigs
+                    .iter()
+                    .flat_map(|s| match s {
+                        ChannelSignal::Dist(d) => d.windows(spec.steps),
+                        _ => Vec::new(),
+                    })
+                    .collect();
+                (sigs, windows)
+            }
+        };
+        let controller = regressor_controller(spec, &plant, dt)?;
+        // Reference and disturbance values must be finite wherever they are read.
+        let preview = *controller.relative_degree.iter().max().unwrap_or(&0) as i64;
+        for (i, r) in reference.iter().enumerate() {
+            let f = chan_field("reference", i, p);
+            for k in 0..spec.steps as i64 + preview + 1 {
+                let v = r.at(k);
+                if !v.is_finite() {
+                    return Err(Error::invalid(
+                        f,
+                        format!(
+                            "evaluates to {v} at k = {k} (it must be a finite number at every step)"
+                        ),
+                    ));
+                }
+            }
+        }
+        for (i, d) in disturbance.iter().enumerate() {
+            let f = chan_field("disturbance", i, p);
+            for k in 0..spec.steps as i64 {
+                let v = d.at(k);
+                if !v.is_finite() {
+                    return Err(Error::invalid(
+                        f,
+                        format!(
+                            "evaluates to {v} at k = {k} (it must be a finite number at every step)"
+                        ),
+                    ));
+                }
+            }
+        }
+        let every = spec.output.as_ref().and_then(|o| o.every).unwrap_or(1);
+        if every == 0 {
+            return Err(Error::invalid("output.every", "must be at least 1"));
+        }
+        Ok(Self {
+            name,
+            steps: spec.steps,
+            divergence_limit,
+            plant,
+            initial,
+            reference,
+            disturbance,
+            disturbance_windows,
+            controller,
+            every,
+            dt,
+        })
+    }
+
+    /// Channels `p`.
+    pub fn channels(&self) -> usize {
+        self.plant.channels()
+    }
+
+    /// The trace's column names (docs/plants.md): SPEC §6's for one channel,
+    /// per-channel names for several, then `theta_hat_1..N`, `V`, `dV`, and
+    /// `state_NAME` per state.
+    pub fn columns(&self) -> Vec<String> {
+        let p = self.channels();
+        let mut c = vec!["k".to_string()];
+        let names = ["xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"];
+        if p == 1 {
+            c.extend(names.iter().map(|s| s.to_string()));
+        } else {
+            for i in 1..=p {
+                c.extend(names.iter().map(|s| format!("{s}_{i}")));
+            }
+        }
+        for i in 1..=self.controller.n {
+            c.push(format!("theta_hat_{i}"));
+        }
+        c.push("V".into());
+        c.push("dV".into());
+        for s in self.plant.states() {
+            c.push(format!("state_{s}"));
+        }
+        c
+    }
+}
+
+fn chan_field(base: &str, i: usize, p: usize) -> String {
+    if p == 1 {
+        base.to_string()
+    } else {
+        format!("{base}[{}]", i + 1)
+    }
+}
+
+fn regressor_controller(
+    spec: &GeneralScenarioSpec,
+    plant: &GeneralPlant,
+    dt: Option<f64>,
+) -> Result<RegressorController> {
+    let c = &spec.controller;
+    let p = plant.channels();
+    let law = match c.law {
+        LawName::Fel => RegressorLaw::Fel {
+            alpha: c.alpha.unwrap_or(-1.0),
+        },
+        LawName::InverseModel => RegressorLaw::InverseModel,
+        LawName::Fixed => RegressorLaw::Fixed,
+        other => {
+            return Err(Error::invalid(
+                "controller.law",
+                format!(
+                    "{} needs the normal form's one-step model error; a {} plant takes fel, inverse-model or fixed",
+                    other.as_str(),
+                    match plant.kind() {
+                        GeneralKind::Discrete { .. } => "discrete",
+                        GeneralKind::Continuous { .. } => "continuous",
+                    }
+                ),
+            ));
+        }
+    };
+    if let Some(a) = c.alpha {
+        if !matches!(law, RegressorLaw::Fel { .. }) {
+            return Err(Error::invalid(
+                "controller.alpha",
+                "only the fel law takes alpha",
+            ));
+        }
+        check_finite("controller.alpha", &[a])?;
+    }
+    let relative_degree = per_channel("controller.relative_degree", &c.relative_degree, p)?;
+    for (i, &n) in relative_degree.iter().enumerate() {
+        if !(1..=16).contains(&n) {
+            return Err(Error::invalid(
+                chan_field("controller.relative_degree", i, p),
+                format!("{n} is outside 1..16"),
+            ));
+        }
+    }
+    let gains: Vec<Vec<f64>> = match (&c.gains, p) {
+        (GainsSpec::Flat(g), 1) => vec![g.clone()],
+        (GainsSpec::Flat(_), _) => {
+            return Err(Error::invalid(
+                "controller.gains",
+                format!("one list for {p} channels: give one gain list per channel"),
+            ));
+        }
+        (GainsSpec::PerChannel(rows), _) => {
+            if rows.len() != p {
+                return Err(Error::invalid(
+                    "controller.gains",
+                    format!(
+                        "{} gain lists for {p} channels: every channel needs its gains",
+                        rows.len()
+                    ),
+                ));
+            }
+            rows.clone()
+        }
+    };
+    for (i, g) in gains.iter().enumerate() {
+        let f = chan_field("controller.gains", i, p);
+        if g.is_empty() || g.len() > MAX_TAPS {
+            return Err(Error::invalid(
+                f,
+                format!("{} gains: between 1 and {MAX_TAPS}", g.len()),
+            ));
+        }
+        check_finite(&f, g)?;
+    }
+    let learns = !matches!(law, RegressorLaw::Fixed);
+    if learns && gains.iter().all(|g| g.iter().all(|&k| k == 0.0)) {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!(
+                "all zero: the {} law learns only from the feedback command u_fb, which is then always 0",
+                law.name()
+            ),
+        ));
+    }
+    // Names a controller expression may use.
+    let inverse = matches!(law, RegressorLaw::InverseModel);
+    let states = plant.states().to_vec();
+    let params: Vec<String> = plant.params().iter().map(|(n, _)| n.clone()).collect();
+    let mut let_names: Vec<String> = Vec::new();
+    for (i, (n, _)) in c.lets.iter().enumerate() {
+        let f = format!("controller.let[{}]", i + 1);
+        check_name(&f, n)?;
+        if states.contains(n) || let_names.contains(n) || plant.inputs().contains(n) {
+            return Err(Error::invalid(f, format!("'{n}' is already a name")));
+        }
+        let_names.push(n.clone());
+    }
+    let sources = std::cell::RefCell::new(Vec::<Source>::new());
+    let slot_of = |src: Source| -> Var {
+        let mut s = sources.borrow_mut();
+        let i = match s.iter().position(|x| *x == src && src != Source::Let) {
+            Some(i) => i,
+            None => {
+                s.push(src);
+                s.len() - 1
+            }
+        };
+        Var::Slot(i as u16)
+    };
+    let let_slots = std::cell::RefCell::new(Vec::<(String, usize)>::new());
+    let resolve = |s: &str| -> Option<Var> {
+        match s {
+            "k" => return Some(Var::K),
+            "t" if dt.is_some() => return Some(slot_of(Source::T)),
+            "dt" if dt.is_some() => return Some(slot_of(Source::Dt)),
+            _ => {}
+        }
+        if let Some((_, i)) = let_slots.borrow().iter().find(|(n, _)| n == s) {
+            return Some(Var::Slot(*i as u16));
+        }
+        if let Some((base, j)) = split_index(s) {
+            let (sig, ch) = base.split_at(1);
+            let ch: usize = ch.parse().ok()?;
+            if ch == 0 || ch > p || ch.to_string() != base[1..] {
+                return None;
+            }
+            let i = ch - 1;
+            return match sig {
+                "y" if !inverse && j <= 0 && j >= -64 => Some(slot_of(Source::Y(i, (-j) as usize))),
+                "r" if j <= relative_degree[i] as i64 && j >= -64 => Some(slot_of(Source::R(i, j))),
+                "u" if (-64..=-1).contains(&j) => Some(slot_of(Source::U(i, (-j) as usize))),
+                _ => None,
+            };
+        }
+        if !inverse {
+            if let Some(i) = states.iter().position(|n| n == s) {
+                return Some(slot_of(Source::State(i)));
+            }
+        }
+        None
+    };
+    let allowed = format!(
+        "{}r_i[k+j] (j <= n_i), u_i[k-j] (j >= 1), {}k{}, earlier let names, pi, and the functions {}",
+        if inverse { "" } else { "y_i[k-j] (j >= 0), " },
+        if inverse {
+            String::new()
+        } else {
+            format!("the states ({}), ", states.join(", "))
+        },
+        if dt.is_some() { ", t, dt" } else { "" },
+        FUNCTIONS.join(" ")
+    );
+    let compile = |field: &str, text: &str| -> Result<Expr> {
+        Expr::compile_with(
+            field,
+            text,
+            &FnNames {
+                resolve: &resolve,
+                allowed: allowed.clone(),
+            },
+        )
+        .map_err(|e| match e {
+            // A plant parameter is the one name users most often try: say why.
+            Error::Invalid { field, reason }
+                if params
+                    .iter()
+                    .any(|n| reason.contains(&format!("unknown name '{n}'"))) =>
+            {
+                Error::Invalid {
+                    field,
+                    reason: format!("{reason}; the controller does not know the plant's params"),
+                }
+            }
+            other => other,
+        })
+    };
+    let mut lets = Vec::new();
+    for (i, (n, text)) in c.lets.iter().enumerate() {
+        let e = compile(&format!("controller.let[{}]", i + 1), text)?;
+        let slot = match slot_of(Source::Let) {
+            Var::Slot(s) => s as usize,
+            _ => unreachable!("slot_of returns a slot"),
+        };
+        let_slots.borrow_mut().push((n.clone(), slot));
+        lets.push((slot, e));
+    }
+    let kappa = match &c.feedforward {
+        None => (0..p)
+            .map(|_| Expr::compile("controller.feedforward", "0", 0))
+            .collect::<Result<Vec<_>>>()?,
+        Some(f) => per_channel("controller.feedforward", f, p)?
+            .iter()
+            .enumerate()
+            .map(|(i, t)| compile(&chan_field("controller.feedforward", i, p), t))
+            .collect::<Result<Vec<_>>>()?,
+    };
+    let rows: Vec<Vec<String>> = match (&c.regressor, p) {
+        (None, _) => vec![Vec::new(); p],
+        (Some(GainsLike::Row(r)), 1) => vec![r.clone()],
+        (Some(GainsLike::Row(_)), _) => {
+            return Err(Error::invalid(
+                "controller.regressor",
+                format!("one row for {p} channels: give one row of N expressions per channel"),
+            ));
+        }
+        (Some(GainsLike::Rows(r)), _) => {
+            if r.len() != p {
+                return Err(Error::invalid(
+                    "controller.regressor",
+                    format!("{} rows for {p} channels (one row per channel)", r.len()),
+                ));
+            }
+            r.clone()
+        }
+    };
+    let n = rows[0].len();
+    if rows.iter().any(|r| r.len() != n) {
+        return Err(Error::invalid(
+            "controller.regressor",
+            "every row must have the same number N of expressions",
+        ));
+    }
+    if n > MAX_REGRESSORS {
+        return Err(Error::invalid(
+            "controller.regressor",
+            format!("{n} columns: at most {MAX_REGRESSORS}"),
+        ));
+    }
+    if n == 0 && learns {
+        return Err(Error::invalid(
+            "controller.regressor",
+            format!(
+                "the {} law needs a regressor W (N >= 1 columns)",
+                law.name()
+            ),
+        ));
+    }
+    let mut regressor = Vec::with_capacity(p * n);
+    for (i, r) in rows.iter().enumerate() {
+        for (j, t) in r.iter().enumerate() {
+            let f = if p == 1 {
+                format!("controller.regressor[{}]", j + 1)
+            } else {
+                format!("controller.regressor[{}][{}]", i + 1, j + 1)
+            };
+            regressor.push(compile(&f, t)?);
+        }
+    }
+    let gamma = gamma_matrix(c.gamma.as_ref(), n)?;
+    let theta0 = match &c.theta0 {
+        None => vec![0.0; n],
+        Some(t) => {
+            if t.len() != n {
+                return Err(Error::invalid(
+                    "controller.theta0",
+                    format!("has {} values for {n} regressor columns", t.len()),
+                ));
+            }
+            check_finite("controller.theta0", t)?;
+            t.clone()
+        }
+    };
+    let safeguards = super::scenario::safeguards_of(
+        c.leakage,
+        c.dead_zone,
+        c.projection.as_ref(),
+        c.u_limits.as_deref(),
+        &theta0,
+    )?;
+    Ok(RegressorController {
+        law,
+        gains,
+        relative_degree,
+        gamma,
+        theta0,
+        sources: sources.into_inner(),
+        lets,
+        kappa,
+        regressor,
+        n,
+        normalize: c.normalize.unwrap_or(false),
+        leakage: safeguards.leakage,
+        projection: safeguards.projection,
+        dead_zone: safeguards.dead_zone,
+        u_limits: safeguards.u_limits,
+    })
+}
+
+/// One channel's values in a trace row.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ChannelValues {
+    /// `r_i(k)`.
+    pub xd: f64,
+    /// `y_i(k)`.
+    pub y: f64,
+    /// `e_i(k)`.
+    pub e: f64,
+    /// `u_i(k)` as applied (before the disturbance).
+    pub u: f64,
+    /// `kappa_i + W_i theta^`.
+    pub u_ff: f64,
+    /// `K_i E_i`.
+    pub u_fb: f64,
+    /// `u_ad,i`.
+    pub u_ad: f64,
+}
+
+/// One row of a general plant's trace.
+#[derive(Debug, Clone, Copy)]
+pub struct GeneralRow<'a> {
+    /// Step.
+    pub k: u64,
+    /// Per channel.
+    pub channels: &'a [ChannelValues],
+    /// `theta^(k)`.
+    pub theta_hat: &'a [f64],
+    /// The plant's state at `k`.
+    pub states: &'a [f64],
+}
+
+impl GeneralRow<'_> {
+    /// The row's values in the order of [`GeneralScenario::columns`] after
+    /// `k` (None for an empty cell: `e1`, `v`, `V`, `dV` are not defined
+    /// for these plants).
+    pub fn for_each_value(&self, mut f: impl FnMut(Option<f64>)) {
+        for c in self.channels {
+            for v in [c.xd, c.y, c.e, c.u, c.u_ff, c.u_fb, c.u_ad] {
+                f(Some(v));
+            }
+            f(None);
+            f(None);
+        }
+        for &t in self.theta_hat {
+            f(Some(t));
+        }
+        f(None);
+        f(None);
+        for &x in self.states {
+            f(Some(x));
+        }
+    }
+}
+
+/// Receives general trace rows.
+pub trait GeneralSink {
+    /// One row.
+    fn record(&mut self, row: &GeneralRow<'_>);
+}
+
+/// A sink that keeps owned rows: `(k, channels, theta_hat, states)`.
+#[derive(Debug, Default, Clone)]
+pub struct GeneralVecTrace(pub Vec<(u64, Vec<ChannelValues>, Vec<f64>, Vec<f64>)>);
+
+impl GeneralSink for GeneralVecTrace {
+    fn record(&mut self, r: &GeneralRow<'_>) {
+        self.0.push((
+            r.k,
+            r.channels.to_vec(),
+            r.theta_hat.to_vec(),
+            r.states.to_vec(),
+        ));
+    }
+}
+
+/// A sink that drops rows.
+pub struct NoGeneralTrace;
+
+impl GeneralSink for NoGeneralTrace {
+    fn record(&mut self, _row: &GeneralRow<'_>) {}
+}
+
+/// A number per channel (a bare number for one channel, as SPEC §6).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum PerChannel {
+    /// One channel.
+    One(f64),
+    /// Several.
+    Many(Vec<f64>),
+}
+
+impl PerChannel {
+    fn of(v: Vec<f64>) -> Self {
+        if v.len() == 1 {
+            PerChannel::One(v[0])
+        } else {
+            PerChannel::Many(v)
+        }
+    }
+
+    /// As a list.
+    pub fn to_vec(&self) -> Vec<f64> {
+        match self {
+            PerChannel::One(x) => vec![*x],
+            PerChannel::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// The summary of a general plant's run (`summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GeneralSummary {
+    /// `completed` or `diverged`.
+    pub outcome: Outcome,
+    /// Trace rows.
+    pub steps: u64,
+    /// The sample at which the run diverged.
+    pub diverged_at: Option<u64>,
+    /// Why it diverged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// `sqrt(mean e_i^2)` per channel.
+    pub rms_error: PerChannel,
+    /// `max |e_i|` per channel.
+    pub max_abs_error: PerChannel,
+    /// The last `theta^`.
+    pub theta_hat_final: Vec<f64>,
+    /// Always null: no Lyapunov monitor for these plants.
+    pub lyapunov_increases: Option<u64>,
+}
+
+/// A finished general run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneralRun {
+    /// The summary.
+    pub summary: GeneralSummary,
+    /// Right-hand-side evaluations of a continuous plant.
+    pub evaluations: u64,
+}
+
+/// Runs a general scenario, sending every `every`-th row to `sink`.
+pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<GeneralRun> {
+    let c = &s.controller;
+    let p = s.channels();
+    let n = c.n;
+    let dt = s.dt.unwrap_or(0.0);
+    let mut work = s.plant.work();
+    let mut x = s.initial.clone();
+    let mut y = vec![0.0; p];
+    let lag = 66;
+    let mut yh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
+    let mut uh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
+    let mut eh: Vec<Ring> = (0..p).map(|_| Ring::new(MAX_TAPS + 1)).collect();
+    let mut slots = vec![0.0; c.sources.len().max(1)];
+    let mut w = DMatrix::<f64>::zeros(p, n);
+    let mut theta = DVector::from_column_slice(&c.theta0);
+    let theta0 = theta.clone();
+    let mut u_fb = DVector::<f64>::zeros(p);
+    let mut u_ad = DVector::<f64>::zeros(p);
+    let mut tmp_n = DVector::<f64>::zeros(n);
+    let mut delta = DVector::<f64>::zeros(n);
+    let mut gw = DMatrix::<f64>::zeros(n, p);
+    let mut g = DMatrix::<f64>::zeros(p, p);
+    let mut chans = vec![ChannelValues::default(); p];
+    let mut u = vec![0.0; p];
+    let mut u_in = vec![0.0; p];
+    let mut sum_sq = vec![0.0; p];
+    let mut max_abs = vec![0.0_f64; p];
+    let mut rows = 0u64;
+    let mut skip = 0u64;
+    let mut diverged_at = None;
+    let mut reason = None;
+    let mut last_theta: Vec<f64> = c.theta0.clone();
+    let learns = !matches!(c.law, RegressorLaw::Fixed);
+    s.plant.outputs(&mut work, 0, 0.0, &x, &mut y);
+    for k in 0..s.steps {
+        let ki = k as i64;
+        let t = k as f64 * dt;
+        for i in 0..p {
+            yh[i].set(ki, y[i]);
+            let r = s.reference[i].at(ki);
+            let e = y[i] - r;
+            eh[i].set(ki, e);
+            chans[i].xd = r;
+            chans[i].y = y[i];
+            chans[i].e = e;
+        }
+        // The controller's named values at k.
+        for (slot, src) in slots.iter_mut().zip(&c.sources) {
+            *slot = match *src {
+                Source::Y(i, j) => yh[i].get(ki - j as i64),
+                Source::R(i, j) => s.reference[i].at(ki + j),
+                Source::U(i, j) => uh[i].get(ki - j as i64),
+                Source::State(i) => x[i],
+                Source::T => t,
+                Source::Dt => dt,
+                Source::Let => *slot,
+            };
+        }
+        for (slot, e) in &c.lets {
+            let v = e.eval(&SlotSignals {
+                slots: &slots,
+                k: k as f64,
+            });
+            slots[*slot] = v;
+        }
+        let sig = SlotSignals {
+            slots: &slots,
+            k: k as f64,
+        };
+        for i in 0..p {
+            for j in 0..n {
+                w[(i, j)] = c.regressor[i * n + j].eval(&sig);
+            }
+            let m = c.gains[i].len();
+            let mut fb = 0.0;
+            for (tap, kk) in c.gains[i].iter().enumerate() {
+                // K1 on the oldest: e(k - m + 1 + tap).
+                fb += kk * eh[i].get(ki - (m - 1 - tap) as i64);
+            }
+            u_fb[i] = fb;
+        }
+        // u_ff = kappa + W theta^.
+        let mut finite = true;
+        for i in 0..p {
+            let mut ff = c.kappa[i].eval(&sig);
+            for j in 0..n {
+                ff += w[(i, j)] * theta[j];
+            }
+            chans[i].u_ff = ff;
+            chans[i].u_fb = u_fb[i];
+        }
+        // G = W Gamma W^T (for fel's u_ad and normalisation).
+        let need_g = matches!(c.law, RegressorLaw::Fel { .. }) || c.normalize;
+        if need_g && n > 0 {
+            gw.gemm_tr(1.0, &c.gamma, &w, 0.0); // Gamma W^T (Gamma symmetric)
+            g.gemm(1.0, &w, &gw, 0.0);
+        }
+        match c.law {
+            RegressorLaw::Fel { alpha } if n > 0 => {
+                u_ad.gemv(alpha, &g, &u_fb, 0.0);
+            }
+            _ => u_ad.fill(0.0),
+        }
+        for i in 0..p {
+            let mut ui = chans[i].u_ff - u_fb[i] + u_ad[i];
+            if let Some((lo, hi)) = c.u_limits {
+                ui = ui.clamp(lo, hi);
+            }
+            u[i] = ui;
+            chans[i].u = ui;
+            chans[i].u_ad = u_ad[i];
+            finite &= ui.is_finite();
+        }
+        // The row of step k (theta^(k)).
+        for i in 0..p {
+            sum_sq[i] += chans[i].e * chans[i].e;
+            max_abs[i] = max_abs[i].max(chans[i].e.abs());
+        }
+        rows += 1;
+        if skip > 0 {
+            skip -= 1;
+        } else {
+            skip = s.every - 1;
+            sink.record(&GeneralRow {
+                k,
+                channels: &chans,
+                theta_hat: theta.as_slice(),
+                states: &x,
+            });
+        }
+        if !finite {
+            diverged_at = Some(k);
+            reason = Some(format!("non-finite input u at k = {k}"));
+            break;
+        }
+        // theta^(k+1) = theta^(k) - Gamma W^T u_fb, with the safeguards.
+        if learns && n > 0 {
+            let dz = c.dead_zone.is_some_and(|d| u_fb.norm() <= d);
+            if !dz {
+                tmp_n.gemv_tr(-1.0, &w, &u_fb, 0.0); // -W^T u_fb
+                let scale = if c.normalize {
+                    1.0 / (1.0 + g.trace())
+                } else {
+                    1.0
+                };
+                delta.gemv(scale, &c.gamma, &tmp_n, 0.0);
+                if let Some(sigma) = c.leakage {
+                    delta.axpy(-sigma, &theta, 1.0);
+                    delta.axpy(sigma, &theta0, 1.0);
+                }
+                theta += &delta;
+                if let Some((lo, hi)) = &c.projection {
+                    for j in 0..n {
+                        theta[j] = theta[j].clamp(lo[j], hi[j]);
+                    }
+                }
+            }
+            if theta.iter().any(|v| !v.is_finite()) {
+                diverged_at = Some(k + 1);
+                reason = Some(format!("non-finite estimate theta^ at k = {}", k + 1));
+                break;
+            }
+            last_theta.copy_from_slice(theta.as_slice());
+        }
+        for i in 0..p {
+            uh[i].set(ki, u[i]);
+            u_in[i] = u[i] + s.disturbance[i].at(ki);
+        }
+        if let Err(f) = s.plant.advance(&mut work, k, &mut x, &u_in) {
+            diverged_at = Some(k + 1);
+            reason = Some(f.reason());
+            break;
+        }
+        s.plant
+            .outputs(&mut work, k + 1, (k + 1) as f64 * dt, &x, &mut y);
+        if let Some(i) = (0..p).find(|&i| !y[i].is_finite() || y[i].abs() > s.divergence_limit) {
+            diverged_at = Some(k + 1);
+            reason = Some(if y[i].is_finite() {
+                format!(
+                    "|y_{}| = {:e} is beyond the divergence limit {:e}",
+                    i + 1,
+                    y[i].abs(),
+                    s.divergence_limit
+                )
+            } else {
+                format!("output y_{} is not finite", i + 1)
+            });
+            break;
+        }
+    }
+    let r = rows.max(1) as f64;
+    Ok(GeneralRun {
+        summary: GeneralSummary {
+            outcome: if diverged_at.is_some() {
+                Outcome::Diverged
+            } else {
+                Outcome::Completed
+            },
+            steps: rows,
+            diverged_at,
+            reason,
+            rms_error: PerChannel::of(sum_sq.iter().map(|s| (s / r).sqrt()).collect()),
+            max_abs_error: PerChannel::of(max_abs),
+            theta_hat_final: last_theta,
+            lyapunov_increases: None,
+        },
+        evaluations: work.evaluations(),
+    })
+}
