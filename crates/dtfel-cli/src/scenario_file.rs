@@ -39,50 +39,7 @@ pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
 
 /// Parses scenario TOML text; `shown` names the source in errors.
 pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
-    let de = match toml::de::Deserializer::parse(text) {
-        Ok(de) => de,
-        Err(e) => return Err(usage(format!("{shown}: {}", toml_message(&e, text)))),
-    };
-    match serde_path_to_error::deserialize::<_, ScenarioSpec>(de) {
-        Ok(spec) => Ok(spec),
-        Err(e) => {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let mut msg = toml_message(&inner, text);
-            if msg.contains("untagged enum GammaSpec") {
-                msg = "expected a number, a list (diagonal) or a matrix (list of rows)".into();
-            } else if msg.contains("untagged enum FeedthroughSpec") {
-                msg = "expected \"paper\", \"spr\" or a number".into();
-            }
-            if path.is_empty() || path == "." {
-                Err(usage(format!("{shown}: {msg}")))
-            } else {
-                Err(usage(format!("{shown}: {path}: {msg}")))
-            }
-        }
-    }
-}
-
-fn toml_message(e: &toml::de::Error, text: &str) -> String {
-    let mut msg = e.message().trim().replace('\n', " ");
-    match e.span() {
-        Some(span) => {
-            // (`get`: a span off a character boundary must not panic.)
-            let before = text.get(..span.start.min(text.len())).unwrap_or(text);
-            let line = before.matches('\n').count() + 1;
-            // toml says only "duplicate key": name it (the span is the key).
-            if msg.starts_with("duplicate key") {
-                if let Some(key) = text.get(span.clone()) {
-                    let key = key.trim().trim_matches(['[', ']']).trim();
-                    if !key.is_empty() && key.len() <= 80 && !key.contains('\n') {
-                        msg = format!("{msg} '{key}'");
-                    }
-                }
-            }
-            format!("{msg} (line {line})")
-        }
-        None => msg,
-    }
+    ScenarioSpec::from_toml_str(text).map_err(|e| usage(format!("{shown}: {e}")))
 }
 
 /// One column of numbers from a CSV file (a header row is skipped if it is not numeric).

@@ -16,6 +16,10 @@ pub enum Error {
         /// What is wrong with it, in a few words.
         reason: String,
     },
+    /// Text that could not be read as the expected format (e.g. TOML syntax),
+    /// with the line where it can be named.
+    #[error("{0}")]
+    Syntax(String),
     /// A transfer function whose numerator degree exceeds its denominator degree.
     #[error("transfer function is improper: numerator degree {num} > denominator degree {den}")]
     Improper {

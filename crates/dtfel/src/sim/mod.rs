@@ -5,6 +5,7 @@ mod run;
 pub mod scenario;
 pub mod signal;
 pub mod spec;
+mod spec_toml;
 pub mod sweep;
 
 pub use run::{
@@ -13,4 +14,5 @@ pub use run::{
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;
+pub use spec_toml::parse_toml_table;
 pub use sweep::{PointOutcome, SweepCounts, SweepMap, SweepPoint, sweep};

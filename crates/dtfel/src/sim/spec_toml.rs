@@ -1,0 +1,83 @@
+//! Scenario text (TOML) to [`ScenarioSpec`]: one parser for every front end
+//! (the command line, the Python package), so they refuse the same input
+//! with the same message.
+
+use super::spec::ScenarioSpec;
+use crate::error::{Error, Result};
+
+impl ScenarioSpec {
+    /// Parses scenario TOML text (the scenario file schema of the README).
+    ///
+    /// A value in the wrong place is [`Error::Invalid`] with its field path
+    /// (`controller.gamma`); a syntax error is [`Error::Syntax`] with its line.
+    pub fn from_toml_str(text: &str) -> Result<ScenarioSpec> {
+        let de = toml::de::Deserializer::parse(text)
+            .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))?;
+        finish(
+            serde_path_to_error::deserialize::<_, ScenarioSpec>(de),
+            Some(text),
+        )
+    }
+
+    /// Builds a spec from an already parsed TOML table (e.g. a Python dict, or
+    /// a scenario with one field changed by a study); errors as
+    /// [`ScenarioSpec::from_toml_str`] without line numbers.
+    pub fn from_toml_table(table: toml::Table) -> Result<ScenarioSpec> {
+        finish(
+            serde_path_to_error::deserialize::<_, ScenarioSpec>(table),
+            None,
+        )
+    }
+}
+
+/// Parses TOML text into a table, with the scenario parser's syntax messages.
+pub fn parse_toml_table(text: &str) -> Result<toml::Table> {
+    text.parse::<toml::Table>()
+        .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))
+}
+
+fn finish(
+    r: std::result::Result<ScenarioSpec, serde_path_to_error::Error<toml::de::Error>>,
+    text: Option<&str>,
+) -> Result<ScenarioSpec> {
+    match r {
+        Ok(spec) => Ok(spec),
+        Err(e) => {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let mut msg = toml_message(&inner, text);
+            if msg.contains("untagged enum GammaSpec") {
+                msg = "expected a number, a list (diagonal) or a matrix (list of rows)".into();
+            } else if msg.contains("untagged enum FeedthroughSpec") {
+                msg = "expected \"paper\", \"spr\" or a number".into();
+            }
+            if path.is_empty() || path == "." {
+                Err(Error::Syntax(msg))
+            } else {
+                Err(Error::invalid(path, msg))
+            }
+        }
+    }
+}
+
+fn toml_message(e: &toml::de::Error, text: Option<&str>) -> String {
+    let mut msg = e.message().trim().replace('\n', " ");
+    match (e.span(), text) {
+        (Some(span), Some(text)) => {
+            // (`get`: a span off a character boundary must not panic.)
+            let before = text.get(..span.start.min(text.len())).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            // toml says only "duplicate key": name it (the span is the key).
+            if msg.starts_with("duplicate key") {
+                if let Some(key) = text.get(span.clone()) {
+                    let key = key.trim().trim_matches(['[', ']']).trim();
+                    if !key.is_empty() && key.len() <= 80 && !key.contains('\n') {
+                        msg = format!("{msg} '{key}'");
+                    }
+                }
+            }
+            format!("{msg} (line {line})")
+        }
+        _ => msg,
+    }
+}
