@@ -1,6 +1,6 @@
 //! LTI toolkit: Jury's test against roots, realisations both ways, validation.
 
-mod common;
+use crate::common;
 
 use common::{PoleKind, Rng, coeff_distance, h_at, random_coeffs, random_tf};
 use dtfel::Error;

@@ -1,7 +1,7 @@
 //! The exact PR/SPR decision against dense sampling, lightly damped poles,
 //! and the boundary cases of Definition 1.
 
-mod common;
+use crate::common;
 
 use common::{
     PoleKind, Rng, eval_error, golden_min, h_at, random_cluster_tf, random_tf, re_h, refined_min,

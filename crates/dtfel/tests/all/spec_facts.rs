@@ -1,7 +1,7 @@
 //! The facts of SPEC §4 and the errata of §7 that concern the analysis, each
 //! computed here (nothing pasted but the claims being checked).
 
-mod common;
+use crate::common;
 
 use common::{PoleKind, Rng, eval_error, random_schur_gains, random_tf, refined_min, sample_re};
 use dtfel::Error;

@@ -5,7 +5,7 @@
 //! `IllConditioned` / `NotConverged` error; never a wrong verdict whose
 //! certificate passes the (recomputed) Cholesky check.
 
-mod oracle;
+use crate::oracle;
 
 use num_complex::Complex64 as C;
 use oracle::{Outcome, Rng, check, from_roots};

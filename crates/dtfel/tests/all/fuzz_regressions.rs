@@ -1,7 +1,7 @@
 //! Regression tests for what the fuzz targets (`fuzz/`, issue 6) found, one
 //! test per finding, each with the input the fuzzer produced.
 
-mod oracle;
+use crate::oracle;
 
 use dtfel::lti::TransferFunction;
 use dtfel::passivity::{SprSettings, analyse};

@@ -1,7 +1,7 @@
 //! KYP certificates (Lemma 2, standard scaling): how often they are found for
 //! SPR systems, and that every one reported holds up when checked here.
 
-mod common;
+use crate::common;
 
 use common::{PoleKind, Rng, h_at, random_tf, sample_re};
 use dtfel::gains::{ErrorModel, Feedthrough};

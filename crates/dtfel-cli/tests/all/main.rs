@@ -1,0 +1,15 @@
+//! Integration tests of the dtfel binary.
+//!
+//! One test binary per crate (each separate binary costs a link); one module per
+//! problem class. Add new integration tests here as modules.
+
+mod bad_input_catalogue;
+mod cli_design;
+mod cli_gains;
+mod cli_reproduce;
+mod cli_simulate;
+mod cli_spr;
+mod cli_sweep;
+mod fuzz_regressions;
+mod robust_scenarios;
+mod trace_fixtures;

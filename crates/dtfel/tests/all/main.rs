@@ -1,0 +1,21 @@
+//! Integration tests of the dtfel library.
+//!
+//! One test binary per crate (each separate binary costs a link); one module per
+//! problem class. Add new integration tests here as modules.
+
+mod augmented_fel;
+mod common;
+mod expr_crosscheck;
+mod fuzz_regressions;
+mod gain_regions;
+mod kyp_certificate;
+mod lti;
+mod numerical_edge_cases;
+mod oracle;
+mod reproduce_targets;
+mod sim_core_agreement;
+mod sim_first_steps;
+mod sim_lyapunov;
+mod sim_paper;
+mod spec_facts;
+mod spr_exact;
