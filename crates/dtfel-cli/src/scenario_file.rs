@@ -3,7 +3,8 @@
 
 use crate::exit::usage;
 use anyhow::Result;
-use dtfel::sim::{Scenario, ScenarioSpec};
+use dtfel::sim::spec::{GeneralScenarioSpec, PlantKindSpec};
+use dtfel::sim::{GeneralScenario, Scenario, ScenarioSpec, plant_kind_of};
 use std::path::Path;
 
 /// Reads, parses and validates a scenario file.
@@ -18,8 +19,42 @@ pub fn load(path: &Path) -> Result<Scenario> {
     Scenario::from_spec(&spec, &loader).map_err(|e| usage(format!("{shown}: {e}")))
 }
 
+/// A validated scenario of either plant family.
+pub enum Loaded {
+    /// A normal-form plant (SPEC §2).
+    Normal(Box<Scenario>),
+    /// A `discrete` or `continuous` plant.
+    General(Box<GeneralScenario>),
+}
+
+/// Reads, parses and validates a scenario file of any plant kind.
+pub fn load_any(path: &Path) -> Result<Loaded> {
+    let shown = path.display().to_string();
+    let text = read_text(path)?;
+    if plant_kind_of(&text) == PlantKindSpec::NormalForm {
+        return Ok(Loaded::Normal(Box::new(load(path)?)));
+    }
+    let spec =
+        GeneralScenarioSpec::from_toml_str(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let loader = |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
+        read_csv_column(&dir.join(file), column)
+            .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
+    };
+    GeneralScenario::from_spec(&spec, &loader)
+        .map(|s| Loaded::General(Box::new(s)))
+        .map_err(|e| usage(format!("{shown}: {e}")))
+}
+
 /// Reads and parses a scenario file without validating the values.
 pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
+    let shown = path.display().to_string();
+    let text = read_text(path)?;
+    parse_spec(&shown, &text)
+}
+
+/// A scenario file's text (refusing empty, binary and non-UTF-8 files).
+fn read_text(path: &Path) -> Result<String> {
     let shown = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| usage(format!("{shown}: cannot read: {e}")))?;
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
@@ -34,7 +69,7 @@ pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
             e.utf8_error().valid_up_to() + 1
         ))
     })?;
-    parse_spec(&shown, &text)
+    Ok(text)
 }
 
 /// Parses scenario TOML text; `shown` names the source in errors.

@@ -4,6 +4,7 @@ pub mod design;
 pub mod gains;
 pub mod reproduce;
 pub mod simulate;
+pub mod simulate_general;
 pub mod spr;
 pub mod sweep;
 

@@ -13,7 +13,17 @@ use std::path::{Path, PathBuf};
 
 /// Runs the command.
 pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
-    let scenario = scenario_file::load(&args.scenario)?;
+    let scenario = match scenario_file::load_any(&args.scenario)? {
+        scenario_file::Loaded::Normal(s) => *s,
+        scenario_file::Loaded::General(s) => {
+            let dir: PathBuf = match &args.out {
+                Some(d) => d.clone(),
+                None => output::fresh_out_dir(&s.name),
+            };
+            output::prepare_out_dir(&dir)?;
+            return super::simulate_general::run_cmd(&s, &dir, args.json);
+        }
+    };
     let dir: PathBuf = match &args.out {
         Some(d) => d.clone(),
         None => output::fresh_out_dir(&scenario.name),

@@ -776,7 +776,61 @@ fn catalogue() -> Vec<Case> {
             "known = 5",
             &["plant.known"],
         ),
+        general(
+            "mass matrix of the wrong shape",
+            r#"mass = [["1", "0"], ["0", "ml2"]]"#,
+            r#"mass = [["1", "0"], ["0"]]"#,
+            &["plant.mass", "2 x 2"],
+        ),
+        general(
+            "unknown name in rates",
+            "tau - mgl*sin(th)",
+            "tau - mgl*sin(phi)",
+            &["plant.rates[2]", "phi"],
+        ),
+        general(
+            "outputs and inputs differ in number",
+            r#"outputs = ["th"]"#,
+            r#"outputs = ["th", "w"]"#,
+            &["plant.outputs", "2 outputs for 1 inputs"],
+        ),
+        general(
+            "a channel's gains missing",
+            "gains = [0.0]",
+            "gains = [[0.0], [1.0]]",
+            &["controller.gains", "2 gain lists for 1 channels"],
+        ),
+        general(
+            "normal-form law on a continuous plant",
+            r#"law = "fixed""#,
+            r#"law = "composite""#,
+            &["controller.law", "normal form"],
+        ),
     ]
+}
+
+/// A continuous pendulum that runs, the base of the general-plant cases.
+const GENERAL: &str = r#"steps = 20
+[plant]
+kind = "continuous"
+dt = 0.01
+states = ["th", "w"]
+inputs = ["tau"]
+outputs = ["th"]
+params = { ml2 = 0.5, mgl = 4.905 }
+mass = [["1", "0"], ["0", "ml2"]]
+rates = ["w", "tau - mgl*sin(th)"]
+[controller]
+law = "fixed"
+relative_degree = 1
+gains = [0.0]
+feedforward = "0.3*sin(2*t)"
+"#;
+
+/// The general base scenario with `old` replaced by `new`.
+fn general(name: &str, old: &str, new: &str, words: &[&str]) -> Case {
+    assert!(GENERAL.contains(old), "{name}: '{old}' is not in the base");
+    scenario_text(name, GENERAL.replacen(old, new, 1), words)
 }
 
 // ---------------------------------------------------------------- the runner

@@ -26,6 +26,7 @@ fn base(name: &str, known: &str, gains: [f64; 2], law: &str) -> ScenarioSpec {
         steps: 1000,
         divergence_limit: None,
         plant: PlantSpec {
+            kind: None,
             order: 1,
             known: Some(known.into()),
             basis: vec!["sin(u1)".into()],

@@ -252,9 +252,9 @@ impl GeneralPlant {
             )
         };
         let mut lets = Vec::with_capacity(text.lets.len());
-        for (i, (n, src)) in text.lets.iter().enumerate() {
+        for (i, (_, src)) in text.lets.iter().enumerate() {
             lets.push(compile(
-                &format!("plant.let[{}] ({n})", i + 1),
+                &format!("plant.let[{}]", i + 1),
                 src,
                 n_par + i,
                 true,
@@ -274,14 +274,7 @@ impl GeneralPlant {
             .dynamics
             .iter()
             .enumerate()
-            .map(|(i, s)| {
-                compile(
-                    &format!("{}[{}] ({})", text.dynamics_field, i + 1, text.states[i]),
-                    s,
-                    all,
-                    true,
-                )
-            })
+            .map(|(i, s)| compile(&format!("{}[{}]", text.dynamics_field, i + 1), s, all, true))
             .collect::<Result<Vec<_>>>()?;
         let mass = match text.mass {
             None => None,

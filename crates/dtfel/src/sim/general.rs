@@ -944,7 +944,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
     let mut u_ad = DVector::<f64>::zeros(p);
     let mut tmp_n = DVector::<f64>::zeros(n);
     let mut delta = DVector::<f64>::zeros(n);
-    let mut gw = DMatrix::<f64>::zeros(n, p);
+    let mut wg = DMatrix::<f64>::zeros(p, n);
     let mut g = DMatrix::<f64>::zeros(p, p);
     let mut chans = vec![ChannelValues::default(); p];
     let mut u = vec![0.0; p];
@@ -1018,8 +1018,17 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
         // G = W Gamma W^T (for fel's u_ad and normalisation).
         let need_g = matches!(c.law, RegressorLaw::Fel { .. }) || c.normalize;
         if need_g && n > 0 {
-            gw.gemm_tr(1.0, &c.gamma, &w, 0.0); // Gamma W^T (Gamma symmetric)
-            g.gemm(1.0, &w, &gw, 0.0);
+            // wg = W Gamma (p x N), then G_ij = wg_i . W_j.
+            wg.gemm(1.0, &w, &c.gamma, 0.0);
+            for i in 0..p {
+                for j in 0..p {
+                    let mut acc = 0.0;
+                    for a in 0..n {
+                        acc += wg[(i, a)] * w[(j, a)];
+                    }
+                    g[(i, j)] = acc;
+                }
+            }
         }
         match c.law {
             RegressorLaw::Fel { alpha } if n > 0 => {

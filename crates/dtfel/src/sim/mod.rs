@@ -19,5 +19,5 @@ pub use run::{
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;
-pub use spec_toml::parse_toml_table;
+pub use spec_toml::{parse_toml_table, plant_kind_of};
 pub use sweep::{PointOutcome, SweepCounts, SweepMap, SweepPoint, sweep};

@@ -174,6 +174,15 @@ impl Scenario {
             ));
         }
         let p = &spec.plant;
+        if matches!(
+            p.kind,
+            Some(super::spec::PlantKindSpec::Discrete | super::spec::PlantKindSpec::Continuous)
+        ) {
+            return Err(Error::invalid(
+                "plant.kind",
+                "a discrete or continuous plant is read as a general scenario (states, inputs, outputs)",
+            ));
+        }
         let known = p.known.clone().unwrap_or_else(|| "0".into());
         let plant = ExprPlant::new(p.order, &known, &p.basis, &p.theta)?;
         let n = p.order;

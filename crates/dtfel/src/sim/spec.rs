@@ -37,6 +37,10 @@ pub struct ScenarioSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSpec {
+    /// `normal-form` (the default; `discrete` and `continuous` plants are
+    /// [`GeneralScenarioSpec`]s).
+    #[serde(default)]
+    pub kind: Option<PlantKindSpec>,
     /// Relative degree `n`.
     pub order: usize,
     /// The known part `f0` (default `"0"`).

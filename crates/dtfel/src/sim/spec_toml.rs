@@ -36,10 +36,38 @@ pub fn parse_toml_table(text: &str) -> Result<toml::Table> {
         .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))
 }
 
-fn finish(
-    r: std::result::Result<ScenarioSpec, serde_path_to_error::Error<toml::de::Error>>,
+impl super::spec::GeneralScenarioSpec {
+    /// Parses a `discrete` or `continuous` plant's scenario file; errors as
+    /// [`ScenarioSpec::from_toml_str`].
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let de = toml::de::Deserializer::parse(text)
+            .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))?;
+        finish(serde_path_to_error::deserialize::<_, Self>(de), Some(text))
+    }
+}
+
+/// The plant kind a scenario text declares (`[plant] kind`; the normal form
+/// when absent or unreadable, so the normal-form parser reports the problem).
+pub fn plant_kind_of(text: &str) -> super::spec::PlantKindSpec {
+    use super::spec::PlantKindSpec;
+    let kind = text.parse::<toml::Table>().ok().and_then(|t| {
+        t.get("plant")?
+            .as_table()?
+            .get("kind")?
+            .as_str()
+            .map(str::to_string)
+    });
+    match kind.as_deref() {
+        Some("discrete") => PlantKindSpec::Discrete,
+        Some("continuous") => PlantKindSpec::Continuous,
+        _ => PlantKindSpec::NormalForm,
+    }
+}
+
+fn finish<T>(
+    r: std::result::Result<T, serde_path_to_error::Error<toml::de::Error>>,
     text: Option<&str>,
-) -> Result<ScenarioSpec> {
+) -> Result<T> {
     match r {
         Ok(spec) => Ok(spec),
         Err(e) => {
@@ -50,6 +78,12 @@ fn finish(
                 msg = "expected a number, a list (diagonal) or a matrix (list of rows)".into();
             } else if msg.contains("untagged enum FeedthroughSpec") {
                 msg = "expected \"paper\", \"spr\" or a number".into();
+            } else if msg.contains("untagged enum GainsSpec") {
+                msg = "expected a list of gains, or one list per channel".into();
+            } else if msg.contains("untagged enum GainsLike") {
+                msg = "expected a row of expressions, or one row per channel".into();
+            } else if msg.contains("untagged enum OneOrMany") {
+                msg = "expected one value (one channel) or a list with one per channel".into();
             }
             if path.is_empty() || path == "." {
                 Err(Error::Syntax(msg))

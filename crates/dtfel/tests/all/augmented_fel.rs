@@ -93,6 +93,7 @@ fn scenario(r: &mut Rng, law: &str, on_reference: bool) -> (ScenarioSpec, Vec<f6
         steps: 600,
         divergence_limit: None,
         plant: PlantSpec {
+            kind: None,
             order,
             known: Some(known),
             basis,

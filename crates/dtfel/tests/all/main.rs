@@ -8,6 +8,7 @@ mod common;
 mod expr_crosscheck;
 mod fuzz_regressions;
 mod gain_regions;
+mod general_plants;
 mod kyp_certificate;
 mod lti;
 mod numerical_edge_cases;

@@ -39,6 +39,7 @@ fn spec(law: &str) -> ScenarioSpec {
         steps: STEPS as u64,
         divergence_limit: None,
         plant: PlantSpec {
+            kind: None,
             order: 1,
             known: Some(format!("{A}*x1")),
             basis: vec!["sin(u1)".into()],
