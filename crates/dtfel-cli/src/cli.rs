@@ -27,6 +27,65 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Design gains that satisfy a requirement with the largest margin.
     Design(DesignArgs),
+    /// Simulate a scenario over a grid or random samples of any of its numeric fields.
+    Study(StudyArgs),
+    /// Join the shard folders of a sweep or study into what one unsharded run writes.
+    Merge(MergeArgs),
+}
+
+/// `dtfel study`.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// A field and its values: FIELD=LO:HI:N (grid), FIELD~U(LO,HI) or FIELD~N(MU,SD) (random).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "FIELD=LO:HI:N",
+        required = true
+    )]
+    pub vary: Vec<String>,
+    /// Number of random samples (random fields only).
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u64>,
+    /// Seed of the random samples.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// A run has converged when the RMS error over its last quarter is below this.
+    #[arg(
+        long,
+        default_value_t = 1e-2,
+        value_name = "X",
+        allow_hyphen_values = true
+    )]
+    pub tol: f64,
+    /// Compute only the points whose index is I mod N (a shard folder for `dtfel merge`).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Output folder (default: a new folder under the current directory).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `dtfel merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard folders (any order; every shard of one run exactly once).
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `dtfel design`.
@@ -70,6 +129,9 @@ pub struct SweepArgs {
         allow_hyphen_values = true
     )]
     pub tol: f64,
+    /// Compute only the points whose index is I mod N (a shard folder for `dtfel merge`).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,

@@ -1623,3 +1623,131 @@ mod tests {
         region_figure_sized(&dir.join("regions_small"), &region(40), (600, 400)).unwrap();
     }
 }
+
+// ---------------------------------------------------------------------------
+// Study figure: a histogram of the tail RMS and a bar per outcome
+
+/// The figure of a random (or one-field, or many-field) study.
+#[derive(Debug, Clone, Default)]
+pub struct StudyFigure {
+    pub title: String,
+    /// The tail RMS of every point that has one (any order).
+    pub rms: Vec<f64>,
+    /// `(label, count, colour)` per outcome, in the order drawn.
+    pub outcomes: Vec<(String, u64, Rgb)>,
+}
+
+/// Histogram bins of the study figure.
+const STUDY_BINS: usize = 30;
+
+struct StudyDraw<'a>(&'a StudyFigure);
+
+/// Write `<base>.svg` and `<base>.png` of a study: the histogram of the tail
+/// RMS (left) and the outcome counts (right).
+pub fn study_figure(base: &Path, fig: &StudyFigure) -> Result<()> {
+    render_both(base, DEFAULT_SIZE, &StudyDraw(fig))
+        .map_err(|e| OutputError::wrap("render figure", base, e))
+}
+
+impl Draw for StudyDraw<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _t: Target) -> Result<()> {
+        let fig = self.0;
+        let s = scale_of(root.dim_in_pixel());
+        let area = root.titled(&fig.title, font(px(s, 28.0))).map_err(derr)?;
+        let (aw, _) = area.dim_in_pixel();
+        let (left, right) = area.split_horizontally(aw * 3 / 5);
+
+        // Histogram over [min, max] of the finite values (one bin if all equal).
+        let vals: Vec<f64> = fig.rms.iter().copied().filter(|x| x.is_finite()).collect();
+        let (lo, hi) = vals
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        let (lo, hi) = if vals.is_empty() {
+            (0.0, 1.0)
+        } else if hi > lo {
+            (lo, hi)
+        } else {
+            (
+                lo - 0.5 * lo.abs().max(1e-12),
+                hi + 0.5 * hi.abs().max(1e-12),
+            )
+        };
+        let width = (hi - lo) / STUDY_BINS as f64;
+        let mut counts = [0u64; STUDY_BINS];
+        for &x in &vals {
+            let b = (((x - lo) / width) as usize).min(STUDY_BINS - 1);
+            counts[b] += 1;
+        }
+        let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.05;
+        let mut chart = ChartBuilder::on(&left)
+            .margin(px(s, 16.0))
+            .caption("tail RMS error", font(px(s, 20.0)))
+            .x_label_area_size(px(s, 56.0))
+            .y_label_area_size(px(s, 70.0))
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(derr)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .label_style(font(px(s, 16.0)))
+            .x_desc("RMS of e over the last quarter")
+            .y_desc("points")
+            .x_label_formatter(&|v| fmt_tick(*v))
+            .y_label_formatter(&|v| fmt_tick(*v))
+            .draw()
+            .map_err(derr)?;
+        let bar = rgb((70, 110, 190));
+        chart
+            .draw_series(
+                counts
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| **c > 0)
+                    .map(|(i, &c)| {
+                        let x0 = lo + i as f64 * width;
+                        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], bar.filled())
+                    }),
+            )
+            .map_err(derr)?;
+
+        // Outcome bars.
+        let n = fig.outcomes.len().max(1);
+        let top = fig.outcomes.iter().map(|o| o.1).max().unwrap_or(0).max(1) as f64 * 1.1;
+        let names: Vec<String> = fig.outcomes.iter().map(|o| o.0.clone()).collect();
+        let mut chart = ChartBuilder::on(&right)
+            .margin(px(s, 16.0))
+            .caption("outcomes", font(px(s, 20.0)))
+            .x_label_area_size(px(s, 56.0))
+            .y_label_area_size(px(s, 70.0))
+            .build_cartesian_2d(0.0..n as f64, 0.0..top)
+            .map_err(derr)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .label_style(font(px(s, 16.0)))
+            .x_labels(n * 2 + 1)
+            .x_label_formatter(&|v| {
+                let i = (*v - 0.5).round();
+                if (v - (i + 0.5)).abs() < 1e-9 && i >= 0.0 {
+                    names.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_label_formatter(&|v| fmt_tick(*v))
+            .y_desc("points")
+            .draw()
+            .map_err(derr)?;
+        chart
+            .draw_series(fig.outcomes.iter().enumerate().map(|(i, (_, c, col))| {
+                Rectangle::new(
+                    [(i as f64 + 0.15, 0.0), (i as f64 + 0.85, *c as f64)],
+                    rgb(*col).filled(),
+                )
+            }))
+            .map_err(derr)?;
+        Ok(())
+    }
+}

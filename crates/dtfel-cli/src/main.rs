@@ -28,6 +28,8 @@ fn main() {
         cli::Command::Reproduce(args) => cmd::reproduce::run_cmd(&args),
         cli::Command::Sweep(args) => cmd::sweep::run_cmd(&args),
         cli::Command::Design(args) => cmd::design::run_cmd(&args),
+        cli::Command::Study(args) => cmd::study::run_cmd(&args),
+        cli::Command::Merge(args) => cmd::merge::run_cmd(&args),
     };
     if let Err(e) = result {
         exit::fail(e);

@@ -20,6 +20,12 @@ pub fn load(path: &Path) -> Result<Scenario> {
 
 /// Reads and parses a scenario file without validating the values.
 pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
+    let text = read_text(path)?;
+    parse_spec(&path.display().to_string(), &text)
+}
+
+/// Reads a scenario file's text (refusing empty, binary and non-UTF-8 files).
+pub fn read_text(path: &Path) -> Result<String> {
     let shown = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| usage(format!("{shown}: cannot read: {e}")))?;
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
@@ -28,13 +34,23 @@ pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
     if bytes.contains(&0) {
         return Err(usage(format!("{shown}: not a text file (binary data)")));
     }
-    let text = String::from_utf8(bytes).map_err(|e| {
+    String::from_utf8(bytes).map_err(|e| {
         usage(format!(
             "{shown}: not UTF-8 text (byte {})",
             e.utf8_error().valid_up_to() + 1
         ))
-    })?;
-    parse_spec(&shown, &text)
+    })
+}
+
+/// The CSV reference loader of a scenario file (files relative to its folder).
+pub fn csv_loader(
+    path: &Path,
+) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
+        read_csv_column(&dir.join(file), column)
+            .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
+    }
 }
 
 /// Parses scenario TOML text; `shown` names the source in errors.

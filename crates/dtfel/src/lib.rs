@@ -19,5 +19,6 @@ pub mod paper;
 pub mod passivity;
 pub mod plant;
 pub mod sim;
+pub mod study;
 
 pub use error::{Error, Result, check_finite};

@@ -2,9 +2,11 @@
 
 pub mod design;
 pub mod gains;
+pub mod merge;
 pub mod reproduce;
 pub mod simulate;
 pub mod spr;
+pub mod study;
 pub mod sweep;
 
 use dtfel::lti::Complex64;

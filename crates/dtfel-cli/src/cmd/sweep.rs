@@ -9,8 +9,12 @@ use crate::output;
 use crate::progress;
 use crate::scenario_file;
 use anyhow::Result;
-use dtfel::gains::GridAxis;
-use dtfel::sim::{PointOutcome, SweepMap, sweep};
+use dtfel::gains::{Feedthrough, GridAxis, classify_grid};
+use dtfel::passivity::SprSettings;
+use dtfel::sim::sweep::sweep_point;
+use dtfel::sim::{PointOutcome, SweepMap, SweepPoint, sweep};
+use dtfel::study::Shard;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Runs the command.
@@ -50,30 +54,167 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         .num_threads(threads)
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start {threads} threads: {e}"))?;
+    let meta = SweepMeta {
+        name: scenario.name.clone(),
+        law: scenario.controller.law.name().to_string(),
+        kp: args.kp.clone(),
+        kd: args.kd.clone(),
+        tol,
+        d: feedthrough_text(scenario.controller.d_choice),
+    };
+    if let Some(s) = &args.shard {
+        let sh = Shard::parse("--shard", s).map_err(from_lib)?;
+        return run_shard(&scenario, &meta, sh, &pool, &dir, args.json);
+    }
     let pb = progress::bar(kd.n as u64, "sweeping");
     let map = pool
         .install(|| sweep(&scenario, &kp, &kd, tol, &|n| pb.set_position(n as u64)))
         .map_err(from_lib)?;
     pb.finish_and_clear();
     output::prepare_out_dir(&dir)?;
-    write_map_csv(&dir.join("map.csv"), &map)?;
-    figures::region_figure(
-        &dir.join("map"),
-        &map_figure(&map, &scenario.name, scenario.controller.law.name()),
-    )?;
+    write_outputs(&dir, &meta, &map, args.json)
+}
+
+/// What a sweep's outputs are made from (kept in a shard folder).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepMeta {
+    /// The scenario's name.
+    pub name: String,
+    /// The controller law.
+    pub law: String,
+    /// `--kp`.
+    pub kp: String,
+    /// `--kd`.
+    pub kd: String,
+    /// `--tol`.
+    pub tol: f64,
+    /// The scenario's feedthrough choice (`paper`, `spr:MARGIN` or a number).
+    pub d: String,
+}
+
+impl SweepMeta {
+    /// The two grid axes.
+    pub fn axes(&self) -> Result<(GridAxis, GridAxis)> {
+        Ok((
+            GridAxis::parse("--kp", &self.kp).map_err(from_lib)?,
+            GridAxis::parse("--kd", &self.kd).map_err(from_lib)?,
+        ))
+    }
+}
+
+/// A feedthrough choice as text that reads back to the same bits.
+fn feedthrough_text(d: Feedthrough) -> String {
+    match d {
+        Feedthrough::Paper => "paper".into(),
+        Feedthrough::Spr { margin } => format!("spr:{margin:?}"),
+        Feedthrough::Value(x) => format!("{x:?}"),
+    }
+}
+
+fn feedthrough_of(s: &str) -> Result<Feedthrough> {
+    let bad = || usage(format!("shard.json: bad feedthrough '{s}'"));
+    Ok(match s {
+        "paper" => Feedthrough::Paper,
+        _ => match s.strip_prefix("spr:") {
+            Some(m) => Feedthrough::Spr {
+                margin: m.parse().map_err(|_| bad())?,
+            },
+            None => Feedthrough::Value(s.parse().map_err(|_| bad())?),
+        },
+    })
+}
+
+/// Computes the shard's points (index `I` mod `N`) and writes a shard folder.
+fn run_shard(
+    scenario: &dtfel::sim::Scenario,
+    meta: &SweepMeta,
+    sh: Shard,
+    pool: &rayon::ThreadPool,
+    dir: &Path,
+    json: bool,
+) -> Result<()> {
+    use rayon::prelude::*;
+    let (kp, kd) = meta.axes()?;
+    let total = (kp.n * kd.n) as u64;
+    let idx: Vec<u64> = (sh.index..total).step_by(sh.count as usize).collect();
+    let pb = progress::bar(idx.len() as u64, "sweeping");
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let points: Vec<(u64, SweepPoint)> = pool.install(|| {
+        idx.par_iter()
+            .map(|&i| {
+                let (p, d) = (kp.value(i as usize % kp.n), kd.value(i as usize / kp.n));
+                let r = sweep_point(scenario, p, d, meta.tol);
+                pb.set_position(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                (i, r)
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    output::prepare_out_dir(dir)?;
+    crate::cmd::merge::write_shard(dir, "sweep", sh, meta, |w| {
+        writeln!(w, "index,kp,kd,outcome,rms_tail,diverged_at")?;
+        for (i, p) in &points {
+            let i = *i as usize;
+            writeln!(
+                w,
+                "{i},{}",
+                map_row(kp.value(i % kp.n), kd.value(i / kp.n), p)
+            )?;
+        }
+        Ok(())
+    })?;
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"shard": sh.index, "of": sh.count, "points": points.len()})
+        );
+    } else {
+        println!(
+            "{}: shard {}/{} of the sweep, {} of {total} points; wrote {}/{{shard.json, shard.csv}}",
+            meta.name,
+            sh.index,
+            sh.count,
+            points.len(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// The outputs of a sweep from its merged points (`dtfel merge`).
+pub fn finish(dir: &Path, meta: &SweepMeta, points: Vec<SweepPoint>, json: bool) -> Result<()> {
+    let (kp, kd) = meta.axes()?;
+    let settings = SprSettings {
+        certificate: false,
+        ..SprSettings::default()
+    };
+    let regions = classify_grid(&kp, &kd, feedthrough_of(&meta.d)?, &settings, &|_| {});
+    let map = SweepMap {
+        kp: kp.values(),
+        kd: kd.values(),
+        points,
+        regions,
+    };
+    write_outputs(dir, meta, &map, json)
+}
+
+/// Writes `map.csv`, the map figure and `summary.json`, and prints the summary.
+fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Result<()> {
+    write_map_csv(&dir.join("map.csv"), map)?;
+    figures::region_figure(&dir.join("map"), &map_figure(map, &meta.name, &meta.law))?;
     let c = map.counts();
     output::write_json(&dir.join("summary.json"), &c)?;
-    if args.json {
+    if json {
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {
         println!(
             "{}: {} law, {} x {} = {} points, tol {} on the RMS error of the last quarter",
-            scenario.name,
-            scenario.controller.law.name(),
-            kp.n,
-            kd.n,
+            meta.name,
+            meta.law,
+            map.kp.len(),
+            map.kd.len(),
             c.points,
-            fmt_num(tol)
+            fmt_num(meta.tol)
         );
         println!("converged  {}", c.converged);
         println!("bounded    {}", c.bounded);
@@ -95,21 +236,20 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
+/// One `map.csv` row after its index: `kp,kd,outcome,rms_tail,diverged_at`.
+fn map_row(kp: f64, kd: f64, p: &SweepPoint) -> String {
+    let rms = p.rms_tail.map(|x| format!("{x:?}")).unwrap_or_default();
+    let div = p.diverged_at.map(|k| k.to_string()).unwrap_or_default();
+    format!("{kp:?},{kd:?},{},{rms},{div}", p.outcome.name())
+}
+
 /// `kp,kd,outcome,rms_tail,diverged_at`.
 pub fn write_map_csv(path: &Path, map: &SweepMap) -> Result<()> {
     output::write_atomic_with(path, |w| {
         writeln!(w, "kp,kd,outcome,rms_tail,diverged_at")?;
         let n = map.kp.len();
         for (i, p) in map.points.iter().enumerate() {
-            let rms = p.rms_tail.map(|x| format!("{x:?}")).unwrap_or_default();
-            let div = p.diverged_at.map(|k| k.to_string()).unwrap_or_default();
-            writeln!(
-                w,
-                "{:?},{:?},{},{rms},{div}",
-                map.kp[i % n],
-                map.kd[i / n],
-                p.outcome.name()
-            )?;
+            writeln!(w, "{}", map_row(map.kp[i % n], map.kd[i / n], p))?;
         }
         Ok(())
     })

@@ -9,6 +9,7 @@ mod cli_gains;
 mod cli_reproduce;
 mod cli_simulate;
 mod cli_spr;
+mod cli_study;
 mod cli_sweep;
 mod fuzz_regressions;
 mod robust_scenarios;

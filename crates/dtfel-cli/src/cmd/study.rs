@@ -1,0 +1,299 @@
+//! `dtfel study SCENARIO.toml --vary FIELD=LO:HI:N ... [--samples N --seed S]
+//! [--tol X] [--shard I/N] [--threads N] [--out DIR] [--json]`: a scenario
+//! simulated over a grid or random samples of any of its numeric fields.
+
+use crate::cli::StudyArgs;
+use crate::exit::{from_lib, usage};
+use crate::figures::{self, RegionFigure, RegionLayer, Rgb, StudyFigure};
+use crate::output;
+use crate::progress;
+use crate::scenario_file;
+use anyhow::Result;
+use dtfel::sim::{PointOutcome, Scenario, parse_toml_table};
+use dtfel::study::{OUTCOMES, Shard, Study, StudyPoint, Vary, VaryKind, summarize};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What a study's outputs are made from: written into a shard folder so that
+/// `dtfel merge` writes exactly what the unsharded run writes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyMeta {
+    /// The scenario's name.
+    pub name: String,
+    /// The controller law.
+    pub law: String,
+    /// The `--vary` arguments, in order.
+    pub vary: Vec<String>,
+    /// `--samples`.
+    pub samples: Option<u64>,
+    /// `--seed`.
+    pub seed: u64,
+    /// `--tol`.
+    pub tol: f64,
+    /// Length of the final estimate.
+    pub n_theta: usize,
+    /// Number of points of the whole study.
+    pub points: u64,
+}
+
+/// Colour of each outcome in the figures.
+pub fn outcome_color(o: PointOutcome) -> Rgb {
+    match o {
+        PointOutcome::Converged => (60, 170, 90),
+        PointOutcome::Bounded => (240, 190, 60),
+        PointOutcome::Diverged => (200, 60, 60),
+        PointOutcome::Undefined => (150, 150, 150),
+    }
+}
+
+/// Parses the `--vary` arguments.
+pub fn parse_vary(args: &[String]) -> Result<Vec<Vary>> {
+    args.iter()
+        .map(|v| Vary::parse("--vary", v).map_err(from_lib))
+        .collect()
+}
+
+/// A library error of a study's set-up, with the CLI's flag names.
+fn flag_error(shown: &str, e: dtfel::Error) -> anyhow::Error {
+    match e {
+        dtfel::Error::Invalid { field, reason } => match field.as_str() {
+            "vary" | "samples" | "tol" => usage(format!("--{field}: {reason}")),
+            _ => usage(format!("{shown}: --vary {field}: {reason}")),
+        },
+        other => usage(format!("{shown}: --vary: {other}")),
+    }
+}
+
+/// Runs the command.
+pub fn run_cmd(args: &StudyArgs) -> Result<()> {
+    let shown = args.scenario.display().to_string();
+    let text = scenario_file::read_text(&args.scenario)?;
+    let spec = scenario_file::parse_spec(&shown, &text)?;
+    let loader = scenario_file::csv_loader(&args.scenario);
+    let scenario =
+        Scenario::from_spec(&spec, &loader).map_err(|e| usage(format!("{shown}: {e}")))?;
+    let table = parse_toml_table(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
+    let vary = parse_vary(&args.vary)?;
+    let shard = match &args.shard {
+        Some(s) => Some(Shard::parse("--shard", s).map_err(from_lib)?),
+        None => None,
+    };
+    let study = Study::new(table, vary, args.samples, args.seed, args.tol)
+        .map_err(|e| flag_error(&shown, e))?;
+    let threads = match args.threads {
+        Some(0) => return Err(usage("--threads: must be at least 1")),
+        Some(n) => n,
+        None => std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+    };
+    let meta = StudyMeta {
+        name: scenario.name.clone(),
+        law: scenario.controller.law.name().to_string(),
+        vary: args.vary.clone(),
+        samples: args.samples,
+        seed: args.seed,
+        tol: args.tol,
+        n_theta: study.n_theta,
+        points: study.points(),
+    };
+    let dir: PathBuf = match &args.out {
+        Some(d) => d.clone(),
+        None => output::fresh_out_dir(&format!("{}-study", scenario.name)),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start {threads} threads: {e}"))?;
+    let sh = shard.unwrap_or(Shard::ALL);
+    let todo = (study.points() - sh.index).div_ceil(sh.count);
+    let pb = progress::bar(todo, "studying");
+    let points = pool
+        .install(|| study.run(sh, &loader, &|n| pb.set_position(n), &|| false))
+        .map_err(from_lib)?;
+    pb.finish_and_clear();
+    output::prepare_out_dir(&dir)?;
+    if let Some(sh) = shard {
+        crate::cmd::merge::write_shard(&dir, "study", sh, &meta, |w| {
+            write_rows(w, &study.vary, meta.n_theta, &points, true)
+        })?;
+        if args.json {
+            println!(
+                "{}",
+                serde_json::json!({"shard": sh.index, "of": sh.count, "points": points.len()})
+            );
+        } else {
+            println!(
+                "{}: shard {}/{} of the study, {} of {} points; wrote {}/{{shard.json, shard.csv}}",
+                meta.name,
+                sh.index,
+                sh.count,
+                points.len(),
+                meta.points,
+                dir.display()
+            );
+        }
+        return Ok(());
+    }
+    let summary = write_outputs(&dir, &meta, &study.vary, &points)?;
+    print_summary(args.json, &meta, &summary, &dir)
+}
+
+/// Prints a study's summary (text or `--json`).
+pub fn print_summary(
+    json: bool,
+    meta: &StudyMeta,
+    summary: &dtfel::study::StudySummary,
+    dir: &Path,
+) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} law, {} points ({})",
+        meta.name,
+        meta.law,
+        summary.points,
+        if meta.samples.is_some() {
+            format!("random samples, seed {}", meta.seed)
+        } else {
+            "full grid".to_string()
+        }
+    );
+    for (name, n) in &summary.outcomes.0 {
+        println!("{name:<10} {n}");
+    }
+    let q = &summary.rms_tail_quantiles;
+    let f = |x: Option<f64>| x.map(super::fmt_num).unwrap_or_else(|| "-".into());
+    println!(
+        "tail RMS   median {}, 90% {}, 99% {}, max {}",
+        f(q.q50),
+        f(q.q90),
+        f(q.q99),
+        f(q.q100)
+    );
+    println!(
+        "wrote {}/{{study.csv, summary.json, study.svg, study.png}}",
+        dir.display()
+    );
+    Ok(())
+}
+
+/// Writes `study.csv`, `summary.json` and the figure of a whole study.
+pub fn write_outputs(
+    dir: &Path,
+    meta: &StudyMeta,
+    vary: &[Vary],
+    points: &[StudyPoint],
+) -> Result<dtfel::study::StudySummary> {
+    output::write_atomic_with(&dir.join("study.csv"), |w| {
+        write_rows(w, vary, meta.n_theta, points, false)
+    })?;
+    let summary = summarize(vary, points);
+    output::write_json(&dir.join("summary.json"), &summary)?;
+    write_figure(&dir.join("study"), meta, vary, points)?;
+    Ok(summary)
+}
+
+/// The rows of `study.csv` (with a leading `index` column in a shard).
+pub fn write_rows(
+    w: &mut dyn std::io::Write,
+    vary: &[Vary],
+    n_theta: usize,
+    points: &[StudyPoint],
+    index: bool,
+) -> Result<()> {
+    let mut head: Vec<String> = Vec::new();
+    if index {
+        head.push("index".into());
+    }
+    head.extend(vary.iter().map(|v| v.path.clone()));
+    head.extend(
+        ["outcome", "rms_tail", "max_abs_error", "diverged_at"]
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    head.extend((1..=n_theta).map(|i| format!("theta_hat_{i}")));
+    writeln!(w, "{}", head.join(","))?;
+    let num = |x: Option<f64>| x.map(|x| format!("{x:?}")).unwrap_or_default();
+    for p in points {
+        let mut cells: Vec<String> = Vec::with_capacity(head.len());
+        if index {
+            cells.push(p.index.to_string());
+        }
+        cells.extend(p.values.iter().map(|x| format!("{x:?}")));
+        cells.push(p.outcome.name().to_string());
+        cells.push(num(p.rms_tail));
+        cells.push(num(p.max_abs_error));
+        cells.push(p.diverged_at.map(|k| k.to_string()).unwrap_or_default());
+        for i in 0..n_theta {
+            cells.push(num(p
+                .theta_hat_final
+                .get(i)
+                .copied()
+                .filter(|x| x.is_finite())));
+        }
+        writeln!(w, "{}", cells.join(","))?;
+    }
+    Ok(())
+}
+
+/// A map for a two-field grid (the first field up, the last across), else a
+/// histogram of the tail RMS and the outcome counts.
+fn write_figure(base: &Path, meta: &StudyMeta, vary: &[Vary], points: &[StudyPoint]) -> Result<()> {
+    let title = format!("{}: {} law, {} points", meta.name, meta.law, points.len());
+    if let [a, b] = vary {
+        if let (
+            VaryKind::Grid {
+                lo: alo,
+                hi: ahi,
+                n: an,
+            },
+            VaryKind::Grid {
+                lo: blo,
+                hi: bhi,
+                n: bn,
+            },
+        ) = (a.kind, b.kind)
+        {
+            if alo < ahi && blo < bhi && an >= 2 && bn >= 2 {
+                let axis = |lo, hi, n| dtfel::gains::GridAxis { lo, hi, n }.values();
+                let layers = OUTCOMES
+                    .iter()
+                    .map(|&o| RegionLayer {
+                        outline_only: false,
+                        name: o.name().into(),
+                        inside: points.iter().map(|p| p.outcome == o).collect(),
+                        color: outcome_color(o),
+                    })
+                    .collect();
+                let fig = RegionFigure {
+                    kp: axis(blo, bhi, bn),
+                    kd: axis(alo, ahi, an),
+                    layers,
+                    markers: Vec::new(),
+                    title,
+                    x_label: b.path.clone(),
+                    y_label: a.path.clone(),
+                };
+                return figures::region_figure(base, &fig);
+            }
+        }
+    }
+    let fig = StudyFigure {
+        title,
+        rms: points.iter().filter_map(|p| p.rms_tail).collect(),
+        outcomes: OUTCOMES
+            .iter()
+            .map(|&o| {
+                (
+                    o.name().to_string(),
+                    points.iter().filter(|p| p.outcome == o).count() as u64,
+                    outcome_color(o),
+                )
+            })
+            .collect(),
+    };
+    figures::study_figure(base, &fig)
+}
