@@ -1,13 +1,21 @@
-//! The core controller step, M = 2 error taps, N = 3 basis functions, basis values given
-//! (a fixed, precomputed input sequence; the controller is reset every 1024 steps so the
-//! open-loop replay cannot drift the estimate).
+//! The core controller step (a fixed, precomputed input sequence; the controller is
+//! reset every 1024 steps so the open-loop replay cannot drift the estimate).
+//!
+//! * `step/<law> M=2 N=3`: the single-channel `Controller`;
+//! * `step/<law> M=2 N=1` against `regressor/<law> P=1 M=2 N=1`: the regressor-form
+//!   controller at the single-channel size (tight capacities), the pair whose ratio
+//!   BENCHMARKS.md records; `regressor/<law> P=1 M=2 N=1 cap=8x8x64` is the same loop
+//!   in the full-capacity type (what the C library holds).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dtfel_core::nalgebra::SVector;
-use dtfel_core::{AdaptationGain, Composite, Controller, Fel, Law, StepInput};
+use dtfel_core::{
+    AdaptationGain, Composite, Controller, ErrorStructure, Fel, Law, RegressorController,
+    RegressorGain, RegressorInput, RegressorLaw, StepInput,
+};
 use std::hint::black_box;
 
-fn inputs() -> Vec<StepInput<3>> {
+fn inputs<const N: usize>() -> Vec<StepInput<N>> {
     (0..1024)
         .map(|k| {
             let t = k as f64;
@@ -16,16 +24,39 @@ fn inputs() -> Vec<StepInput<3>> {
                 x_d: (0.06 * t).sin(),
                 x_d_preview: (0.06 * (t + 1.0)).sin(),
                 f0: -0.5 * (0.06 * t).sin(),
-                phi: SVector::from([(0.3 * t).sin(), (0.2 * t).cos(), 1.0]),
+                phi: SVector::from_fn(|j, _| match j {
+                    0 => (0.3 * t).sin(),
+                    1 => (0.2 * t).cos(),
+                    _ => 1.0,
+                }),
             }
         })
         .collect()
 }
 
-fn bench_law<L: Law<2, 3>>(c: &mut Criterion, name: &str, law: L) {
-    let mut ctl: Controller<L, 2, 3> =
+/// The same samples in regressor form (`W = -phi`, `known = -f0`).
+fn regressor_inputs<const P: usize, const N: usize, const NI: usize>() -> Vec<RegressorInput<P, N>>
+{
+    inputs::<NI>()
+        .iter()
+        .map(|s| {
+            let mut r = RegressorInput::zeros();
+            r.output[0] = s.x_n;
+            r.target[0] = s.x_d;
+            r.preview[0] = s.x_d_preview;
+            r.known[0] = -s.f0;
+            for j in 0..NI {
+                r.regressor[0][j] = -s.phi[j];
+            }
+            r
+        })
+        .collect()
+}
+
+fn bench_law<L: Law<2, N>, const N: usize>(c: &mut Criterion, name: &str, law: L) {
+    let mut ctl: Controller<L, 2, N> =
         Controller::new([0.8, 1.0], AdaptationGain::scalar(0.1).unwrap(), law).unwrap();
-    let inp = inputs();
+    let inp = inputs::<N>();
     let mut i = 0usize;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -39,9 +70,72 @@ fn bench_law<L: Law<2, 3>>(c: &mut Criterion, name: &str, law: L) {
     });
 }
 
+fn bench_regressor<const P: usize, const M: usize, const N: usize>(
+    c: &mut Criterion,
+    name: &str,
+    law: RegressorLaw<P, N>,
+) {
+    let mut ctl: RegressorController<P, M, N> = RegressorController::new(
+        ErrorStructure::NormalForm,
+        &[&[0.8, 1.0]],
+        RegressorGain::scalar(1, 0.1).unwrap(),
+        law,
+    )
+    .unwrap();
+    // One input buffer refilled from compact samples, as a simulator does (1024
+    // full-capacity inputs would not fit in cache).
+    let inp = regressor_inputs::<1, 1, 1>();
+    let mut buf = Box::new(RegressorInput::<P, N>::zeros());
+    let mut i = 0usize;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let j = i & 1023;
+            if j == 0 {
+                ctl.reset();
+            }
+            i = i.wrapping_add(1);
+            let s = black_box(&inp[j]);
+            buf.output[0] = s.output[0];
+            buf.target[0] = s.target[0];
+            buf.preview[0] = s.preview[0];
+            buf.known[0] = s.known[0];
+            buf.regressor[0][0] = s.regressor[0][0];
+            black_box(ctl.step(&buf)[0])
+        })
+    });
+}
+
 fn step(c: &mut Criterion) {
-    bench_law(c, "step/fel M=2 N=3", Fel::new(-1.0).unwrap());
-    bench_law(c, "step/composite M=2 N=3", Composite::new(0.25).unwrap());
+    bench_law::<_, 3>(c, "step/fel M=2 N=3", Fel::new(-1.0).unwrap());
+    bench_law::<_, 3>(c, "step/composite M=2 N=3", Composite::new(0.25).unwrap());
+    bench_law::<_, 1>(c, "step/fel M=2 N=1", Fel::new(-1.0).unwrap());
+    bench_regressor::<1, 2, 1>(
+        c,
+        "regressor/fel P=1 M=2 N=1",
+        RegressorLaw::Fel { alpha: -1.0 },
+    );
+    bench_law::<_, 1>(c, "step/composite M=2 N=1", Composite::new(0.25).unwrap());
+    bench_regressor::<1, 2, 1>(
+        c,
+        "regressor/composite P=1 M=2 N=1",
+        RegressorLaw::Composite {
+            d: [0.25],
+            aux: None,
+        },
+    );
+    bench_regressor::<8, 8, 64>(
+        c,
+        "regressor/fel P=1 M=2 N=1 cap=8x8x64",
+        RegressorLaw::Fel { alpha: -1.0 },
+    );
+    bench_regressor::<8, 8, 64>(
+        c,
+        "regressor/composite P=1 M=2 N=1 cap=8x8x64",
+        RegressorLaw::Composite {
+            d: [0.25; 8],
+            aux: None,
+        },
+    );
 }
 
 criterion_group!(benches, step);

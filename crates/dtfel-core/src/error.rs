@@ -58,6 +58,43 @@ pub enum CoreError {
     /// The law learns from the feedback error `K E` but all gains are zero:
     /// there is nothing to learn from.
     NoFeedback,
+    /// More entries than the controller's fixed capacity holds (channels `P`, taps `M`,
+    /// basis functions `N`), or none where at least one is needed.
+    Capacity {
+        /// What was counted (`"channels"`, `"gains"`, `"basis"`, `"channel"`).
+        field: &'static str,
+        /// Number given.
+        given: usize,
+        /// Most accepted.
+        max: usize,
+    },
+    /// A list has the wrong length for the controller's channels or basis functions.
+    Length {
+        /// The offending field.
+        field: &'static str,
+        /// Length given.
+        given: usize,
+        /// Length required.
+        expected: usize,
+    },
+    /// The law uses the model error `v` or the error model, which exist only for
+    /// normal-form channels, and the controller sees measured outputs only.
+    NeedsNormalForm {
+        /// The law's name.
+        law: &'static str,
+    },
+    /// The law is defined for one channel only.
+    SingleChannelOnly {
+        /// The law's name.
+        law: &'static str,
+    },
+    /// Two settings that cannot both be given (the second would have no effect or contradict the first).
+    Conflict {
+        /// The offending field.
+        field: &'static str,
+        /// What it conflicts with.
+        with: &'static str,
+    },
 }
 
 impl fmt::Display for CoreError {
@@ -91,6 +128,28 @@ impl fmt::Display for CoreError {
                 f,
                 "gains: all zero, the law learns from the feedback error K E and would never adapt"
             ),
+            CoreError::Capacity { field, given, max } => {
+                if given == 0 {
+                    write!(f, "{field}: none given, at least 1 needed")
+                } else {
+                    write!(f, "{field}: {given} given, at most {max} supported")
+                }
+            }
+            CoreError::Length {
+                field,
+                given,
+                expected,
+            } => write!(f, "{field}: {given} values given, {expected} expected"),
+            CoreError::NeedsNormalForm { law } => write!(
+                f,
+                "law: {law} needs normal-form channels (it uses the model error v), the plant has measured outputs only"
+            ),
+            CoreError::SingleChannelOnly { law } => {
+                write!(f, "law: {law} is defined for one channel only")
+            }
+            CoreError::Conflict { field, with } => {
+                write!(f, "{field}: given together with {with}")
+            }
         }
     }
 }

@@ -10,11 +10,11 @@ use crate::error::{CoreError, finite};
 /// positive definite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptationGain<const N: usize> {
-    kind: Kind<N>,
+    pub(crate) kind: Kind<N>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Kind<const N: usize> {
+pub(crate) enum Kind<const N: usize> {
     Scalar(f64),
     Diagonal(SVector<f64, N>),
     Full(SMatrix<f64, N, N>),

@@ -77,6 +77,7 @@ mod error;
 mod filter;
 mod gain;
 mod law;
+mod regressor;
 mod safeguards;
 
 pub use controller::{Controller, LearnReport, StepInput, StepReport};
@@ -87,4 +88,8 @@ pub use law::{
     AugmentedFel, Composite, Fel, Fixed, InverseModel, Law, NormalizedGradient, Sample, Update,
 };
 pub use nalgebra;
+pub use regressor::{
+    ErrorStructure, MAX_BASIS, MAX_CHANNELS, MAX_TAPS, RegressorController, RegressorGain,
+    RegressorInput, RegressorLaw, RegressorReport,
+};
 pub use safeguards::Safeguards;

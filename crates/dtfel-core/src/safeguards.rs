@@ -240,7 +240,7 @@ fn normalized<const N: usize>(step: SVector<f64, N>, g: f64) -> SVector<f64, N> 
 }
 
 /// `lo <= hi`, no NaN, and a non-empty set of finite values in between.
-fn valid_interval(lo: f64, hi: f64) -> bool {
+pub(crate) fn valid_interval(lo: f64, hi: f64) -> bool {
     matches!(
         lo.partial_cmp(&hi),
         Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
