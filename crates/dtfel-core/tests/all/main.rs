@@ -6,5 +6,6 @@
 mod augmented_error;
 mod closed_loop;
 mod hand_derived;
+mod regressor;
 mod safeguards;
 mod validation;

@@ -592,7 +592,7 @@ fn every_refusal_is_named() {
     let nf = ErrorStructure::NormalForm;
     let mo = ErrorStructure::MeasuredOutput;
     let fel = RegressorLaw::Fel { alpha: -1.0 };
-    let err = |r: Result<C, CoreError>| r.err().expect("refused");
+    let err = |r: Result<C, CoreError>| r.expect_err("refused");
     assert_eq!(
         err(C::new(nf, &[], g(), fel)),
         CoreError::Capacity {
