@@ -2,10 +2,12 @@
 
 pub mod design;
 pub mod gains;
+pub mod merge;
 pub mod reproduce;
 pub mod simulate;
 pub mod simulate_general;
 pub mod spr;
+pub mod study;
 pub mod sweep;
 
 use dtfel::lti::Complex64;
