@@ -423,8 +423,8 @@ fn diverged_run_exits_0_with_a_clean_trace() {
 fn paper_scenario_files_are_the_paper_specs() {
     for file in ["s1.toml", "s2.toml", "s3.toml"] {
         let spec: ScenarioSpec = toml::from_str(&shipped_text(file)).unwrap();
-        let law = spec.controller.law.clone();
-        assert_eq!(spec, paper_spec(file, &law), "{file}");
+        let law = spec.controller.law.as_str();
+        assert_eq!(spec, paper_spec(file, law), "{file}");
         assert_eq!(law, "composite", "{file}");
     }
 }
@@ -465,8 +465,23 @@ fn every_shipped_scenario_runs() {
                         "completed"
                     };
                     assert_eq!(s["outcome"], want, "{stem}");
-                    let spec: ScenarioSpec =
-                        toml::from_str(&fs::read_to_string(f).unwrap()).unwrap();
+                    let text = fs::read_to_string(f).unwrap();
+                    if dtfel::sim::plant_kind_of(&text)
+                        != dtfel::sim::spec::PlantKindSpec::NormalForm
+                    {
+                        // A discrete or continuous plant: its own columns, states last.
+                        let spec =
+                            dtfel::sim::spec::GeneralScenarioSpec::from_toml_str(&text).unwrap();
+                        assert_eq!(s["steps"].as_u64(), Some(spec.steps), "{stem}");
+                        let (header, _) = read_trace(&out.join("trace.csv"));
+                        let states = spec.plant.states.iter().map(|n| format!("state_{n}"));
+                        assert!(
+                            header.ends_with(&states.collect::<Vec<_>>().join(",")),
+                            "{stem}"
+                        );
+                        return spec.controller.law.to_string();
+                    }
+                    let spec: ScenarioSpec = toml::from_str(&text).unwrap();
                     if want == "completed" {
                         assert_eq!(s["steps"].as_u64(), Some(spec.steps), "{stem}");
                     }
@@ -478,7 +493,7 @@ fn every_shipped_scenario_runs() {
                         .unwrap_or(&spec.plant.basis)
                         .len();
                     assert_eq!(header, header_for(nb), "{stem}");
-                    spec.controller.law
+                    spec.controller.law.to_string()
                 })
             })
             .collect();

@@ -424,7 +424,9 @@ fn s1_undisturbed(law: &str, gains: &[f64], alpha: f64) -> Result<Scenario> {
     let mut spec = crate::paper::s1(law);
     spec.disturbance = Some(DisturbanceSpec::None {});
     spec.controller.gains = gains.to_vec();
-    spec.controller.d = Some(FeedthroughSpec::Name("spr".into()));
+    spec.controller.d = Some(FeedthroughSpec::Name(
+        crate::sim::spec::FeedthroughName::Spr,
+    ));
     spec.controller.alpha = Some(alpha);
     Scenario::from_spec(&spec, &|_, _| {
         Err(crate::Error::invalid("reference", "no files here"))

@@ -8,8 +8,8 @@
 //! `K = [2 3]` as `[3, 2]`.
 
 use crate::sim::spec::{
-    ControllerSpec, DisturbanceSpec, FeedthroughSpec, GammaSpec, PlantSpec, ReferenceSpec,
-    ScenarioSpec,
+    ControllerSpec, DisturbanceSpec, FeedthroughName, FeedthroughSpec, GammaSpec, LawName,
+    PlantSpec, ReferenceSpec, ScenarioSpec,
 };
 
 /// The paper's `K = [1 0.8]` as gains (oldest first).
@@ -45,9 +45,10 @@ fn base(name: &str, known: &str, gains: [f64; 2], law: &str) -> ScenarioSpec {
             end: 450,
         }),
         controller: ControllerSpec {
-            law: law.into(),
+            law: LawName::from_name(law)
+                .unwrap_or_else(|| panic!("'{law}' is not a law of SPEC §3")),
             gains: gains.to_vec(),
-            d: Some(FeedthroughSpec::Name("paper".into())),
+            d: Some(FeedthroughSpec::Name(FeedthroughName::Paper)),
             alpha: Some(-1.0),
             gamma: Some(GammaSpec::Scalar(0.1)),
             mu: None,
@@ -66,6 +67,9 @@ fn base(name: &str, known: &str, gains: [f64; 2], law: &str) -> ScenarioSpec {
     }
 }
 
+/// S1 (Fig. 3). Panics if `law` is not a law name of SPEC §3 (the callers
+/// pass constants).
+///
 /// S1 (Fig. 3): `y(k+1) = -0.5 y(k) + 0.1 sin(u(k-1)) + u(k) + w(k)`, gains `[0.8, 1.0]`.
 pub fn s1(law: &str) -> ScenarioSpec {
     base("S1", "-0.5*x1", GAINS_FIG3, law)

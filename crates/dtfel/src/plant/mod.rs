@@ -7,6 +7,7 @@
 //! with `f0` and the basis `phi_p` given as expressions ([`ExprPlant`]) or as a
 //! Rust closure ([`FnPlant`]).
 
+pub mod basis;
 pub mod expr;
 pub mod general;
 mod history;

@@ -10,6 +10,9 @@
 //! a NaN, and the adaptive method's last step lands exactly on the sample
 //! instant.
 
+// Index loops over the stages' parallel slices read as the method's formulas.
+#![allow(clippy::needless_range_loop)]
+
 /// Why an integration stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OdeFailure {

@@ -317,7 +317,7 @@ impl GeneralScenario {
                     Some(IntegratorSpec::Dopri5 { rtol, atol }) => {
                         let rtol = rtol.unwrap_or(1e-9);
                         let atol = atol.unwrap_or(1e-12);
-                        if !(rtol.is_finite() && rtol >= 1e-15 && rtol < 1.0) {
+                        if !(1e-15..1.0).contains(&rtol) {
                             return Err(Error::invalid(
                                 "plant.integrator.rtol",
                                 format!("{rtol} is outside [1e-15, 1)"),
@@ -621,7 +621,9 @@ fn regressor_controller(
             }
             let i = ch - 1;
             return match sig {
-                "y" if !inverse && j <= 0 && j >= -64 => Some(slot_of(Source::Y(i, (-j) as usize))),
+                "y" if !inverse && (-64..=0).contains(&j) => {
+                    Some(slot_of(Source::Y(i, (-j) as usize)))
+                }
                 "r" if j <= relative_degree[i] as i64 && j >= -64 => Some(slot_of(Source::R(i, j))),
                 "u" if (-64..=-1).contains(&j) => Some(slot_of(Source::U(i, (-j) as usize))),
                 _ => None,
@@ -842,9 +844,12 @@ pub trait GeneralSink {
     fn record(&mut self, row: &GeneralRow<'_>);
 }
 
-/// A sink that keeps owned rows: `(k, channels, theta_hat, states)`.
+/// An owned general row: `(k, channels, theta_hat, states)`.
+pub type OwnedGeneralRow = (u64, Vec<ChannelValues>, Vec<f64>, Vec<f64>);
+
+/// A sink that keeps owned rows.
 #[derive(Debug, Default, Clone)]
-pub struct GeneralVecTrace(pub Vec<(u64, Vec<ChannelValues>, Vec<f64>, Vec<f64>)>);
+pub struct GeneralVecTrace(pub Vec<OwnedGeneralRow>);
 
 impl GeneralSink for GeneralVecTrace {
     fn record(&mut self, r: &GeneralRow<'_>) {

@@ -89,19 +89,13 @@ impl<const M: usize, const N: usize> AnyLaw<M, N> {
             LawKind::Composite { aux: true } => {
                 AnyLaw::Composite(Composite::with_aux(need_d()?, c.alpha).map_err(core)?)
             }
-            LawKind::Oracle => {
-                if theta.len() != N {
-                    return Err(Error::invalid(
-                        "controller.basis",
-                        "the oracle law needs the plant's basis",
-                    ));
-                }
-                AnyLaw::Oracle(Oracle::new(
-                    c.alpha,
-                    need_d()?,
-                    SVector::<f64, N>::from_column_slice(theta),
-                ))
-            }
+            // The scenario refuses an oracle whose basis is not the plant's,
+            // so `theta` has N entries.
+            LawKind::Oracle => AnyLaw::Oracle(Oracle::new(
+                c.alpha,
+                need_d()?,
+                SVector::<f64, N>::from_fn(|i, _| theta.get(i).copied().unwrap_or(0.0)),
+            )),
             LawKind::NormalizedGradient => {
                 AnyLaw::NormalizedGradient(NormalizedGradient::new(c.mu).map_err(core)?)
             }

@@ -3,8 +3,8 @@
 
 use super::signal::{Disturbance, Reference};
 use super::spec::{
-    ControllerSpec, DisturbanceSpec, FeedthroughSpec, GammaSpec, ProjectionSpec, ReferenceSpec,
-    ScenarioSpec,
+    ControllerSpec, DisturbanceSpec, FeedthroughName, FeedthroughSpec, GammaSpec, LawName,
+    ProjectionSpec, ReferenceSpec, ScenarioSpec,
 };
 use crate::error::{Error, Result, check_finite};
 use crate::gains::{DEFAULT_SPR_MARGIN, ErrorModel, Feedthrough};
@@ -41,24 +41,28 @@ pub enum LawKind {
 }
 
 impl LawKind {
-    /// Parses the scenario file's `law`.
+    /// The law of a scenario file's `law` (and `aux`, which only `composite` takes).
+    pub fn of(name: LawName, aux: bool) -> Self {
+        match name {
+            LawName::Fel => LawKind::Fel,
+            LawName::Composite => LawKind::Composite { aux },
+            LawName::Oracle => LawKind::Oracle,
+            LawName::NormalizedGradient => LawKind::NormalizedGradient,
+            LawName::AugmentedFel => LawKind::AugmentedFel,
+            LawName::InverseModel => LawKind::InverseModel,
+            LawName::Fixed => LawKind::Fixed,
+        }
+    }
+
+    /// Parses a law name (e.g. a command-line value naming `field`).
     pub fn parse(s: &str, aux: bool) -> Result<Self> {
-        Ok(match s {
-            "fel" => LawKind::Fel,
-            "composite" => LawKind::Composite { aux },
-            "oracle" => LawKind::Oracle,
-            "normalized-gradient" => LawKind::NormalizedGradient,
-            "augmented-fel" => LawKind::AugmentedFel,
-            "inverse-model" => LawKind::InverseModel,
-            "fixed" => LawKind::Fixed,
-            other => {
-                return Err(Error::invalid(
-                    "controller.law",
-                    format!(
-                        "unknown law '{other}' (fel, composite, oracle, normalized-gradient, augmented-fel, inverse-model, fixed)"
-                    ),
-                ));
-            }
+        LawName::from_name(s).map(|l| Self::of(l, aux)).ok_or_else(|| {
+            Error::invalid(
+                "controller.law",
+                format!(
+                    "unknown law '{s}' (fel, composite, oracle, normalized-gradient, augmented-fel, inverse-model, fixed)"
+                ),
+            )
         })
     }
 
@@ -184,7 +188,8 @@ impl Scenario {
             ));
         }
         let known = p.known.clone().unwrap_or_else(|| "0".into());
-        let plant = ExprPlant::new(p.order, &known, &p.basis, &p.theta)?;
+        let plant_basis = crate::plant::basis::expand("plant.basis", &p.basis)?;
+        let plant = ExprPlant::new(p.order, &known, &plant_basis, &p.theta)?;
         let n = p.order;
         let initial = match &p.initial {
             None => vec![0.0; n],
@@ -296,8 +301,6 @@ impl Scenario {
     /// `d` undefined for a law that needs it, zero gains for a law that learns
     /// only from `K E`.
     pub fn with_gains(&self, gains: &[f64]) -> Result<Scenario> {
-        let model = ErrorModel::with_name(gains, "controller.gains")?;
-        let law = self.controller.law;
         if gains.len() != self.controller.gains.len() {
             return Err(Error::invalid(
                 "controller.gains",
@@ -308,14 +311,12 @@ impl Scenario {
                 ),
             ));
         }
-        if law.needs_feedback() && gains.iter().all(|&k| k == 0.0) {
-            return Err(Error::invalid("controller.gains", "all zero"));
-        }
-        let d = match model.feedthrough(self.controller.d_choice) {
-            Ok(d) => Some(d),
-            Err(e) if law.uses_d() => return Err(Error::invalid("controller.d", e.to_string())),
-            Err(_) => None,
-        };
+        let d = gains_and_feedthrough(
+            self.controller.law,
+            gains,
+            self.order(),
+            self.controller.d_choice,
+        )?;
         let mut s = self.clone();
         s.controller.gains = gains.to_vec();
         s.controller.d = d;
@@ -430,7 +431,7 @@ fn disturbance(d: &DisturbanceSpec) -> Result<Disturbance> {
 }
 
 fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig> {
-    let law = LawKind::parse(&c.law, c.aux.unwrap_or(false))?;
+    let law = LawKind::of(c.law, c.aux.unwrap_or(false));
     if c.aux.is_some() && !matches!(law, LawKind::Composite { .. }) {
         return Err(Error::invalid(
             "controller.aux",
@@ -438,31 +439,6 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
         ));
     }
     let n = plant.order();
-    let model = ErrorModel::with_name(&c.gains, "controller.gains")?;
-    if c.gains.len() < n {
-        return Err(Error::invalid(
-            "controller.gains",
-            format!(
-                "{} gains for a plant of order {n}: at least {n} are needed",
-                c.gains.len()
-            ),
-        ));
-    }
-    if c.gains.len() > MAX_TAPS {
-        return Err(Error::invalid(
-            "controller.gains",
-            format!("at most {MAX_TAPS} gains"),
-        ));
-    }
-    if law.needs_feedback() && c.gains.iter().all(|&k| k == 0.0) {
-        return Err(Error::invalid(
-            "controller.gains",
-            format!(
-                "all zero: the {} law learns only from the feedback error K E, which is then always 0",
-                law.name()
-            ),
-        ));
-    }
     let spr_margin = c.spr_margin.unwrap_or(DEFAULT_SPR_MARGIN);
     if !spr_margin.is_finite() || spr_margin <= 0.0 {
         return Err(Error::invalid(
@@ -476,18 +452,12 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
             check_finite("controller.d", &[*v])?;
             Feedthrough::Value(*v)
         }
-        Some(FeedthroughSpec::Name(s)) => match Feedthrough::parse("controller.d", s)? {
-            Feedthrough::Spr { .. } => Feedthrough::Spr { margin: spr_margin },
-            other => other,
-        },
-    };
-    let d = match model.feedthrough(d_choice) {
-        Ok(d) => Some(d),
-        Err(e) if law.uses_d() => {
-            return Err(Error::invalid("controller.d", e.to_string()));
+        Some(FeedthroughSpec::Name(FeedthroughName::Paper)) => Feedthrough::Paper,
+        Some(FeedthroughSpec::Name(FeedthroughName::Spr)) => {
+            Feedthrough::Spr { margin: spr_margin }
         }
-        Err(_) => None,
     };
+    let d = gains_and_feedthrough(law, &c.gains, n, d_choice)?;
     let alpha = c.alpha.unwrap_or(-1.0);
     check_finite("controller.alpha", &[alpha])?;
     let mu = c.mu.unwrap_or(0.5);
@@ -509,7 +479,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
         .unwrap_or_else(|| plant.known().text().to_string());
     let known = Expr::compile("controller.known", &known_text, n)?;
     let basis_texts: Vec<String> = match &c.basis {
-        Some(b) => b.clone(),
+        Some(b) => crate::plant::basis::expand("controller.basis", b)?,
         None => plant.basis().iter().map(|e| e.text().to_string()).collect(),
     };
     if basis_texts.len() > MAX_BASIS {
@@ -749,4 +719,46 @@ pub(crate) fn reference_of(
 /// A §6 disturbance of one channel.
 pub(crate) fn disturbance_of(d: &DisturbanceSpec, _field: &str) -> Result<Disturbance> {
     disturbance(d)
+}
+
+/// The one check of a gain vector for a law (at least `n` and at most
+/// [`MAX_TAPS`] gains, not all zero for a law that learns only from `K E`)
+/// and its feedthrough `d` (None where undefined and the law does not need
+/// it); used when a scenario is read and when a sweep replaces its gains.
+fn gains_and_feedthrough(
+    law: LawKind,
+    gains: &[f64],
+    n: usize,
+    d_choice: Feedthrough,
+) -> Result<Option<f64>> {
+    let model = ErrorModel::with_name(gains, "controller.gains")?;
+    if gains.len() < n {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!(
+                "{} gains for a plant of order {n}: at least {n} are needed",
+                gains.len()
+            ),
+        ));
+    }
+    if gains.len() > MAX_TAPS {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!("at most {MAX_TAPS} gains"),
+        ));
+    }
+    if law.needs_feedback() && gains.iter().all(|&k| k == 0.0) {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!(
+                "all zero: the {} law learns only from the feedback error K E, which is then always 0",
+                law.name()
+            ),
+        ));
+    }
+    match model.feedthrough(d_choice) {
+        Ok(d) => Ok(Some(d)),
+        Err(e) if law.uses_d() => Err(Error::invalid("controller.d", e.to_string())),
+        Err(_) => Ok(None),
+    }
 }

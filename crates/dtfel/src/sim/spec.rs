@@ -4,6 +4,7 @@
 //! job; [`Scenario::from_spec`](super::Scenario::from_spec) validates the
 //! values and names the field of the first problem.
 
+pub use crate::plant::basis::{BasisEntry, PolyFamily, RbfFamily};
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
@@ -46,9 +47,9 @@ pub struct PlantSpec {
     /// The known part `f0` (default `"0"`).
     #[serde(default)]
     pub known: Option<String>,
-    /// The plant's basis functions `phi_p`.
+    /// The plant's basis functions `phi_p` (expressions or families).
     #[serde(default)]
-    pub basis: Vec<String>,
+    pub basis: Vec<BasisEntry>,
     /// The true parameters (one per basis function).
     #[serde(default)]
     pub theta: Vec<f64>,
@@ -178,9 +179,19 @@ pub enum GammaSpec {
 #[serde(untagged)]
 pub enum FeedthroughSpec {
     /// `"paper"` or `"spr"`.
-    Name(String),
+    Name(FeedthroughName),
     /// A number.
     Value(f64),
+}
+
+/// The named feedthrough choices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeedthroughName {
+    /// The paper's eq. (20), `d = c (A + I)^-1 b`.
+    Paper,
+    /// `d = d* + spr_margin`.
+    Spr,
 }
 
 /// Box bounds for projection.
@@ -198,7 +209,7 @@ pub struct ProjectionSpec {
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
     /// `fel | composite | oracle | normalized-gradient | augmented-fel | inverse-model | fixed`.
-    pub law: String,
+    pub law: LawName,
     /// `K1 .. Km`, K1 on the oldest error sample.
     pub gains: Vec<f64>,
     /// Feedthrough (default `"paper"`).
@@ -219,9 +230,10 @@ pub struct ControllerSpec {
     /// `composite` with the auxiliary `u_ad = alpha g e1(k-1)`.
     #[serde(default)]
     pub aux: Option<bool>,
-    /// The controller's basis (default: the plant's).
+    /// The controller's basis (default: the plant's): expressions, or
+    /// `{ rbf = .. }` / `{ poly = .. }` families expanded at load.
     #[serde(default)]
-    pub basis: Option<Vec<String>>,
+    pub basis: Option<Vec<BasisEntry>>,
     /// The controller's known part (default: the plant's).
     #[serde(default)]
     pub known: Option<String>,
@@ -278,7 +290,29 @@ pub enum LawName {
     Fixed,
 }
 
+impl std::fmt::Display for LawName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 impl LawName {
+    /// Every law, in SPEC §3's order.
+    pub const ALL: [LawName; 7] = [
+        LawName::Fel,
+        LawName::Composite,
+        LawName::Oracle,
+        LawName::NormalizedGradient,
+        LawName::AugmentedFel,
+        LawName::InverseModel,
+        LawName::Fixed,
+    ];
+
+    /// The law of a scenario-file name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.as_str() == s)
+    }
+
     /// The name in scenario files.
     pub fn as_str(&self) -> &'static str {
         match self {

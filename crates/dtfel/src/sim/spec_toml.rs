@@ -78,6 +78,8 @@ fn finish<T>(
                 msg = "expected a number, a list (diagonal) or a matrix (list of rows)".into();
             } else if msg.contains("untagged enum FeedthroughSpec") {
                 msg = "expected \"paper\", \"spr\" or a number".into();
+            } else if msg.contains("untagged enum BasisEntry") {
+                msg = "expected an expression, { rbf = { .. } } or { poly = { .. } } (inputs, lo, hi, n, width / inputs, degree)".into();
             } else if msg.contains("untagged enum GainsSpec") {
                 msg = "expected a list of gains, or one list per channel".into();
             } else if msg.contains("untagged enum GainsLike") {

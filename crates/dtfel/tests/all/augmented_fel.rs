@@ -96,7 +96,7 @@ fn scenario(r: &mut Rng, law: &str, on_reference: bool) -> (ScenarioSpec, Vec<f6
             kind: None,
             order,
             known: Some(known),
-            basis,
+            basis: basis.into_iter().map(Into::into).collect(),
             theta,
             initial: Some(initial),
         },
@@ -108,7 +108,7 @@ fn scenario(r: &mut Rng, law: &str, on_reference: bool) -> (ScenarioSpec, Vec<f6
         }),
         disturbance: Some(DisturbanceSpec::None {}),
         controller: ControllerSpec {
-            law: law.into(),
+            law: dtfel::sim::spec::LawName::from_name(law).unwrap(),
             gains: gains.clone(),
             d: Some(FeedthroughSpec::Value(0.0)),
             alpha: if law == "fel" { Some(-1.0) } else { None },

@@ -287,7 +287,9 @@ fn oracle_agrees() {
     let law = Oracle::<1>::new(ALPHA, d, SVector::from([0.1]));
     let core = drive(Controller::new(GAINS, gamma1(), law).unwrap(), &s1_case());
     let mut spec = s1_spec("oracle");
-    spec.controller.d = Some(FeedthroughSpec::Name("spr".into()));
+    spec.controller.d = Some(FeedthroughSpec::Name(
+        dtfel::sim::spec::FeedthroughName::Spr,
+    ));
     let w = compare("oracle", &simulate(&spec), &core);
     eprintln!("oracle: worst relative difference {w:e}");
 }

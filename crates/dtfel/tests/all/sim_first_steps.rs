@@ -54,7 +54,7 @@ fn spec(law: &str) -> ScenarioSpec {
         }),
         disturbance: Some(DisturbanceSpec::Constant { amplitude: W }),
         controller: ControllerSpec {
-            law: law.into(),
+            law: dtfel::sim::spec::LawName::from_name(law).unwrap(),
             gains: K.to_vec(),
             d: Some(FeedthroughSpec::Value(D)),
             alpha: Some(ALPHA),

@@ -35,7 +35,9 @@ fn oracle_spec_with(
     s.steps = steps;
     s.disturbance = None;
     s.controller.gains = gains.to_vec();
-    s.controller.d = Some(FeedthroughSpec::Name("spr".into()));
+    s.controller.d = Some(FeedthroughSpec::Name(
+        dtfel::sim::spec::FeedthroughName::Spr,
+    ));
     s.controller.alpha = Some(alpha);
     s.controller.gamma = Some(GammaSpec::Scalar(gamma));
     s.controller.spr_margin = Some(margin);
@@ -250,7 +252,7 @@ fn run_and_check_spec(spec: ScenarioSpec) -> (Run, Checked) {
     };
     let gamma_inv = gamma.clone().try_inverse().unwrap();
     // g(k) = phi' Gamma phi, with phi(k) = sin(u(k-1)) for S1's basis.
-    if spec.plant.basis == ["sin(u1)"] {
+    if spec.plant.basis == [dtfel::sim::spec::BasisEntry::from("sin(u1)")] {
         for (i, r) in rows.iter().enumerate() {
             let phi = if i == 0 { 0.0 } else { rows[i - 1].u.sin() };
             let g = phi * gamma[(0, 0)] * phi;

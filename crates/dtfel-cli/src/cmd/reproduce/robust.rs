@@ -286,13 +286,16 @@ fn describe(spec: &ScenarioSpec) -> String {
         Some(GammaSpec::Scalar(g)) => fmt_num(*g),
         Some(_) => "a matrix".into(),
     };
+    let names = |v: &[dtfel::sim::spec::BasisEntry]| -> Vec<String> {
+        v.iter().map(|e| e.describe()).collect()
+    };
     let basis = match &c.basis {
         Some(b) if b != &p.basis => format!(
             "controller basis {} against the plant's {} (unmodelled dynamics)",
-            list(b),
-            list(&p.basis)
+            list(&names(b)),
+            list(&names(&p.basis))
         ),
-        _ => format!("basis {} as the plant's", list(&p.basis)),
+        _ => format!("basis {} as the plant's", list(&names(&p.basis))),
     };
     let reference = match &spec.reference {
         None => "x_d = 0".into(),
