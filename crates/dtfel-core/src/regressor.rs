@@ -759,32 +759,71 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
     /// (first `p` entries).
     #[inline]
     pub fn step(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
-        // Lengths equal to the capacities (a controller sized for its loop) take a
-        // copy of the step in which every length is a constant, so loops unroll as in
-        // the single-channel controller; one predictable branch chooses it.
-        if self.exact {
-            self.step_impl::<true>(input)
-        } else {
-            self.step_impl::<false>(input)
+        // One copy of the step per law (its tag a constant, the other laws' code
+        // compiled out) and, for lengths equal to the capacities (a controller sized
+        // for its loop), one with every length a constant, so loops unroll as in the
+        // single-channel controller: a predictable branch or two per step.
+        macro_rules! go {
+            ($tag:expr) => {
+                if self.exact {
+                    self.step_impl::<true, { $tag }>(input)
+                } else {
+                    self.step_impl::<false, { $tag }>(input)
+                }
+            };
+        }
+        match self.law {
+            RegressorLaw::Fel { .. } => go!(FEL),
+            RegressorLaw::InverseModel => go!(INVERSE_MODEL),
+            RegressorLaw::Fixed => go!(FIXED),
+            RegressorLaw::Composite { .. } => go!(COMPOSITE),
+            RegressorLaw::Oracle { .. } => go!(ORACLE),
+            RegressorLaw::NormalizedGradient { .. } => go!(NORMALIZED_GRADIENT),
+            RegressorLaw::AugmentedFel { .. } => go!(AUGMENTED_FEL),
         }
     }
 
     #[inline(always)]
-    fn step_impl<const EXACT: bool>(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
+    fn step_impl<const EXACT: bool, const LAW: u8>(
+        &mut self,
+        input: &RegressorInput<P, N>,
+    ) -> [f64; P] {
         if self.has_pending {
             self.has_pending = false;
             let mut v = [0.0; P];
             for i in 0..self.len_p::<EXACT>() {
                 v[i] = (input.output[i] - input.target[i]) + self.feedback[i];
             }
-            self.learn_inner::<EXACT>(&v);
+            self.learn_inner::<EXACT, LAW>(&v);
         } else {
             self.report.e1 = None;
             self.report.v = None;
             self.report.signal = None;
             self.report.frozen = false;
         }
-        self.control_inner::<EXACT>(input)
+        self.control_inner::<EXACT, LAW>(input)
+    }
+
+    /// Complete the pending update (moment 2 alone), dispatched as [`step`](Self::step).
+    fn learn_dispatch(&mut self, v: &[f64; P]) {
+        macro_rules! go {
+            ($tag:expr) => {
+                if self.exact {
+                    self.learn_inner::<true, { $tag }>(v)
+                } else {
+                    self.learn_inner::<false, { $tag }>(v)
+                }
+            };
+        }
+        match self.law {
+            RegressorLaw::Fel { .. } => go!(FEL),
+            RegressorLaw::InverseModel => go!(INVERSE_MODEL),
+            RegressorLaw::Fixed => go!(FIXED),
+            RegressorLaw::Composite { .. } => go!(COMPOSITE),
+            RegressorLaw::Oracle { .. } => go!(ORACLE),
+            RegressorLaw::NormalizedGradient { .. } => go!(NORMALIZED_GRADIENT),
+            RegressorLaw::AugmentedFel { .. } => go!(AUGMENTED_FEL),
+        }
     }
 
     /// `p`: the capacity itself when `EXACT`, else the run-time length (bounded by
@@ -826,11 +865,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         for (i, x) in v.iter().take(self.p).enumerate() {
             vv[i] = *x;
         }
-        if self.exact {
-            self.learn_inner::<true>(&vv);
-        } else {
-            self.learn_inner::<false>(&vv);
-        }
+        self.learn_dispatch(&vv);
     }
 
     /// Complete the update of the latest step from the next sample's `output` and
@@ -845,44 +880,33 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
 
     /// The law's update for the pending step, through the safeguards, made in place
     /// component by component (the single-channel controller's order:
-    /// normalisation, leakage, add, projection).
+    /// normalisation, leakage, add, projection). `LAW` is the law's tag, so the
+    /// other laws' code is compiled out of each copy.
     #[inline(always)]
-    fn learn_inner<const EXACT: bool>(&mut self, v: &[f64; P]) {
+    fn learn_inner<const EXACT: bool, const LAW: u8>(&mut self, v: &[f64; P]) {
         let (p, n) = (self.len_p::<EXACT>(), self.len_n::<EXACT>());
+        if LAW == FIXED {
+            self.report.e1 = None;
+            self.report.v = None;
+            self.report.signal = None;
+            self.report.frozen = false;
+            return;
+        }
         // The error vector s that drives the update.
         let mut s = [0.0; P];
-        let (e1, v_used) = match self.law {
-            RegressorLaw::Fixed => {
-                self.report.e1 = None;
-                self.report.v = None;
-                self.report.signal = None;
-                self.report.frozen = false;
-                return;
-            }
-            RegressorLaw::Fel { .. } | RegressorLaw::InverseModel => {
-                s[..p].copy_from_slice(&self.feedback[..p]);
-                (Some(s), None)
-            }
-            RegressorLaw::Composite { ref d, .. } => {
+        match LAW {
+            FEL | INVERSE_MODEL => s[..p].copy_from_slice(&self.feedback[..p]),
+            COMPOSITE => {
+                let d = self.law_d();
                 for i in 0..p {
                     s[i] = self.feedback[i] + d[i] * v[i];
                 }
                 self.law_state.e1 = s;
-                (Some(s), Some(*v))
             }
-            RegressorLaw::Oracle { .. } => {
-                s = self.law_state.e1;
-                (Some(s), Some(*v))
-            }
-            RegressorLaw::NormalizedGradient { .. } => {
-                s[..p].copy_from_slice(&v[..p]);
-                (None, Some(*v))
-            }
-            RegressorLaw::AugmentedFel { .. } => {
-                s[0] = self.law_state.eps;
-                (Some(s), None)
-            }
-        };
+            ORACLE => s = self.law_state.e1,
+            NORMALIZED_GRADIENT => s[..p].copy_from_slice(&v[..p]),
+            _ => s[0] = self.law_state.eps,
+        }
         let signal = if p == 1 {
             s[0].abs()
         } else {
@@ -892,8 +916,16 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             }
             libm::sqrt(q)
         };
-        self.report.e1 = e1;
-        self.report.v = v_used;
+        self.report.e1 = if LAW == NORMALIZED_GRADIENT {
+            None
+        } else {
+            Some(s)
+        };
+        self.report.v = if matches!(LAW, COMPOSITE | ORACLE | NORMALIZED_GRADIENT) {
+            Some(*v)
+        } else {
+            None
+        };
         self.report.signal = Some(signal);
         if let Some(width) = self.safeguards.dead_zone() {
             if signal <= width {
@@ -905,11 +937,11 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         let guard = Guard {
             den: self.safeguards.normalize().then_some(1.0 + self.trace_g),
             leakage: self.safeguards.leakage(),
-            projection: self.safeguards.projection().is_some(),
         };
-        match self.law {
-            RegressorLaw::NormalizedGradient { mu } => {
+        match LAW {
+            NORMALIZED_GRADIENT => {
                 // mu Phi^T v / (1 + |W|_F^2), as the single-channel law: phi * (mu v / den).
+                let mu = self.law_mu();
                 let mut w2 = 0.0;
                 for i in 0..p {
                     w2 += dot(&self.phi[i][..n], &self.phi[i][..n]);
@@ -927,7 +959,8 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
                     self.update_component(j, st, &guard);
                 }
             }
-            RegressorLaw::AugmentedFel { mu } => {
+            AUGMENTED_FEL => {
+                let mu = self.law_mu();
                 let ls = &mut self.law_state;
                 self.gamma.apply(&ls.psi, &mut ls.gpsi, n);
                 let den = 1.0 + dot(&ls.psi[..n], &ls.gpsi[..n]);
@@ -960,16 +993,17 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             st -= (*t - self.theta0[j]) * sigma;
         }
         *t += st;
-        if g.projection {
-            if let Some((lo, hi)) = self.safeguards.projection() {
-                *t = clamp(*t, lo[j], hi[j]);
-            }
+        if let Some((lo, hi)) = self.safeguards.projection() {
+            *t = clamp(*t, lo[j], hi[j]);
         }
     }
 
     /// Push the newest errors and compute `u(k)` with `theta^(k)`.
     #[inline(always)]
-    fn control_inner<const EXACT: bool>(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
+    fn control_inner<const EXACT: bool, const LAW: u8>(
+        &mut self,
+        input: &RegressorInput<P, N>,
+    ) -> [f64; P] {
         let (p, n) = (self.len_p::<EXACT>(), self.len_n::<EXACT>());
         for i in 0..p {
             let m = self.len_m::<EXACT>(i);
@@ -985,18 +1019,9 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
                 self.phi[i][j] = -input.regressor[i][j];
             }
         }
-        let needs_g = matches!(
-            self.law,
-            RegressorLaw::Fel { .. }
-                | RegressorLaw::Oracle { .. }
-                | RegressorLaw::Composite { aux: Some(_), .. }
-        ) || self.safeguards.normalize();
-        let needs_gphi = !matches!(
-            self.law,
-            RegressorLaw::Fixed
-                | RegressorLaw::NormalizedGradient { .. }
-                | RegressorLaw::AugmentedFel { .. }
-        );
+        let aux = self.law_aux();
+        let needs_g = LAW == FEL || LAW == ORACLE || aux.is_some() || self.safeguards.normalize();
+        let needs_gphi = matches!(LAW, FEL | INVERSE_MODEL | COMPOSITE | ORACLE);
         if needs_gphi || needs_g {
             for i in 0..p {
                 self.gamma.apply(&self.phi[i], &mut self.gphi[i], n);
@@ -1019,38 +1044,47 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             self.trace_g = tr;
         }
         let mut u_ad = [0.0; P];
-        match self.law {
-            RegressorLaw::Fel { alpha } => {
-                alpha_g(&mut u_ad, alpha, &self.report.g, &self.feedback, p)
-            }
-            RegressorLaw::Composite {
-                aux: Some(alpha), ..
-            } => alpha_g(&mut u_ad, alpha, &self.report.g, &self.law_state.e1, p),
-            RegressorLaw::Oracle {
-                alpha,
-                ref d,
-                theta: ref truth,
-            } => {
-                // (I - alpha D G) e1 = K E - D Phi theta~.
-                let g = &self.report.g;
-                let mut a = [[0.0; P]; P];
-                let mut rhs = [0.0; P];
-                let mut tilde = [0.0; N];
-                for j in 0..n {
-                    tilde[j] = self.theta_hat[j] - truth[j];
+        match LAW {
+            FEL => alpha_g(
+                &mut u_ad,
+                self.law_alpha(),
+                &self.report.g,
+                &self.feedback,
+                p,
+            ),
+            COMPOSITE => {
+                if let Some(alpha) = aux {
+                    alpha_g(&mut u_ad, alpha, &self.report.g, &self.law_state.e1, p)
                 }
-                for i in 0..p {
-                    rhs[i] = self.feedback[i] - d[i] * dot(&self.phi[i][..n], &tilde[..n]);
-                    for j in 0..p {
-                        let delta = if i == j { 1.0 } else { 0.0 };
-                        a[i][j] = delta - alpha * d[i] * g[i][j];
+            }
+            ORACLE => {
+                if let RegressorLaw::Oracle {
+                    alpha,
+                    ref d,
+                    theta: ref truth,
+                } = self.law
+                {
+                    // (I - alpha D G) e1 = K E - D Phi theta~.
+                    let g = &self.report.g;
+                    let mut a = [[0.0; P]; P];
+                    let mut rhs = [0.0; P];
+                    let mut tilde = [0.0; N];
+                    for j in 0..n {
+                        tilde[j] = self.theta_hat[j] - truth[j];
                     }
+                    for i in 0..p {
+                        rhs[i] = self.feedback[i] - d[i] * dot(&self.phi[i][..n], &tilde[..n]);
+                        for j in 0..p {
+                            let delta = if i == j { 1.0 } else { 0.0 };
+                            a[i][j] = delta - alpha * d[i] * g[i][j];
+                        }
+                    }
+                    let e1 = solve(a, rhs, p);
+                    self.law_state.e1 = e1;
+                    alpha_g(&mut u_ad, alpha, g, &e1, p);
                 }
-                let e1 = solve(a, rhs, p);
-                self.law_state.e1 = e1;
-                alpha_g(&mut u_ad, alpha, g, &e1, p);
             }
-            RegressorLaw::AugmentedFel { .. } => self.augmented_control::<EXACT>(),
+            AUGMENTED_FEL => self.augmented_control::<EXACT>(),
             _ => {}
         }
         let mut u = [0.0; P];
@@ -1074,6 +1108,42 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         self.has_pending = true;
         self.k += 1;
         u
+    }
+
+    /// `alpha` of `fel` and `oracle` (0 for the others).
+    #[inline(always)]
+    fn law_alpha(&self) -> f64 {
+        match self.law {
+            RegressorLaw::Fel { alpha } | RegressorLaw::Oracle { alpha, .. } => alpha,
+            _ => 0.0,
+        }
+    }
+
+    /// `alpha` of `composite`'s auxiliary term, if on.
+    #[inline(always)]
+    fn law_aux(&self) -> Option<f64> {
+        match self.law {
+            RegressorLaw::Composite { aux, .. } => aux,
+            _ => None,
+        }
+    }
+
+    /// `d` of `composite` and `oracle` (zeros for the others).
+    #[inline(always)]
+    fn law_d(&self) -> [f64; P] {
+        match self.law {
+            RegressorLaw::Composite { d, .. } | RegressorLaw::Oracle { d, .. } => d,
+            _ => [0.0; P],
+        }
+    }
+
+    /// `mu` of `normalized-gradient` and `augmented-fel` (0 for the others).
+    #[inline(always)]
+    fn law_mu(&self) -> f64 {
+        match self.law {
+            RegressorLaw::NormalizedGradient { mu } | RegressorLaw::AugmentedFel { mu } => mu,
+            _ => 0.0,
+        }
     }
 
     /// `augmented-fel`'s filters at time `k` (channel 0), as [`AugmentedFel`](crate::AugmentedFel).
@@ -1180,8 +1250,16 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
 struct Guard {
     den: Option<f64>,
     leakage: Option<f64>,
-    projection: bool,
 }
+
+// The laws' tags (const generic parameters of the step's copies).
+const FEL: u8 = 0;
+const INVERSE_MODEL: u8 = 1;
+const FIXED: u8 = 2;
+const COMPOSITE: u8 = 3;
+const ORACLE: u8 = 4;
+const NORMALIZED_GRADIENT: u8 = 5;
+const AUGMENTED_FEL: u8 = 6;
 
 /// `out_i = sum_j (alpha G_ij) x_j` (for `p = 1`: `alpha g x`, the single-channel order).
 #[inline(always)]
