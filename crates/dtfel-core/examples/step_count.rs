@@ -75,6 +75,44 @@ fn regressor<const P: usize, const N: usize, const NI: usize>(
     acc
 }
 
+/// `step_count wall`: wall time per step of the single-channel controller and the
+/// regressor form at `N = 1`, interleaved in 30 rounds of 10^6 steps each; the
+/// minimum over rounds of each (the least disturbed by other load) and their ratio.
+fn wall() {
+    use std::time::Instant;
+    let time = |f: &dyn Fn(usize) -> f64| {
+        let t = Instant::now();
+        black_box(f(1_000_000));
+        t.elapsed().as_secs_f64() * 1e9 / 1e6
+    };
+    for law in ["fel", "composite"] {
+        let (mut a, mut b) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..30 {
+            if law == "fel" {
+                a = a.min(time(&|s| single::<_, 1>(Fel::new(-1.0).unwrap(), s)));
+                b = b.min(time(&|s| {
+                    regressor::<1, 1, 1>(RegressorLaw::Fel { alpha: -1.0 }, s)
+                }));
+            } else {
+                a = a.min(time(&|s| single::<_, 1>(Composite::new(0.25).unwrap(), s)));
+                b = b.min(time(&|s| {
+                    regressor::<1, 1, 1>(
+                        RegressorLaw::Composite {
+                            d: [0.25],
+                            aux: None,
+                        },
+                        s,
+                    )
+                }));
+            }
+        }
+        println!(
+            "{law} N=1: single {a:.2} ns, regressor {b:.2} ns, ratio {:.3}",
+            b / a
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.get(1).map(String::as_str) == Some("sizes") {
@@ -107,6 +145,10 @@ fn main() {
             "RegressorInput (8, 64): {} bytes",
             size_of::<RegressorInput>()
         );
+        return;
+    }
+    if args.get(1).map(String::as_str) == Some("wall") {
+        wall();
         return;
     }
     let usage = "usage: step_count single|regressor|regressor-cap fel|composite 1|16 STEPS";

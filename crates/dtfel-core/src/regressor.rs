@@ -951,13 +951,13 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
                 for i in 0..p {
                     scale[i] = mu * v[i] / den;
                 }
-                for j in 0..n {
-                    let mut st = self.phi[0][j] * scale[0];
+                self.update_all(n, &guard, |c, j| {
+                    let mut st = c.phi[0][j] * scale[0];
                     for i in 1..p {
-                        st += self.phi[i][j] * scale[i];
+                        st += c.phi[i][j] * scale[i];
                     }
-                    self.update_component(j, st, &guard);
-                }
+                    st
+                });
             }
             AUGMENTED_FEL => {
                 let mu = self.law_mu();
@@ -965,19 +965,34 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
                 self.gamma.apply(&ls.psi, &mut ls.gpsi, n);
                 let den = 1.0 + dot(&ls.psi[..n], &ls.gpsi[..n]);
                 let scale = mu * ls.eps / den;
-                for j in 0..n {
-                    let st = self.law_state.gpsi[j] * scale;
-                    self.update_component(j, st, &guard);
-                }
+                self.update_all(n, &guard, |c, j| c.law_state.gpsi[j] * scale);
             }
             _ => {
-                for j in 0..n {
-                    let mut st = self.gphi[0][j] * s[0];
+                self.update_all(n, &guard, |c, j| {
+                    let mut st = c.gphi[0][j] * s[0];
                     for i in 1..p {
-                        st += self.gphi[i][j] * s[i];
+                        st += c.gphi[i][j] * s[i];
                     }
-                    self.update_component(j, st, &guard);
-                }
+                    st
+                });
+            }
+        }
+    }
+
+    /// `theta^_j += step(j)` for `j < n`, through the safeguards; without any (the
+    /// common case) a plain loop, so no component pays for the options' tests.
+    #[inline(always)]
+    fn update_all(&mut self, n: usize, guard: &Guard, step: impl Fn(&Self, usize) -> f64) {
+        if guard.den.is_none() && guard.leakage.is_none() && self.safeguards.projection().is_none()
+        {
+            for j in 0..n {
+                let st = step(self, j);
+                self.theta_hat[j] += st;
+            }
+        } else {
+            for j in 0..n {
+                let st = step(self, j);
+                self.update_component(j, st, guard);
             }
         }
     }
