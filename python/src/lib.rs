@@ -1,0 +1,718 @@
+//! `dtfel._dtfel`: the Python package's native part (PyO3). It calls the
+//! dtfel library directly; the pure-Python layer (`dtfel/__init__.py`) gives
+//! the results their documented shapes.
+//!
+//! Every long call releases the GIL and runs on a worker thread while the
+//! calling thread watches for Ctrl-C (`KeyboardInterrupt`); a study stops at
+//! its next point when interrupted.
+
+use dtfel::gains::design::{DesignSettings, Requirement, design as lib_design};
+use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, classify_point};
+use dtfel::lti::{Complex64, TransferFunction};
+use dtfel::passivity::{Certificate, SprSettings, analyse};
+use dtfel::sim::{Scenario, ScenarioSpec, TraceRow, TraceSink, parse_toml_table, run};
+use dtfel::study::{Shard, Study, Vary};
+use numpy::PyArray1;
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use rayon::prelude::*;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+create_exception!(
+    dtfel,
+    ConfigError,
+    PyValueError,
+    "Bad input: a scenario, argument or value dtfel refuses (the command line's message)."
+);
+
+/// A library error as a Python exception: numerical failures are
+/// `RuntimeError`, everything the caller gave is `ConfigError`.
+fn to_py(prefix: Option<&str>, e: dtfel::Error) -> PyErr {
+    use dtfel::Error as E;
+    let msg = match prefix {
+        Some(p) => format!("{p}: {e}"),
+        None => e.to_string(),
+    };
+    match e {
+        E::NotConverged(_) | E::IllConditioned(_) => PyRuntimeError::new_err(msg),
+        _ => ConfigError::new_err(msg),
+    }
+}
+
+fn config(msg: impl Into<String>) -> PyErr {
+    ConfigError::new_err(msg.into())
+}
+
+/// Most numbers a coefficient list or gain vector may hold: the command
+/// line's limit (higher degrees take minutes to analyse).
+const MAX_LIST: usize = 200;
+
+fn check_list(name: &str, v: &[f64]) -> PyResult<()> {
+    if v.len() > MAX_LIST {
+        return Err(config(format!(
+            "{name}: {} values (at most {MAX_LIST})",
+            v.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Runs `f` without the GIL on a worker thread; the calling thread checks for
+/// signals meanwhile. On Ctrl-C, `cancel` is set, the worker is awaited and the
+/// `KeyboardInterrupt` is raised.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce(&AtomicBool) -> PyResult<T> + Send,
+) -> PyResult<T> {
+    let cancel = AtomicBool::new(false);
+    py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let cancel = &cancel;
+            s.spawn(move || {
+                let r = f(cancel);
+                let _ = tx.send(r);
+            });
+            let mut interrupted: Option<PyErr> = None;
+            loop {
+                match rx.recv_timeout(Duration::from_millis(50)) {
+                    Ok(r) => return interrupted.map_or(r, Err),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                        if interrupted.is_none() {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                cancel.store(true, Ordering::Relaxed);
+                                interrupted = Some(e);
+                            }
+                        }
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        return Err(interrupted.unwrap_or_else(|| {
+                            PyRuntimeError::new_err("internal: the worker stopped")
+                        }));
+                    }
+                }
+            }
+        })
+    })
+}
+
+// ---------------------------------------------------------------------------
+// Scenarios: a path, TOML text or a dict
+
+/// A scenario as given: its TOML table, how errors name it, and the folder
+/// CSV references are relative to.
+struct Source {
+    table: toml::Table,
+    shown: String,
+    dir: PathBuf,
+}
+
+/// The command line's checks on a scenario file's bytes, with its messages.
+fn read_text(path: &Path) -> PyResult<String> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| config(format!("{shown}: cannot read: {e}")))?;
+    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
+        return Err(config(format!("{shown}: the file is empty")));
+    }
+    if bytes.contains(&0) {
+        return Err(config(format!("{shown}: not a text file (binary data)")));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        config(format!(
+            "{shown}: not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to() + 1
+        ))
+    })
+}
+
+/// `kind` is "path", "text" or "dict" (decided by the Python layer).
+fn source(kind: &str, obj: &Bound<'_, PyAny>) -> PyResult<Source> {
+    match kind {
+        "path" => {
+            let p: PathBuf = obj.extract()?;
+            let shown = p.display().to_string();
+            let text = read_text(&p)?;
+            // Parsed as the command line does (the messages carry line numbers).
+            ScenarioSpec::from_toml_str(&text).map_err(|e| to_py(Some(&shown), e))?;
+            let table = parse_toml_table(&text).map_err(|e| to_py(Some(&shown), e))?;
+            let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+            Ok(Source { table, shown, dir })
+        }
+        "text" => {
+            let text: String = obj.extract()?;
+            let shown = "scenario".to_string();
+            ScenarioSpec::from_toml_str(&text).map_err(|e| to_py(Some(&shown), e))?;
+            let table = parse_toml_table(&text).map_err(|e| to_py(Some(&shown), e))?;
+            Ok(Source {
+                table,
+                shown,
+                dir: PathBuf::new(),
+            })
+        }
+        "dict" => {
+            let shown = "scenario".to_string();
+            let v = to_toml(obj, "")?;
+            let toml::Value::Table(table) = v else {
+                return Err(config("scenario: a dict is needed"));
+            };
+            Ok(Source {
+                table,
+                shown,
+                dir: PathBuf::new(),
+            })
+        }
+        other => Err(PyValueError::new_err(format!(
+            "internal: source kind {other}"
+        ))),
+    }
+}
+
+/// A Python value (dict, list, tuple, bool, int, float, str, numpy array or
+/// scalar) as TOML; `path` names it in errors.
+fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    let here = |p: &str| {
+        if p.is_empty() {
+            "scenario".to_string()
+        } else {
+            format!("scenario: {p}")
+        }
+    };
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, v) in d.iter() {
+            let key: String = k
+                .extract()
+                .map_err(|_| config(format!("{}: keys must be strings", here(path))))?;
+            let sub = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
+            t.insert(key, to_toml(&v, &sub)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Ok(toml::Value::Boolean(obj.extract()?));
+    }
+    if obj.is_instance_of::<pyo3::types::PyInt>() {
+        let i: i64 = obj
+            .extract()
+            .map_err(|_| config(format!("{}: integer out of range", here(path))))?;
+        return Ok(toml::Value::Integer(i));
+    }
+    if obj.is_instance_of::<pyo3::types::PyFloat>() {
+        return Ok(toml::Value::Float(obj.extract()?));
+    }
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Ok(toml::Value::String(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let mut a = Vec::new();
+        for (i, v) in obj.try_iter()?.enumerate() {
+            a.push(to_toml(&v?, &format!("{path}[{i}]"))?);
+        }
+        return Ok(toml::Value::Array(a));
+    }
+    // numpy arrays and scalars: through their Python equivalents.
+    if obj.hasattr("tolist")? {
+        let v = obj.call_method0("tolist")?;
+        if !v.is(obj) {
+            return to_toml(&v, path);
+        }
+    }
+    Err(config(format!(
+        "{}: a {} cannot be a scenario value (dict, list, number, bool or str)",
+        here(path),
+        obj.get_type().name()?
+    )))
+}
+
+/// CSV references: one column of numbers (a header row is skipped if it is
+/// not numeric), as the command line reads them.
+fn read_csv_column(path: &Path, column: Option<&str>) -> Result<Vec<f64>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut rows = text.lines().filter(|l| !l.trim().is_empty());
+    let first = rows.next().ok_or("no rows")?;
+    let cells = |l: &str| {
+        l.split(',')
+            .map(|c| c.trim().to_string())
+            .collect::<Vec<_>>()
+    };
+    let head = cells(first);
+    let numeric = head.iter().all(|c| c.parse::<f64>().is_ok());
+    let col = match column {
+        Some(name) => {
+            if numeric {
+                return Err(format!("no header row to find column '{name}' in"));
+            }
+            head.iter()
+                .position(|c| c == name)
+                .ok_or_else(|| format!("no column '{name}' (columns: {})", head.join(", ")))?
+        }
+        None => 0,
+    };
+    let mut out = Vec::new();
+    let mut parse_row = |l: &str, lineno: usize| -> Result<(), String> {
+        let c = cells(l);
+        let cell = c
+            .get(col)
+            .ok_or_else(|| format!("line {lineno}: no column {}", col + 1))?;
+        let v: f64 = cell
+            .parse()
+            .map_err(|_| format!("line {lineno}: '{cell}' is not a number"))?;
+        if !v.is_finite() {
+            return Err(format!("line {lineno}: '{cell}' is not finite"));
+        }
+        out.push(v);
+        Ok(())
+    };
+    if numeric {
+        parse_row(first, 1)?;
+    }
+    for (i, l) in rows.enumerate() {
+        parse_row(l, i + 2)?;
+    }
+    Ok(out)
+}
+
+impl Source {
+    fn loader(&self) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + '_ {
+        move |file: &str, column: Option<&str>| {
+            read_csv_column(&self.dir.join(file), column)
+                .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
+        }
+    }
+
+    fn scenario(&self) -> PyResult<Scenario> {
+        let spec = ScenarioSpec::from_toml_table(self.table.clone())
+            .map_err(|e| to_py(Some(&self.shown), e))?;
+        Scenario::from_spec(&spec, &self.loader()).map_err(|e| to_py(Some(&self.shown), e))
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Analysis
+
+fn certificate_json(c: &Certificate) -> Value {
+    let rows: Vec<Vec<f64>> = (0..c.p.nrows())
+        .map(|i| (0..c.p.ncols()).map(|j| c.p[(i, j)]).collect())
+        .collect();
+    json!({ "p": rows, "residual": c.residual })
+}
+
+fn complex_list_json(zs: &[Complex64]) -> Value {
+    json!(zs.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>())
+}
+
+/// `dtfel gains --json`'s object (the same fields in the same order).
+fn analysis_json(a: &GainAnalysis) -> Value {
+    let v = &a.verdict;
+    json!({
+        "gains": a.gains,
+        "schur": a.schur,
+        "poles": complex_list_json(&a.poles),
+        "spectral_radius": v.spectral_radius,
+        "d_choice": a.choice.label(),
+        "d": a.d,
+        "d_star": a.d_star,
+        "positive_real": v.positive_real,
+        "strictly_positive_real": v.strictly_positive_real,
+        "min_re": v.min_re,
+        "theta_at_min": v.theta_at_min,
+        "paper_conditions": a.paper.map(|p| json!({
+            "kp": p.kp, "kd": p.kd,
+            "c21": p.c21, "c22": p.c22, "c23": p.c23, "c24": p.c24,
+            "value_23": p.v23, "value_24": p.v24,
+            "all": p.all(),
+        })),
+        "theorem2": a.theorem2.map(|t| json!({
+            "d": t.d, "i": t.i_schur, "ii": t.ii, "iii": t.iii,
+            "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
+        })),
+        "certificate": v.certificate.as_ref().map(certificate_json),
+    })
+}
+
+/// The exact PR/SPR test of `num/den` (descending powers of z): `spr --json`'s object as JSON text.
+#[pyfunction]
+fn spr_json(py: Python<'_>, num: Vec<f64>, den: Vec<f64>) -> PyResult<String> {
+    check_list("num", &num)?;
+    check_list("den", &den)?;
+    let h = TransferFunction::with_names(&num, &den, "num", "den").map_err(|e| match e {
+        dtfel::Error::Improper { num, den } => config(format!(
+            "num: degree {num} exceeds the degree {den} of den (H must be proper)"
+        )),
+        other => to_py(None, other),
+    })?;
+    let v = interruptible(py, |_| {
+        analyse(&h, &SprSettings::default()).map_err(|e| to_py(None, e))
+    })?;
+    Ok(json!({
+        "stable": v.stable,
+        "spectral_radius": v.spectral_radius,
+        "positive_real": v.positive_real,
+        "strictly_positive_real": v.strictly_positive_real,
+        "min_re": v.min_re,
+        "theta_at_min": v.theta_at_min,
+        "certificate": v.certificate.as_ref().map(certificate_json),
+    })
+    .to_string())
+}
+
+fn list_text(k: &[f64]) -> String {
+    k.iter()
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// One gain vector: `gains --json`'s object as JSON text.
+#[pyfunction]
+fn gains_json(py: Python<'_>, gains: Vec<f64>, d: &str) -> PyResult<String> {
+    check_list("gains", &gains)?;
+    let choice = Feedthrough::parse("d", d).map_err(|e| to_py(None, e))?;
+    let model = ErrorModel::with_name(&gains, "gains").map_err(|e| to_py(None, e))?;
+    let a = interruptible(py, |_| {
+        model.analyse(choice, &SprSettings::default()).map_err(|e| match e {
+            dtfel::Error::SingularFeedthrough => config(format!(
+                "d: paper's d = c (A + I)^-1 b is undefined for gains [{}]: A + I is singular (pole at z = -1); use d=\"spr\" or a number",
+                list_text(&gains)
+            )),
+            dtfel::Error::UnitCirclePoles { .. } => config(format!(
+                "d: d* is undefined for gains [{}]: poles on the unit circle; use d=\"paper\" or a number",
+                list_text(&gains)
+            )),
+            other => to_py(None, other),
+        })
+    })?;
+    Ok(analysis_json(&a).to_string())
+}
+
+/// Gains designed for a requirement: `design --json`'s object as JSON text.
+#[pyfunction]
+fn design_json(py: Python<'_>, taps: usize, d: &str, require: &str) -> PyResult<String> {
+    let choice = Feedthrough::parse("d", d).map_err(|e| to_py(None, e))?;
+    let require = Requirement::parse("require", require).map_err(|e| to_py(None, e))?;
+    if taps == 0 || taps > 8 {
+        return Err(config("taps: between 1 and 8"));
+    }
+    interruptible(py, |_| {
+        let settings = DesignSettings::new(taps, choice, require);
+        let found = lib_design(&settings).map_err(|e| to_py(None, e))?;
+        let analysis = ErrorModel::new(&found.gains)
+            .and_then(|m| m.analyse(choice, &SprSettings::default()))
+            .map_err(|e| to_py(None, e))?;
+        let holds = match require {
+            Requirement::Schur => analysis.schur,
+            Requirement::Pr => analysis.verdict.positive_real,
+            Requirement::Spr => analysis.verdict.strictly_positive_real,
+        };
+        if !holds {
+            return Err(PyRuntimeError::new_err(
+                "internal: the designed gains fail the verification",
+            ));
+        }
+        Ok(json!({
+            "gains": found.gains,
+            "require": require.name(),
+            "d_choice": choice.label(),
+            "d": found.d,
+            "margin": found.margin,
+            "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement (estimated along rays)",
+            "verified": holds,
+            "evaluations": found.evaluations,
+            "analysis": analysis_json(&analysis),
+        })
+        .to_string())
+    })
+}
+
+/// The exact regions over `kd x kp`: four flat bool lists, row-major `[i_kd, i_kp]`.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn regions<'py>(
+    py: Python<'py>,
+    kp: Vec<f64>,
+    kd: Vec<f64>,
+    d: &str,
+) -> PyResult<Vec<Bound<'py, PyArray1<bool>>>> {
+    let choice = Feedthrough::parse("d", d).map_err(|e| to_py(None, e))?;
+    dtfel::check_finite("kp", &kp).map_err(|e| to_py(None, e))?;
+    dtfel::check_finite("kd", &kd).map_err(|e| to_py(None, e))?;
+    let settings = SprSettings {
+        certificate: false,
+        ..SprSettings::default()
+    };
+    let cells = interruptible(py, |cancel| {
+        let rows: Vec<Option<Vec<dtfel::gains::RegionCell>>> = kd
+            .par_iter()
+            .map(|&d| {
+                if cancel.load(Ordering::Relaxed) {
+                    return None;
+                }
+                Some(
+                    kp.iter()
+                        .map(|&p| classify_point(p, d, choice, &settings))
+                        .collect(),
+                )
+            })
+            .collect();
+        rows.into_iter()
+            .collect::<Option<Vec<_>>>()
+            .map(|r| r.into_iter().flatten().collect::<Vec<_>>())
+            .ok_or_else(|| PyRuntimeError::new_err("interrupted"))
+    })?;
+    let col = |f: fn(&dtfel::gains::RegionCell) -> bool| {
+        PyArray1::from_vec(py, cells.iter().map(f).collect())
+    };
+    Ok(vec![
+        col(|c| c.schur),
+        col(|c| c.paper),
+        col(|c| c.pr),
+        col(|c| c.spr),
+    ])
+}
+
+// ---------------------------------------------------------------------------
+// Simulation
+
+/// Trace columns as `trace.csv` has them (an empty cell is NaN).
+struct Columns {
+    k: Vec<u64>,
+    cols: Vec<Vec<f64>>,
+}
+
+impl TraceSink for Columns {
+    fn record(&mut self, r: &TraceRow<'_>) {
+        let fin = |x: f64| if x.is_finite() { x } else { f64::NAN };
+        let opt = |x: Option<f64>| x.map(fin).unwrap_or(f64::NAN);
+        self.k.push(r.k);
+        let mut c = self.cols.iter_mut();
+        for x in [r.xd, r.y, r.e, r.u, r.u_ff, r.u_fb, r.u_ad] {
+            c.next().unwrap().push(fin(x));
+        }
+        c.next().unwrap().push(opt(r.e1));
+        c.next().unwrap().push(opt(r.v));
+        for &t in r.theta_hat {
+            c.next().unwrap().push(fin(t));
+        }
+        c.next().unwrap().push(opt(r.lyapunov));
+        c.next().unwrap().push(opt(r.lyapunov_change));
+    }
+}
+
+/// Simulates a scenario: `(summary JSON text, column names, k, columns)`.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn simulate<'py>(
+    py: Python<'py>,
+    kind: &str,
+    obj: &Bound<'py, PyAny>,
+) -> PyResult<(
+    String,
+    Vec<String>,
+    Bound<'py, PyArray1<u64>>,
+    Vec<Bound<'py, PyArray1<f64>>>,
+)> {
+    let src = source(kind, obj)?;
+    let scenario = src.scenario()?;
+    let nb = scenario.controller.basis.len();
+    let mut names: Vec<String> = ["xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    names.extend((1..=nb).map(|i| format!("theta_hat_{i}")));
+    names.push("V".into());
+    names.push("dV".into());
+    let rows = (scenario.steps / scenario.every.max(1)) as usize + 2;
+    let (summary, cols) = interruptible(py, |_| {
+        let mut sink = Columns {
+            k: Vec::with_capacity(rows),
+            cols: (0..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
+        };
+        let r = run(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
+        let summary = serde_json::to_string(&r.summary)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok((summary, sink))
+    })?;
+    let mut all = vec!["k".to_string()];
+    all.extend(names);
+    Ok((
+        summary,
+        all,
+        PyArray1::from_vec(py, cols.k),
+        cols.cols
+            .into_iter()
+            .map(|c| PyArray1::from_vec(py, c))
+            .collect(),
+    ))
+}
+
+/// A (Kp, Kd) sweep of a two-tap scenario: `map.csv`'s columns
+/// `(kp, kd, outcome, rms_tail, diverged_at)` (NaN for an empty cell).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn sweep<'py>(
+    py: Python<'py>,
+    kind: &str,
+    obj: &Bound<'py, PyAny>,
+    kp: &str,
+    kd: &str,
+    tol: f64,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Vec<&'static str>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+)> {
+    let src = source(kind, obj)?;
+    let scenario = src.scenario()?;
+    let kpa = GridAxis::parse("kp", kp).map_err(|e| to_py(None, e))?;
+    let kda = GridAxis::parse("kd", kd).map_err(|e| to_py(None, e))?;
+    if !tol.is_finite() || tol <= 0.0 {
+        return Err(config("tol: must be a positive number"));
+    }
+    if scenario.controller.gains.len() != 2 {
+        return Err(config(format!(
+            "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {}",
+            src.shown,
+            scenario.controller.gains.len()
+        )));
+    }
+    let map = interruptible(py, |_| {
+        dtfel::sim::sweep(&scenario, &kpa, &kda, tol, &|_| {}).map_err(|e| to_py(None, e))
+    })?;
+    let n = map.kp.len();
+    let m = map.points.len();
+    Ok((
+        PyArray1::from_vec(py, (0..m).map(|i| map.kp[i % n]).collect()),
+        PyArray1::from_vec(py, (0..m).map(|i| map.kd[i / n]).collect()),
+        map.points.iter().map(|p| p.outcome.name()).collect(),
+        PyArray1::from_vec(
+            py,
+            map.points
+                .iter()
+                .map(|p| p.rms_tail.unwrap_or(f64::NAN))
+                .collect(),
+        ),
+        PyArray1::from_vec(
+            py,
+            map.points
+                .iter()
+                .map(|p| p.diverged_at.map(|k| k as f64).unwrap_or(f64::NAN))
+                .collect(),
+        ),
+    ))
+}
+
+/// A study (or one shard of it): a dict of `study.csv`'s columns plus `index`.
+#[pyfunction]
+#[pyo3(signature = (kind, obj, vary, samples, seed, tol, shard_index, shard_count))]
+#[allow(clippy::too_many_arguments)]
+fn study<'py>(
+    py: Python<'py>,
+    kind: &str,
+    obj: &Bound<'py, PyAny>,
+    vary: Vec<(String, String)>,
+    samples: Option<u64>,
+    seed: u64,
+    tol: f64,
+    shard_index: u64,
+    shard_count: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let src = source(kind, obj)?;
+    src.scenario()?;
+    let vs = vary
+        .iter()
+        .map(|(p, t)| Vary::from_parts(&format!("vary {p}"), p, t))
+        .collect::<dtfel::Result<Vec<_>>>()
+        .map_err(|e| to_py(None, e))?;
+    if shard_count == 0 || shard_index >= shard_count {
+        return Err(config("shard: need 0 <= I < N"));
+    }
+    let shard = Shard {
+        index: shard_index,
+        count: shard_count,
+    };
+    let st = Study::new(src.table.clone(), vs, samples, seed, tol).map_err(|e| match e {
+        dtfel::Error::Invalid { field, reason } => match field.as_str() {
+            "vary" | "samples" | "tol" => config(format!("{field}: {reason}")),
+            _ => config(format!("{}: vary {field}: {reason}", src.shown)),
+        },
+        other => config(format!("{}: vary: {other}", src.shown)),
+    })?;
+    let loader = src.loader();
+    let points = interruptible(py, |cancel| {
+        st.run(shard, &loader, &|_| {}, &|| cancel.load(Ordering::Relaxed))
+            .map_err(|e| to_py(None, e))
+    })?;
+    let out = PyDict::new(py);
+    out.set_item(
+        "index",
+        PyArray1::from_vec(py, points.iter().map(|p| p.index).collect()),
+    )?;
+    for (j, v) in st.vary.iter().enumerate() {
+        out.set_item(
+            v.path.as_str(),
+            PyArray1::from_vec(py, points.iter().map(|p| p.values[j]).collect()),
+        )?;
+    }
+    let nan = |x: Option<f64>| x.filter(|x| x.is_finite()).unwrap_or(f64::NAN);
+    out.set_item(
+        "outcome",
+        points.iter().map(|p| p.outcome.name()).collect::<Vec<_>>(),
+    )?;
+    out.set_item(
+        "rms_tail",
+        PyArray1::from_vec(py, points.iter().map(|p| nan(p.rms_tail)).collect()),
+    )?;
+    out.set_item(
+        "max_abs_error",
+        PyArray1::from_vec(py, points.iter().map(|p| nan(p.max_abs_error)).collect()),
+    )?;
+    out.set_item(
+        "diverged_at",
+        PyArray1::from_vec(
+            py,
+            points
+                .iter()
+                .map(|p| p.diverged_at.map(|k| k as f64).unwrap_or(f64::NAN))
+                .collect(),
+        ),
+    )?;
+    for i in 0..st.n_theta {
+        out.set_item(
+            format!("theta_hat_{}", i + 1),
+            PyArray1::from_vec(
+                py,
+                points
+                    .iter()
+                    .map(|p| nan(p.theta_hat_final.get(i).copied()))
+                    .collect(),
+            ),
+        )?;
+    }
+    out.set_item("points", st.points())?;
+    Ok(out)
+}
+
+/// The native module.
+#[pymodule]
+fn _dtfel(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ConfigError", m.py().get_type::<ConfigError>())?;
+    m.add_function(wrap_pyfunction!(spr_json, m)?)?;
+    m.add_function(wrap_pyfunction!(gains_json, m)?)?;
+    m.add_function(wrap_pyfunction!(design_json, m)?)?;
+    m.add_function(wrap_pyfunction!(regions, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    Ok(())
+}
