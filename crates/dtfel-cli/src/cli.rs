@@ -1,4 +1,5 @@
-//! Command-line arguments (clap derive). SPEC §6 is the contract.
+//! Command-line arguments (clap derive). The interface is documented in the
+//! README and docs/scenario-format.md; scripts depend on it.
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -51,8 +52,24 @@ pub struct DesignArgs {
     pub json: bool,
 }
 
+/// The outcome rules, as `simulate --help` and `sweep --help` print them
+/// (the same words as the library's `dtfel::sim::outcome` and
+/// docs/scenario-format.md).
+pub const OUTCOME_RULES: &str = "\
+Outcomes (K steps, w = floor(K/4); tail = RMS of e = y - x_d over the last w steps,
+prev = RMS over the w steps before; r = RMS of x_d over the last w steps, 1 if zero):
+  diverged   |y| passed the divergence limit or a value became non-finite (step given)
+  undefined  the scenario is undefined at these gains (d = paper, A + I singular), or K < 8
+  converged  tail <= TOL * r (TOL = 0.01 unless --tol) and not growing
+  bounded    tail <= 10 * r and not growing
+  growing    neither: tail > 1.2 * prev (and > 1e-12 * r), or tail > 10 * r;
+             growth rate ln(tail/prev)/w per step reported
+Growth slower than ln(1.2)/w per step is not resolved by a run of K steps: run longer.
+See docs/scenario-format.md, \"Outcomes\".";
+
 /// `dtfel sweep`.
 #[derive(Debug, Args)]
+#[command(after_help = OUTCOME_RULES)]
 pub struct SweepArgs {
     /// The scenario file (two error taps).
     pub scenario: PathBuf,
@@ -62,7 +79,8 @@ pub struct SweepArgs {
     /// Grid over Kd = K2: LO:HI:N.
     #[arg(long, allow_hyphen_values = true, value_name = "LO:HI:N")]
     pub kd: String,
-    /// A run has converged when the RMS error over its last quarter is below this.
+    /// A run has converged when the RMS error over its last quarter is at most
+    /// this times the RMS of the reference there (and is not growing).
     #[arg(
         long,
         default_value_t = 1e-2,
@@ -91,6 +109,7 @@ pub struct ReproduceArgs {
 
 /// `dtfel simulate`.
 #[derive(Debug, Args)]
+#[command(after_help = OUTCOME_RULES)]
 pub struct SimulateArgs {
     /// The scenario file (TOML; see scenarios/).
     pub scenario: PathBuf,

@@ -128,8 +128,11 @@ fn header_for(nb: usize) -> String {
     h
 }
 
-const SUMMARY_KEYS: [&str; 7] = [
+const SUMMARY_KEYS: [&str; 10] = [
     "outcome",
+    "behaviour",
+    "tail_rms_error",
+    "growth_rate",
     "steps",
     "diverged_at",
     "rms_error",
@@ -222,6 +225,7 @@ fn simulate_writes_trace_summary_and_plots() {
     let s = read_json(&out.join("summary.json"));
     check_summary_shape(&s);
     assert_eq!(s["outcome"], "completed");
+    assert_eq!(s["behaviour"], "converged");
     assert_eq!(s["steps"], 1000);
     assert!(s["diverged_at"].is_null());
     assert!(s["lyapunov_increases"].is_null());
@@ -238,6 +242,55 @@ fn simulate_writes_trace_summary_and_plots() {
     assert!(svg.contains("<svg"));
     let png = fs::read(out.join("plot.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// Issue 11: S1 with composite at gains [0.52, -1.4667] completes 1000 steps
+/// at |e| = 5.9e5 and diverges at k = 1033 when run longer; the summary kept
+/// "completed" and said nothing else. `outcome` keeps its contract, and
+/// `behaviour` says the error is growing, with its rate, on stdout too.
+#[test]
+fn completed_run_at_5_9e5_is_growing_not_fine() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = edit(
+        &shipped_text("s1.toml"),
+        "gains = [0.8, 1.0]",
+        "gains = [0.52, -1.4666666666666668]",
+    );
+    let file = write(tmp.path(), "g.toml", &text);
+    let out = tmp.path().join("o");
+    let stdout = run_ok(
+        tmp.path(),
+        &[
+            "simulate",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["outcome"], "completed");
+    assert!(s["max_abs_error"].as_f64().unwrap() > 1e5);
+    assert_eq!(s["behaviour"], "growing", "{s}");
+    assert!(s["growth_rate"].as_f64().unwrap() > 0.0);
+    assert!(stdout.contains("behaviour   growing"), "{stdout}");
+    let longer = write(
+        tmp.path(),
+        "l.toml",
+        &edit(&text, "steps = 1000", "steps = 1100"),
+    );
+    let out2 = tmp.path().join("o2");
+    run_ok(
+        tmp.path(),
+        &[
+            "simulate",
+            longer.to_str().unwrap(),
+            "--out",
+            out2.to_str().unwrap(),
+        ],
+    );
+    let l = read_json(&out2.join("summary.json"));
+    assert_eq!(l["outcome"], "diverged");
+    assert_eq!(l["behaviour"], "diverged");
 }
 
 #[test]

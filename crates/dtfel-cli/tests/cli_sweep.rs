@@ -42,7 +42,7 @@ fn map_does_not_depend_on_the_thread_count() {
     assert_eq!(a, c);
     assert_eq!(
         a.lines().next().unwrap(),
-        "kp,kd,outcome,rms_tail,diverged_at"
+        "kp,kd,outcome,rms_tail,diverged_at,growth_rate"
     );
     assert_eq!(a.lines().count(), 1 + 9 * 7);
     for name in ["map.svg", "map.png", "summary.json"] {
@@ -83,30 +83,14 @@ fn each_point_equals_simulate_at_those_gains() {
         }
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s: Value = serde_json::from_slice(&o.stdout).unwrap();
-        // Recompute the tail RMS from the trace: last quarter of 1000 steps.
-        let trace =
-            std::fs::read_to_string(tmp.path().join(format!("sim_{kp}_{kd}/trace.csv"))).unwrap();
-        let e: Vec<f64> = trace
-            .lines()
-            .skip(1)
-            .filter_map(|l| {
-                let c: Vec<&str> = l.split(',').collect();
-                let k: u64 = c[0].parse().unwrap();
-                (k >= 750).then(|| c[3].parse::<f64>().unwrap())
-            })
-            .collect();
-        let expected = if s["outcome"] == "diverged" {
-            "diverged"
-        } else {
-            let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
-            if rms < 1e-2 { "converged" } else { "bounded" }
-        };
+        // The label is simulate's `behaviour` (one rule for both commands).
+        let expected = s["behaviour"].as_str().unwrap();
         assert_eq!(outcome, expected, "({kp}, {kd})");
         if outcome == "diverged" {
             assert_eq!(f[4], s["diverged_at"].to_string(), "({kp}, {kd})");
         }
     }
-    for key in ["converged", "bounded", "diverged", "undefined"] {
+    for key in ["converged", "bounded", "growing", "diverged", "undefined"] {
         assert_eq!(
             summary[key].as_u64().unwrap(),
             *counted.get(key).unwrap_or(&0),

@@ -15,19 +15,26 @@ use crate::output;
 use anyhow::Result;
 use dtfel::gains::{Feedthrough, GridAxis, RegionMap};
 use dtfel::paper::{self, errata};
+use dtfel::sim::{OutcomeRules, SweepCounts, sweep};
 use dtfel::sim::{OwnedRow, Run, Scenario, ScenarioSpec, VecTrace, run};
-use dtfel::sim::{SweepCounts, sweep};
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// The outcome rules in one sentence, for the reports (the same rules as
+/// `dtfel::sim::outcome` with its default numbers).
+pub const OUTCOME_SENTENCE: &str = "with tail the RMS error over the last quarter of the run, prev the RMS over the quarter before and r the RMS of the reference over the last quarter, \
+    a run is *diverged* if it crossed the divergence limit, *growing* if tail > 1.2 prev or tail > 10 r, \
+    *converged* if otherwise tail <= 0.01 r, *bounded* if otherwise tail <= 10 r; \
+    *undefined* where d = c (A+I)^-1 b does not exist (docs/scenario-format.md, \"Outcomes\").";
 
 /// Points per axis of the empirical maps.
 const SWEEP_POINTS: usize = 61;
 
 type Sweeps = [(&'static str, String, SweepCounts)];
 
-fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
+fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 8]> {
     sweeps
         .iter()
         .map(|(law, _, c)| {
@@ -35,6 +42,7 @@ fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
                 law.to_string(),
                 c.converged.to_string(),
                 c.bounded.to_string(),
+                c.growing.to_string(),
                 c.diverged.to_string(),
                 c.undefined.to_string(),
                 c.converged_outside_pr.to_string(),
@@ -44,10 +52,11 @@ fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
         .collect()
 }
 
-const SWEEP_HEAD: [&str; 7] = [
+const SWEEP_HEAD: [&str; 8] = [
     "law",
     "converged",
     "bounded",
+    "growing",
     "diverged",
     "undefined",
     "converged outside exact PR",
@@ -216,7 +225,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         .map_err(from_lib)?;
         let kp = GridAxis::new("kp", -1.2, 1.2, SWEEP_POINTS).map_err(from_lib)?;
         let kd = GridAxis::new("kd", -2.2, 2.2, SWEEP_POINTS).map_err(from_lib)?;
-        let m = sweep(&base, &kp, &kd, 1e-2, &|_| {}).map_err(from_lib)?;
+        let m = sweep(&base, &kp, &kd, &OutcomeRules::default(), &|_| {}).map_err(from_lib)?;
         let id = format!("sweep-{law}");
         figures::region_figure(&dir.join(&id), &map_figure(&m, "S1", law))?;
         progress(&format!("sweep {law}"));
@@ -488,7 +497,8 @@ fn report_md(
     );
     let _ = writeln!(
         s,
-        "The full simulation at each of {n} x {n} gain pairs (Kp in [-1.2, 1.2], Kd in [-2.2, 2.2]); converged: RMS error over the last quarter below 1e-2.\n",
+        "The full simulation at each of {n} x {n} gain pairs (Kp in [-1.2, 1.2], Kd in [-2.2, 2.2]), each labelled by the outcome rules: {}\n",
+        OUTCOME_SENTENCE,
         n = SWEEP_POINTS
     );
     let _ = writeln!(s, "| {} |", SWEEP_HEAD.join(" | "));

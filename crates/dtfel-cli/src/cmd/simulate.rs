@@ -66,6 +66,15 @@ fn print_summary(s: &Scenario, r: &Run, dir: &Path) {
         None => println!("outcome     completed {} steps", sm.steps),
         Some(k) => println!("outcome     diverged at k = {k} (after {} steps)", sm.steps),
     }
+    let tail = sm.tail_rms_error.map(fmt_num).unwrap_or_else(|| "-".into());
+    let rate = sm
+        .growth_rate
+        .map(|g| format!(", growth rate {} per step", fmt_num(g)))
+        .unwrap_or_default();
+    println!(
+        "behaviour   {} (RMS e over the last quarter {tail}{rate}; rules: dtfel simulate --help)",
+        sm.behaviour
+    );
     println!("rms error   {}", fmt_num(sm.rms_error));
     println!("max |e|     {}", fmt_num(sm.max_abs_error));
     if s.matched() {

@@ -10,7 +10,7 @@ use crate::progress;
 use crate::scenario_file;
 use anyhow::Result;
 use dtfel::gains::GridAxis;
-use dtfel::sim::{PointOutcome, SweepMap, sweep};
+use dtfel::sim::{Behaviour, OutcomeRules, PointOutcome, SweepMap, sweep};
 use std::path::{Path, PathBuf};
 
 /// Runs the command.
@@ -19,9 +19,15 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     let kp = GridAxis::parse("--kp", &args.kp).map_err(from_lib)?;
     let kd = GridAxis::parse("--kd", &args.kd).map_err(from_lib)?;
     let tol = args.tol;
-    if !tol.is_finite() || tol <= 0.0 {
-        return Err(usage("--tol: must be a positive number"));
+    if !tol.is_finite() || tol <= 0.0 || tol > 10.0 {
+        return Err(usage(
+            "--tol: must be a positive number at most 10 (the bounded multiple)",
+        ));
     }
+    let rules = OutcomeRules {
+        converged_tol: tol,
+        ..OutcomeRules::default()
+    };
     if scenario.controller.gains.len() != 2 {
         return Err(usage(format!(
             "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {}",
@@ -52,7 +58,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("cannot start {threads} threads: {e}"))?;
     let pb = progress::bar(kd.n as u64, "sweeping");
     let map = pool
-        .install(|| sweep(&scenario, &kp, &kd, tol, &|n| pb.set_position(n as u64)))
+        .install(|| sweep(&scenario, &kp, &kd, &rules, &|n| pb.set_position(n as u64)))
         .map_err(from_lib)?;
     pb.finish_and_clear();
     output::prepare_out_dir(&dir)?;
@@ -67,7 +73,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {
         println!(
-            "{}: {} law, {} x {} = {} points, tol {} on the RMS error of the last quarter",
+            "{}: {} law, {} x {} = {} points; converged: RMS error of the last quarter <= {} x the reference's (rules: dtfel sweep --help)",
             scenario.name,
             scenario.controller.law.name(),
             kp.n,
@@ -77,6 +83,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         );
         println!("converged  {}", c.converged);
         println!("bounded    {}", c.bounded);
+        println!("growing    {}", c.growing);
         println!("diverged   {}", c.diverged);
         println!("undefined  {}", c.undefined);
         println!(
@@ -95,17 +102,18 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-/// `kp,kd,outcome,rms_tail,diverged_at`.
+/// `kp,kd,outcome,rms_tail,diverged_at,growth_rate`.
 pub fn write_map_csv(path: &Path, map: &SweepMap) -> Result<()> {
     output::write_atomic_with(path, |w| {
-        writeln!(w, "kp,kd,outcome,rms_tail,diverged_at")?;
+        writeln!(w, "kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
         let n = map.kp.len();
         for (i, p) in map.points.iter().enumerate() {
             let rms = p.rms_tail.map(|x| format!("{x:?}")).unwrap_or_default();
             let div = p.diverged_at.map(|k| k.to_string()).unwrap_or_default();
+            let rate = p.growth_rate.map(|x| format!("{x:?}")).unwrap_or_default();
             writeln!(
                 w,
-                "{:?},{:?},{},{rms},{div}",
+                "{:?},{:?},{},{rms},{div},{rate}",
                 map.kp[i % n],
                 map.kd[i / n],
                 p.outcome.name()
@@ -126,47 +134,43 @@ pub fn map_figure(map: &SweepMap, name: &str, law: &str) -> RegionFigure {
     RegionFigure {
         kp: map.kp.clone(),
         kd: map.kd.clone(),
-        layers: vec![
-            RegionLayer {
+        layers: Behaviour::ALL
+            .iter()
+            .map(|&b| RegionLayer {
                 outline_only: false,
-                name: "converged".into(),
-                inside: of(PointOutcome::Converged),
-                color: (60, 170, 90),
-            },
-            RegionLayer {
-                outline_only: false,
-                name: "bounded".into(),
-                inside: of(PointOutcome::Bounded),
-                color: (240, 190, 60),
-            },
-            RegionLayer {
-                outline_only: false,
-                name: "diverged".into(),
-                inside: of(PointOutcome::Diverged),
-                color: (200, 60, 60),
-            },
-            RegionLayer {
-                outline_only: false,
-                name: "undefined".into(),
-                inside: of(PointOutcome::Undefined),
-                color: (150, 150, 150),
-            },
-            RegionLayer {
-                outline_only: true,
-                name: "Schur (exact)".into(),
-                inside: map.regions.cells.iter().map(|c| c.schur).collect(),
-                color: (40, 80, 200),
-            },
-            RegionLayer {
-                outline_only: true,
-                name: format!("PR (exact, d = {})", map.regions.feedthrough.label()),
-                inside: map.regions.cells.iter().map(|c| c.pr).collect(),
-                color: (20, 20, 20),
-            },
-        ],
+                name: b.name().into(),
+                inside: of(b),
+                color: outcome_color(b),
+            })
+            .chain([
+                RegionLayer {
+                    outline_only: true,
+                    name: "Schur (exact)".into(),
+                    inside: map.regions.cells.iter().map(|c| c.schur).collect(),
+                    color: (40, 80, 200),
+                },
+                RegionLayer {
+                    outline_only: true,
+                    name: format!("PR (exact, d = {})", map.regions.feedthrough.label()),
+                    inside: map.regions.cells.iter().map(|c| c.pr).collect(),
+                    color: (20, 20, 20),
+                },
+            ])
+            .collect(),
         markers: Vec::new(),
         title: format!("{name}: {law} law over the (Kp, Kd) plane"),
         x_label: "Kp = K1 (oldest error sample)".into(),
         y_label: "Kd = K2".into(),
+    }
+}
+
+/// The colour of each outcome label in the maps.
+pub fn outcome_color(b: Behaviour) -> (u8, u8, u8) {
+    match b {
+        Behaviour::Converged => (60, 170, 90),
+        Behaviour::Bounded => (240, 190, 60),
+        Behaviour::Growing => (235, 120, 40),
+        Behaviour::Diverged => (200, 60, 60),
+        Behaviour::Undefined => (150, 150, 150),
     }
 }

@@ -1,12 +1,15 @@
-//! Simulation (SPEC §3, §6): scenarios, runs, traces, the Lyapunov monitor.
+//! Simulation: scenarios, runs, traces, the Lyapunov monitor and the outcome
+//! rules (docs/scenario-format.md, docs/theory.md).
 
 pub mod laws;
+pub mod outcome;
 mod run;
 pub mod scenario;
 pub mod signal;
 pub mod spec;
 pub mod sweep;
 
+pub use outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 pub use run::{
     NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
 };

@@ -2,6 +2,7 @@
 //! an online summary and the Lyapunov monitor of SPEC §3.
 
 use super::laws::AnyLaw;
+use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{LawKind, Scenario, finite_signal};
 use crate::error::{Error, Result};
 use crate::gains::ErrorModel;
@@ -139,11 +140,18 @@ pub enum Outcome {
     Diverged,
 }
 
-/// The summary of a run (SPEC §6 `summary.json`), computed online.
+/// The summary of a run (`summary.json`, docs/scenario-format.md), computed online.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
-    /// `completed` or `diverged`.
+    /// `completed` or `diverged`: whether the run reached its last step.
     pub outcome: Outcome,
+    /// What the error did, by the default [`OutcomeRules`] (see
+    /// [`outcome`](super::outcome)); other rules: [`assess`] on `windows`.
+    pub behaviour: Behaviour,
+    /// RMS error over the last quarter of the steps (None if the run diverged before it).
+    pub tail_rms_error: Option<f64>,
+    /// `ln(tail / previous) / w` per step between the last two quarters.
+    pub growth_rate: Option<f64>,
     /// Steps simulated (trace rows).
     pub steps: u64,
     /// The time index of the first output that diverged (or of a non-finite input).
@@ -156,6 +164,9 @@ pub struct Summary {
     pub theta_hat_final: Vec<f64>,
     /// How many steps had `dV > 1e-12 max(1, V)` (None without a monitor).
     pub lyapunov_increases: Option<u64>,
+    /// The windowed error sums the behaviour was judged on.
+    #[serde(skip)]
+    pub windows: ErrorWindows,
 }
 
 /// What else a run knows (kept apart from the summary).
@@ -334,6 +345,7 @@ struct Stats {
     skip: u64,
     /// Whether the sink takes rows.
     rows_wanted: bool,
+    windows: ErrorWindows,
 }
 
 #[inline]
@@ -358,6 +370,7 @@ fn emit<const M: usize, const N: usize>(
     stats.rows += 1;
     stats.sum_sq += p.e * p.e;
     stats.max_abs = stats.max_abs.max(p.e.abs());
+    stats.windows.push(p.k, p.e, p.xd);
     if stats.skip > 0 {
         stats.skip -= 1;
     } else if stats.rows_wanted {
@@ -502,6 +515,7 @@ fn run_sized<const M: usize, const N: usize>(
         increases: 0,
         skip: 0,
         rows_wanted: sink.wants_rows(),
+        windows: ErrorWindows::new(s.steps),
     };
     // The row of step k waits for step k+1 (its e1, v and dV); updated in place.
     let mut pending = Pending::<M, N> {
@@ -614,8 +628,13 @@ fn run_sized<const M: usize, const N: usize>(
         }
     }
     let rows = stats.rows.max(1) as f64;
+    let judged = assess(&stats.windows, diverged_at, &OutcomeRules::default());
     Ok(Run {
         summary: Summary {
+            behaviour: judged.behaviour,
+            tail_rms_error: judged.tail_rms_error,
+            growth_rate: judged.growth_rate,
+            windows: stats.windows,
             outcome: if diverged_at.is_some() {
                 Outcome::Diverged
             } else {

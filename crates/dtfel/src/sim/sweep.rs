@@ -1,47 +1,42 @@
 //! Empirical stability maps: the full simulation at every point of a
-//! `(Kp, Kd)` grid, in parallel (SPEC §4, issue 5).
+//! `(Kp, Kd)` grid, in parallel, each point labelled by the outcome rules of
+//! [`outcome`](super::outcome) (docs/scenario-format.md, "Outcomes").
 
-use super::run::{Outcome, TraceRow, TraceSink, run};
+use super::outcome::{Assessment, Behaviour, OutcomeRules};
+use super::run::{NoTrace, run};
 use super::scenario::Scenario;
 use crate::error::{Error, Result};
 use crate::gains::{GridAxis, RegionMap, classify_grid};
 use crate::passivity::SprSettings;
 use rayon::prelude::*;
 
-/// What happened at one grid point.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PointOutcome {
-    /// The run diverged.
-    Diverged,
-    /// RMS error over the last quarter of the run below the tolerance.
-    Converged,
-    /// Completed, but not converged.
-    Bounded,
-    /// The scenario is undefined at these gains (e.g. `d = "paper"` with `A + I` singular).
-    Undefined,
-}
-
-impl PointOutcome {
-    /// The name in `map.csv`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            PointOutcome::Diverged => "diverged",
-            PointOutcome::Converged => "converged",
-            PointOutcome::Bounded => "bounded",
-            PointOutcome::Undefined => "undefined",
-        }
-    }
-}
+/// What happened at one grid point: the shared outcome labels of
+/// [`outcome`](super::outcome).
+pub type PointOutcome = Behaviour;
 
 /// One grid point's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SweepPoint {
-    /// The outcome.
-    pub outcome: PointOutcome,
-    /// RMS error over the last quarter of the steps that ran (None if undefined).
+    /// The outcome label.
+    pub outcome: Behaviour,
+    /// RMS error over the last quarter of the steps (None if undefined, or
+    /// diverged before the last quarter).
     pub rms_tail: Option<f64>,
+    /// Per-step growth rate of the RMS error between the last two quarters.
+    pub growth_rate: Option<f64>,
     /// Where the run diverged.
     pub diverged_at: Option<u64>,
+}
+
+impl From<Assessment> for SweepPoint {
+    fn from(a: Assessment) -> Self {
+        Self {
+            outcome: a.behaviour,
+            rms_tail: a.tail_rms_error,
+            growth_rate: a.growth_rate,
+            diverged_at: a.diverged_at,
+        }
+    }
 }
 
 /// A swept grid with the exact regions for comparison; `points[i_kd * kp.len() + i_kp]`.
@@ -68,6 +63,8 @@ pub struct SweepCounts {
     pub converged: usize,
     /// Bounded points.
     pub bounded: usize,
+    /// Growing points.
+    pub growing: usize,
     /// Undefined points.
     pub undefined: usize,
     /// Converged although the exact analysis says not PR.
@@ -98,6 +95,7 @@ impl SweepMap {
                     }
                 }
                 PointOutcome::Bounded => c.bounded += 1,
+                PointOutcome::Growing => c.growing += 1,
                 PointOutcome::Undefined => c.undefined += 1,
             }
         }
@@ -105,61 +103,15 @@ impl SweepMap {
     }
 }
 
-/// The tail RMS of `e` over the last quarter of the scenario's steps.
-struct Tail {
-    from: u64,
-    sum: f64,
-    n: u64,
-}
-
-impl TraceSink for Tail {
-    fn record(&mut self, r: &TraceRow<'_>) {
-        if r.k >= self.from {
-            self.sum += r.e * r.e;
-            self.n += 1;
-        }
-    }
-}
-
-/// Runs the scenario at one gain pair.
-pub fn sweep_point(base: &Scenario, kp: f64, kd: f64, tol: f64) -> SweepPoint {
+/// Runs the scenario at one gain pair and labels it by `rules`.
+pub fn sweep_point(base: &Scenario, kp: f64, kd: f64, rules: &OutcomeRules) -> SweepPoint {
     let Ok(mut s) = base.with_gains(&[kp, kd]) else {
-        return SweepPoint {
-            outcome: PointOutcome::Undefined,
-            rms_tail: None,
-            diverged_at: None,
-        };
+        return Assessment::undefined().into();
     };
     s.every = 1;
-    let mut tail = Tail {
-        from: s.steps - s.steps / 4,
-        sum: 0.0,
-        n: 0,
-    };
-    let r = match run(&s, &mut tail) {
-        Ok(r) => r,
-        Err(_) => {
-            return SweepPoint {
-                outcome: PointOutcome::Undefined,
-                rms_tail: None,
-                diverged_at: None,
-            };
-        }
-    };
-    let rms = if tail.n > 0 {
-        Some((tail.sum / tail.n as f64).sqrt())
-    } else {
-        None
-    };
-    let outcome = match r.summary.outcome {
-        Outcome::Diverged => PointOutcome::Diverged,
-        Outcome::Completed if rms.is_some_and(|x| x < tol) => PointOutcome::Converged,
-        Outcome::Completed => PointOutcome::Bounded,
-    };
-    SweepPoint {
-        outcome,
-        rms_tail: rms.filter(|x| x.is_finite()),
-        diverged_at: r.summary.diverged_at,
+    match run(&s, &mut NoTrace) {
+        Ok(r) => super::outcome::assess(&r.summary.windows, r.summary.diverged_at, rules).into(),
+        Err(_) => Assessment::undefined().into(),
     }
 }
 
@@ -170,7 +122,7 @@ pub fn sweep(
     base: &Scenario,
     kp: &GridAxis,
     kd: &GridAxis,
-    tol: f64,
+    rules: &OutcomeRules,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SweepMap> {
     if base.controller.gains.len() != 2 {
@@ -182,16 +134,17 @@ pub fn sweep(
             ),
         ));
     }
-    if !tol.is_finite() || tol <= 0.0 {
-        return Err(Error::invalid("--tol", "must be a positive number"));
-    }
+    rules.check()?;
     let kps = kp.values();
     let kds = kd.values();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let rows: Vec<Vec<SweepPoint>> = kds
         .par_iter()
         .map(|&d| {
-            let row = kps.iter().map(|&p| sweep_point(base, p, d, tol)).collect();
+            let row = kps
+                .iter()
+                .map(|&p| sweep_point(base, p, d, rules))
+                .collect();
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
             row
         })
