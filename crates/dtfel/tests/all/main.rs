@@ -12,6 +12,7 @@ mod kyp_certificate;
 mod lti;
 mod numerical_edge_cases;
 mod oracle;
+mod outcomes;
 mod reproduce_targets;
 mod sim_core_agreement;
 mod sim_first_steps;
