@@ -43,7 +43,6 @@ end = 8
 law = "composite"
 gains = [0.8, 1.0]
 d = "paper"
-alpha = -1.0
 gamma = 0.1
 "#;
 
@@ -618,9 +617,15 @@ fn catalogue() -> Vec<Case> {
         edited("d NaN", "d = \"paper\"", "d = nan", &["controller.d"]),
         edited(
             "alpha inf",
-            "alpha = -1.0",
-            "alpha = inf",
+            "law = \"composite\"",
+            "law = \"fel\"\nalpha = inf",
             &["controller.alpha"],
+        ),
+        // A field with no effect is refused: composite uses alpha only with aux = true.
+        appended(
+            "alpha without a u_ad term",
+            "alpha = -1.0",
+            &["controller.alpha", "no effect", "aux = true"],
         ),
         appended("mu out of range", "mu = 3.0", &["controller.mu"]),
         appended(

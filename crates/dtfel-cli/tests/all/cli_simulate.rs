@@ -725,7 +725,7 @@ fn non_finite_values() {
     );
     rejected_text(
         "alpha = -inf",
-        &edit(&s1(), "alpha = -1.0", "alpha = -inf"),
+        &edit(&s1(), "law = \"composite\"", "law = \"fel\"\nalpha = -inf"),
         &["controller.alpha"],
     );
     rejected_text(
@@ -997,4 +997,46 @@ fn projection_excluding_theta0_is_refused_up_front() {
         s1()
     );
     rejected_text("projection [inf, inf]", &t, &["controller.projection"]);
+}
+
+/// Issue 11: a constant reference took only `value` and a constant
+/// disturbance only `amplitude`; the same thing now takes either name (old
+/// files keep working), and both at once is refused.
+#[test]
+fn constant_reference_and_disturbance_take_value_or_amplitude() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = edit(
+        &s1(),
+        "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+        "kind = \"constant\"\nNAME = 0.5",
+    );
+    let base = edit(
+        &base,
+        "kind = \"pulse\"\namplitude = 0.5\nstart = 400\nend = 450",
+        "kind = \"constant\"\nWNAME = 0.25",
+    );
+    let mut traces = Vec::new();
+    for (r, w) in [
+        ("value", "amplitude"),
+        ("amplitude", "value"),
+        ("amplitude", "amplitude"),
+    ] {
+        let text = base.replace("WNAME", w).replace("NAME", r);
+        let f = write(tmp.path(), &format!("{r}-{w}.toml"), &text);
+        let out = tmp.path().join(format!("o-{r}-{w}"));
+        run_ok(
+            tmp.path(),
+            &["simulate", f.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        );
+        traces.push(fs::read_to_string(out.join("trace.csv")).unwrap());
+    }
+    assert_eq!(traces[0], traces[1]);
+    assert_eq!(traces[0], traces[2]);
+    // x_d = 0.5 throughout, so the reference column says which field was read.
+    let (_, rows) = read_trace(&tmp.path().join("o-value-amplitude/trace.csv"));
+    assert!(rows.iter().all(|r| r[1] == Some(0.5)));
+    let both = base
+        .replace("WNAME", "amplitude")
+        .replace("NAME = 0.5", "value = 0.5\namplitude = 0.5");
+    rejected_text("value and amplitude", &both, &["reference"]);
 }

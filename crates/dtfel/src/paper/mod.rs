@@ -47,7 +47,8 @@ fn base(name: &str, known: &str, gains: [f64; 2], law: &str) -> ScenarioSpec {
             law: law.into(),
             gains: gains.to_vec(),
             d: Some(FeedthroughSpec::Name("paper".into())),
-            alpha: Some(-1.0),
+            // alpha = -1 (the paper's); only the laws with a u_ad term take it.
+            alpha: matches!(law, "fel" | "oracle").then_some(-1.0),
             gamma: Some(GammaSpec::Scalar(0.1)),
             mu: None,
             spr_margin: None,

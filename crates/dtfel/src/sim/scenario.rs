@@ -17,7 +17,7 @@ pub const MAX_BASIS: usize = 6;
 /// Most steps a scenario may run.
 pub const MAX_STEPS: u64 = 10_000_000_000;
 
-/// The control laws of SPEC §3.
+/// The control laws (docs/scenario-format.md, `[controller]`; docs/theory.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LawKind {
     /// The paper's law as printed, made causal.
@@ -77,6 +77,15 @@ impl LawKind {
     /// Whether the law uses the feedthrough `d`.
     pub fn uses_d(&self) -> bool {
         matches!(self, LawKind::Composite { .. } | LawKind::Oracle)
+    }
+
+    /// Whether the law uses `alpha` (in `u_ad`): `fel`, `oracle`, and
+    /// `composite` with `aux = true`.
+    pub fn uses_alpha(&self) -> bool {
+        matches!(
+            self,
+            LawKind::Fel | LawKind::Oracle | LawKind::Composite { aux: true }
+        )
     }
 
     /// Whether the law uses `mu`.
@@ -480,6 +489,12 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
     };
     let alpha = c.alpha.unwrap_or(-1.0);
     check_finite("controller.alpha", &[alpha])?;
+    if c.alpha.is_some() && !law.uses_alpha() {
+        return Err(Error::invalid(
+            "controller.alpha",
+            "has no effect: only fel, oracle and composite with aux = true use alpha (u_ad = alpha g e1); remove it",
+        ));
+    }
     let mu = c.mu.unwrap_or(0.5);
     if c.mu.is_some() && !law.uses_mu() {
         return Err(Error::invalid(

@@ -1,4 +1,4 @@
-//! The scenario file's data model (SPEC §6), as plain serde types.
+//! The scenario file's data model (docs/scenario-format.md), as plain serde types.
 //!
 //! Every section rejects unknown fields. Parsing text (TOML) is the binary's
 //! job; [`Scenario::from_spec`](super::Scenario::from_spec) validates the
@@ -18,7 +18,7 @@ pub struct ScenarioSpec {
     /// `|y|` above this ends the run as diverged (default 1e6).
     #[serde(default)]
     pub divergence_limit: Option<f64>,
-    /// The plant (SPEC §2).
+    /// The plant.
     pub plant: PlantSpec,
     /// The reference `x_d` (default: constant 0).
     #[serde(default)]
@@ -26,7 +26,7 @@ pub struct ScenarioSpec {
     /// The disturbance `w` (default: none).
     #[serde(default)]
     pub disturbance: Option<DisturbanceSpec>,
-    /// The controller (SPEC §3).
+    /// The controller.
     pub controller: ControllerSpec,
     /// Trace output options.
     #[serde(default)]
@@ -57,10 +57,11 @@ pub struct PlantSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ReferenceSpec {
-    /// `value` (default 0).
+    /// `value` (default 0; `amplitude` is accepted as the same field, as a
+    /// constant disturbance spells it).
     Constant {
         /// The value.
-        #[serde(default)]
+        #[serde(default, alias = "amplitude")]
         value: f64,
     },
     /// `initial` before `start`, `initial + amplitude` after.
@@ -121,9 +122,11 @@ pub enum ReferenceSpec {
 pub enum DisturbanceSpec {
     /// No disturbance.
     None {},
-    /// Constant.
+    /// Constant (`value` is accepted as the same field, as a constant
+    /// reference spells it).
     Constant {
         /// The value.
+        #[serde(alias = "value")]
         amplitude: f64,
     },
     /// `amplitude` for `start <= k < end`.

@@ -56,7 +56,8 @@ fn spec(law: &str) -> ScenarioSpec {
             law: law.into(),
             gains: K.to_vec(),
             d: Some(FeedthroughSpec::Value(D)),
-            alpha: Some(ALPHA),
+            // Only the laws with a u_ad term take alpha (it is refused elsewhere).
+            alpha: matches!(law, "fel" | "oracle").then_some(ALPHA),
             gamma: Some(GammaSpec::Scalar(GAMMA)),
             mu: None,
             spr_margin: None,
