@@ -587,7 +587,12 @@ fn sweep<'py>(
         )));
     }
     let map = interruptible(py, |_| {
-        dtfel::sim::sweep(&scenario, &kpa, &kda, tol, &|_| {}).map_err(|e| to_py(None, e))
+        // The shared outcome rules, with `tol` as the converged tolerance.
+        let rules = dtfel::sim::OutcomeRules {
+            converged_tol: tol,
+            ..dtfel::sim::OutcomeRules::default()
+        };
+        dtfel::sim::sweep(&scenario, &kpa, &kda, &rules, &|_| {}).map_err(|e| to_py(None, e))
     })?;
     let n = map.kp.len();
     let m = map.points.len();

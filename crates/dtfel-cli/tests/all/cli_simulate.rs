@@ -1026,7 +1026,12 @@ fn constant_reference_and_disturbance_take_value_or_amplitude() {
         let out = tmp.path().join(format!("o-{r}-{w}"));
         run_ok(
             tmp.path(),
-            &["simulate", f.to_str().unwrap(), "--out", out.to_str().unwrap()],
+            &[
+                "simulate",
+                f.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
         );
         traces.push(fs::read_to_string(out.join("trace.csv")).unwrap());
     }
