@@ -5,7 +5,7 @@
 
 mod vary;
 
-pub use vary::{Vary, VaryKind};
+pub use vary::{Vary, VaryKind, set_number};
 
 use crate::error::{Error, Result};
 use crate::sim::scenario::CsvLoader;

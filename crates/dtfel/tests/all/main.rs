@@ -19,3 +19,4 @@ mod sim_lyapunov;
 mod sim_paper;
 mod spec_facts;
 mod spr_exact;
+mod study;
