@@ -38,7 +38,7 @@ def study(
     shards: Optional[int] = None,
 ) -> Dict[str, np.ndarray]:
     """:func:`dtfel.study` split into ``shards`` Dask tasks on ``client``
-    (default: the current client; shards default to 4 per worker thread) and
+    (default: the current client; shards default to 2 per worker thread) and
     merged. Equal to :func:`dtfel.study` on the same arguments."""
     try:
         from distributed import get_client
@@ -50,7 +50,7 @@ def study(
         client = get_client()
     if shards is None:
         threads = sum(client.nthreads().values()) or 1
-        shards = 4 * threads
+        shards = 2 * threads
     shards = int(shards)
     if shards < 1:
         raise ConfigError("shards: must be at least 1")
