@@ -23,7 +23,7 @@ GOOD = {
     "plant": {"order": 1, "known": "-0.5*x1", "basis": ["sin(u1)"], "theta": [0.1], "initial": [0.0]},
     "reference": {"kind": "sine", "amplitude": 1.0, "period": 100},
     "disturbance": {"kind": "pulse", "amplitude": 0.5, "start": 4, "end": 8},
-    "controller": {"law": "composite", "gains": [0.8, 1.0], "d": "paper", "alpha": -1.0, "gamma": 0.1},
+    "controller": {"law": "composite", "gains": [0.8, 1.0], "d": "paper", "gamma": 0.1},
 }
 
 
