@@ -41,6 +41,7 @@ pub fn outcome_color(o: PointOutcome) -> Rgb {
     match o {
         PointOutcome::Converged => (60, 170, 90),
         PointOutcome::Bounded => (240, 190, 60),
+        PointOutcome::Growing => (235, 120, 40),
         PointOutcome::Diverged => (200, 60, 60),
         PointOutcome::Undefined => (150, 150, 150),
     }

@@ -12,7 +12,7 @@ use anyhow::Result;
 use dtfel::gains::{Feedthrough, GridAxis, classify_grid};
 use dtfel::passivity::SprSettings;
 use dtfel::sim::sweep::sweep_point;
-use dtfel::sim::{PointOutcome, SweepMap, SweepPoint, sweep};
+use dtfel::sim::{Behaviour, OutcomeRules, PointOutcome, SweepMap, SweepPoint, sweep};
 use dtfel::study::Shard;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -23,9 +23,12 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     let kp = GridAxis::parse("--kp", &args.kp).map_err(from_lib)?;
     let kd = GridAxis::parse("--kd", &args.kd).map_err(from_lib)?;
     let tol = args.tol;
-    if !tol.is_finite() || tol <= 0.0 {
-        return Err(usage("--tol: must be a positive number"));
+    if !tol.is_finite() || tol <= 0.0 || tol > 10.0 {
+        return Err(usage(
+            "--tol: must be a positive number at most 10 (the bounded multiple)",
+        ));
     }
+    let rules = rules_for(tol);
     if scenario.controller.gains.len() != 2 {
         return Err(usage(format!(
             "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {}",
@@ -68,7 +71,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     }
     let pb = progress::bar(kd.n as u64, "sweeping");
     let map = pool
-        .install(|| sweep(&scenario, &kp, &kd, tol, &|n| pb.set_position(n as u64)))
+        .install(|| sweep(&scenario, &kp, &kd, &rules, &|n| pb.set_position(n as u64)))
         .map_err(from_lib)?;
     pb.finish_and_clear();
     output::prepare_out_dir(&dir)?;
@@ -86,7 +89,7 @@ pub struct SweepMeta {
     pub kp: String,
     /// `--kd`.
     pub kd: String,
-    /// `--tol`.
+    /// `--tol`: the converged tolerance, relative to the reference.
     pub tol: f64,
     /// The scenario's feedthrough choice (`paper`, `spr:MARGIN` or a number).
     pub d: String,
@@ -99,6 +102,15 @@ impl SweepMeta {
             GridAxis::parse("--kp", &self.kp).map_err(from_lib)?,
             GridAxis::parse("--kd", &self.kd).map_err(from_lib)?,
         ))
+    }
+}
+
+/// The outcome rules of a sweep: the defaults with `--tol` as the converged
+/// tolerance.
+pub fn rules_for(tol: f64) -> OutcomeRules {
+    OutcomeRules {
+        converged_tol: tol,
+        ..OutcomeRules::default()
     }
 }
 
@@ -143,7 +155,7 @@ fn run_shard(
         idx.par_iter()
             .map(|&i| {
                 let (p, d) = (kp.value(i as usize % kp.n), kd.value(i as usize / kp.n));
-                let r = sweep_point(scenario, p, d, meta.tol);
+                let r = sweep_point(scenario, p, d, &rules_for(meta.tol));
                 pb.set_position(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 (i, r)
             })
@@ -152,7 +164,7 @@ fn run_shard(
     pb.finish_and_clear();
     output::prepare_out_dir(dir)?;
     crate::cmd::merge::write_shard(dir, "sweep", sh, meta, |w| {
-        writeln!(w, "index,kp,kd,outcome,rms_tail,diverged_at")?;
+        writeln!(w, "index,kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
         for (i, p) in &points {
             let i = *i as usize;
             writeln!(
@@ -208,7 +220,7 @@ fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Re
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {
         println!(
-            "{}: {} law, {} x {} = {} points, tol {} on the RMS error of the last quarter",
+            "{}: {} law, {} x {} = {} points; converged: RMS error of the last quarter <= {} x the reference's (rules: dtfel sweep --help)",
             meta.name,
             meta.law,
             map.kp.len(),
@@ -218,6 +230,7 @@ fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Re
         );
         println!("converged  {}", c.converged);
         println!("bounded    {}", c.bounded);
+        println!("growing    {}", c.growing);
         println!("diverged   {}", c.diverged);
         println!("undefined  {}", c.undefined);
         println!(
@@ -236,17 +249,18 @@ fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Re
     Ok(())
 }
 
-/// One `map.csv` row after its index: `kp,kd,outcome,rms_tail,diverged_at`.
+/// One `map.csv` row after its index: `kp,kd,outcome,rms_tail,diverged_at,growth_rate`.
 fn map_row(kp: f64, kd: f64, p: &SweepPoint) -> String {
     let rms = p.rms_tail.map(|x| format!("{x:?}")).unwrap_or_default();
     let div = p.diverged_at.map(|k| k.to_string()).unwrap_or_default();
-    format!("{kp:?},{kd:?},{},{rms},{div}", p.outcome.name())
+    let rate = p.growth_rate.map(|x| format!("{x:?}")).unwrap_or_default();
+    format!("{kp:?},{kd:?},{},{rms},{div},{rate}", p.outcome.name())
 }
 
-/// `kp,kd,outcome,rms_tail,diverged_at`.
+/// `kp,kd,outcome,rms_tail,diverged_at,growth_rate`.
 pub fn write_map_csv(path: &Path, map: &SweepMap) -> Result<()> {
     output::write_atomic_with(path, |w| {
-        writeln!(w, "kp,kd,outcome,rms_tail,diverged_at")?;
+        writeln!(w, "kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
         let n = map.kp.len();
         for (i, p) in map.points.iter().enumerate() {
             writeln!(w, "{}", map_row(map.kp[i % n], map.kd[i / n], p))?;
@@ -266,47 +280,43 @@ pub fn map_figure(map: &SweepMap, name: &str, law: &str) -> RegionFigure {
     RegionFigure {
         kp: map.kp.clone(),
         kd: map.kd.clone(),
-        layers: vec![
-            RegionLayer {
+        layers: Behaviour::ALL
+            .iter()
+            .map(|&b| RegionLayer {
                 outline_only: false,
-                name: "converged".into(),
-                inside: of(PointOutcome::Converged),
-                color: (60, 170, 90),
-            },
-            RegionLayer {
-                outline_only: false,
-                name: "bounded".into(),
-                inside: of(PointOutcome::Bounded),
-                color: (240, 190, 60),
-            },
-            RegionLayer {
-                outline_only: false,
-                name: "diverged".into(),
-                inside: of(PointOutcome::Diverged),
-                color: (200, 60, 60),
-            },
-            RegionLayer {
-                outline_only: false,
-                name: "undefined".into(),
-                inside: of(PointOutcome::Undefined),
-                color: (150, 150, 150),
-            },
-            RegionLayer {
-                outline_only: true,
-                name: "Schur (exact)".into(),
-                inside: map.regions.cells.iter().map(|c| c.schur).collect(),
-                color: (40, 80, 200),
-            },
-            RegionLayer {
-                outline_only: true,
-                name: format!("PR (exact, d = {})", map.regions.feedthrough.label()),
-                inside: map.regions.cells.iter().map(|c| c.pr).collect(),
-                color: (20, 20, 20),
-            },
-        ],
+                name: b.name().into(),
+                inside: of(b),
+                color: outcome_color(b),
+            })
+            .chain([
+                RegionLayer {
+                    outline_only: true,
+                    name: "Schur (exact)".into(),
+                    inside: map.regions.cells.iter().map(|c| c.schur).collect(),
+                    color: (40, 80, 200),
+                },
+                RegionLayer {
+                    outline_only: true,
+                    name: format!("PR (exact, d = {})", map.regions.feedthrough.label()),
+                    inside: map.regions.cells.iter().map(|c| c.pr).collect(),
+                    color: (20, 20, 20),
+                },
+            ])
+            .collect(),
         markers: Vec::new(),
         title: format!("{name}: {law} law over the (Kp, Kd) plane"),
         x_label: "Kp = K1 (oldest error sample)".into(),
         y_label: "Kd = K2".into(),
+    }
+}
+
+/// The colour of each outcome label in the maps.
+pub fn outcome_color(b: Behaviour) -> (u8, u8, u8) {
+    match b {
+        Behaviour::Converged => (60, 170, 90),
+        Behaviour::Bounded => (240, 190, 60),
+        Behaviour::Growing => (235, 120, 40),
+        Behaviour::Diverged => (200, 60, 60),
+        Behaviour::Undefined => (150, 150, 150),
     }
 }

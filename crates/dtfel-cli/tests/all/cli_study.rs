@@ -190,6 +190,8 @@ fn grid_is_row_major_and_each_point_is_the_simulation_with_its_values() {
         );
         let completed = s["outcome"] == "completed";
         assert_eq!(r[2] == "diverged", !completed, "{r:?}");
+        // One outcome rule for study and simulate.
+        assert_eq!(r[2], s["behaviour"].as_str().unwrap(), "{r:?}");
     }
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(t.join("st/summary.json")).unwrap()).unwrap();

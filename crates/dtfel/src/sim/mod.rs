@@ -1,7 +1,9 @@
-//! Simulation (SPEC §3, §6): scenarios, runs, traces, the Lyapunov monitor.
+//! Simulation: scenarios, runs, traces, the Lyapunov monitor and the outcome
+//! rules (docs/scenario-format.md, docs/theory.md).
 
 pub mod general;
 pub mod laws;
+pub mod outcome;
 mod run;
 pub mod scenario;
 pub mod signal;
@@ -13,6 +15,7 @@ pub use general::{
     GeneralRow, GeneralRun, GeneralScenario, GeneralSink, GeneralSummary, GeneralVecTrace,
     NoGeneralTrace, run_general,
 };
+pub use outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 pub use run::{
     NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
 };
