@@ -3,6 +3,7 @@
 //! with every verdict computed during the run, and the robust-adaptation
 //! scenarios with and without their safeguards ([`robust`]).
 
+pub mod arm;
 pub mod robust;
 
 use super::fmt_num;
@@ -140,7 +141,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         None => output::fresh_out_dir("reproduce"),
     };
     output::prepare_out_dir(&dir)?;
-    let total = FIGURES.len() * LAWS.len() + 3 + LAWS.len() + robust::CASES.len();
+    let total = FIGURES.len() * LAWS.len() + 3 + LAWS.len() + robust::CASES.len() + 3;
     let mut step = 0;
     let mut progress = |what: &str| {
         step += 1;
@@ -235,6 +236,9 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     // The robust-adaptation scenarios, each with and without its safeguard.
     let robust = robust::run_all(&mut progress)?;
     figures::time_series_figure(&dir.join("robust"), &robust::figure(&robust))?;
+    // The two-link arm: a continuous plant under FEL, learning against fixed.
+    let arm = arm::run_all(&mut progress)?;
+    figures::time_series_figure(&dir.join("arm"), &arm::figure(&arm))?;
 
     let inputs = errata::ErrataInputs::default();
     let all = errata::all(&inputs, &map).map_err(from_lib)?;
@@ -243,18 +247,29 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     let mut summary = summary_json(&results);
     if let Value::Object(m) = &mut summary {
         m.insert("robust".into(), robust::summary_json(&robust));
+        m.insert("arm".into(), arm::summary_json(&arm));
     }
     output::write_json(&dir.join("summary.json"), &summary)?;
-    let md = report_md(&results, &map, &all, &sweeps, &robust);
+    let mut md = report_md(&results, &map, &all, &sweeps, &robust);
+    md.push_str(&arm::report_md(&arm));
     output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     let html = report_html(&results, &map, &all, &sweeps, &robust, &dir)?;
+    let html = match html.rfind("</body>") {
+        Some(i) => format!(
+            "{}{}{}",
+            &html[..i],
+            arm::report_html(&arm, &inline_svg(&dir, "arm")?),
+            &html[i..]
+        ),
+        None => html + &arm::report_html(&arm, &inline_svg(&dir, "arm")?),
+    };
     output::write_atomic(&dir.join("report.html"), html.as_bytes())?;
     progress("report");
 
     print_table(&results, &all);
     robust::print_table(&robust);
     println!(
-        "wrote {} (fig3/4/5, regions, sweep-*, robust: .svg and .png; summary.json, report.md, report.html) in {:.1} s",
+        "wrote {} (fig3/4/5, regions, sweep-*, robust, arm: .svg and .png; summary.json, report.md, report.html) in {:.1} s",
         dir.display(),
         t0.elapsed().as_secs_f64()
     );

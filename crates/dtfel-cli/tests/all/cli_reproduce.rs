@@ -43,6 +43,7 @@ fn reproduce_writes_every_artifact_only_inside_out() {
         "sweep-composite",
         "sweep-augmented-fel",
         "robust",
+        "arm",
     ]
     .iter()
     .flat_map(|b| [format!("{b}.png"), format!("{b}.svg")])
@@ -264,4 +265,25 @@ fn robust_figure_summary_and_report_show_each_safeguard() {
     ));
     assert!(!md.contains("NOT shown"));
     assert!(html.contains("<h2>Robust adaptation"));
+}
+
+#[test]
+fn reproduce_shows_the_arm_learning_tenfold_better_than_fixed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let _ = reproduce(tmp.path(), "rep");
+    let dir = tmp.path().join("rep");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let arm = &v["arm"];
+    let ratio = arm["ratio"].as_f64().expect("summary.json: arm.ratio");
+    assert!(ratio >= 10.0, "{arm}");
+    assert_eq!(arm["true_parameters"].as_array().unwrap().len(), 4);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("## The two-link arm"),
+        "report.md lacks the arm section"
+    );
+    assert!(md.contains("![arm](arm.svg)"));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("The two-link arm") && html.trim_end().ends_with("</html>"));
 }

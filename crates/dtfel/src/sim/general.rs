@@ -13,8 +13,8 @@
 //! form's one-step model error (`composite`, `oracle`, `normalized-gradient`,
 //! `augmented-fel`) are refused for these plants.
 //!
-//! The controller here is the library's own loop on `nalgebra` values
-//! preallocated once per run; nothing is allocated per step.
+//! The controller is the core's regressor-form controller with
+//! measured-output error states; nothing is allocated per step.
 
 use super::Outcome;
 use super::scenario::{CsvLoader, MAX_STEPS, gamma_matrix};
@@ -27,7 +27,7 @@ use crate::error::{Error, Result, check_finite};
 use crate::plant::expr::{FUNCTIONS, split_index};
 use crate::plant::general::{GeneralKind, GeneralPlant, GeneralPlantText, Integrator, check_name};
 use crate::plant::{Expr, FnNames, Ring, SlotSignals, Var};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use serde::Serialize;
 
 /// Most basis functions (columns of `W`) a regressor may have.
@@ -928,7 +928,61 @@ pub struct GeneralRun {
     pub evaluations: u64,
 }
 
+/// The core's regressor-form controller at the simulator's capacity.
+type Core = dtfel_core::RegressorController<
+    { crate::plant::general::MAX_CHANNELS },
+    MAX_TAPS,
+    MAX_REGRESSORS,
+>;
+type CoreInput =
+    dtfel_core::RegressorInput<{ crate::plant::general::MAX_CHANNELS }, MAX_REGRESSORS>;
+
+/// The core controller for a validated configuration (measured-output error states).
+fn core_controller(c: &RegressorController) -> Result<Box<Core>> {
+    use dtfel_core::nalgebra::SVector;
+    use dtfel_core::{ErrorStructure, RegressorGain, RegressorLaw as CoreLaw, Safeguards};
+    let internal = |e: dtfel_core::CoreError| Error::invalid("controller", e.to_string());
+    let n = c.n;
+    let flat: Vec<f64> = (0..n * n).map(|i| c.gamma[(i / n, i % n)]).collect();
+    let gamma = RegressorGain::<MAX_REGRESSORS>::full(n, &flat).map_err(internal)?;
+    let law = match c.law {
+        RegressorLaw::Fel { alpha } => CoreLaw::Fel { alpha },
+        RegressorLaw::InverseModel => CoreLaw::InverseModel,
+        RegressorLaw::Fixed => CoreLaw::Fixed,
+    };
+    let gains: Vec<&[f64]> = c.gains.iter().map(|g| g.as_slice()).collect();
+    let mut sg = Safeguards::<MAX_REGRESSORS>::new().with_normalization(c.normalize);
+    if let Some(sigma) = c.leakage {
+        sg = sg.with_leakage(sigma).map_err(internal)?;
+    }
+    if let Some((lo, hi)) = &c.projection {
+        let pad = |v: &[f64], fill: f64| {
+            SVector::<f64, MAX_REGRESSORS>::from_fn(|i, _| v.get(i).copied().unwrap_or(fill))
+        };
+        sg = sg
+            .with_projection(pad(lo, f64::NEG_INFINITY), pad(hi, f64::INFINITY))
+            .map_err(internal)?;
+    }
+    if let Some(dz) = c.dead_zone {
+        sg = sg.with_dead_zone(dz).map_err(internal)?;
+    }
+    if let Some((lo, hi)) = c.u_limits {
+        sg = sg.with_saturation(lo, hi).map_err(internal)?;
+    }
+    let ctl = Core::new(ErrorStructure::MeasuredOutput, &gains, gamma, law)
+        .map_err(internal)?
+        .with_theta0(&c.theta0)
+        .map_err(internal)?
+        .with_safeguards(sg)
+        .map_err(internal)?;
+    Ok(Box::new(ctl))
+}
+
 /// Runs a general scenario, sending every `every`-th row to `sink`.
+///
+/// The controller is the core's [`RegressorController`](dtfel_core::RegressorController)
+/// with measured-output error states; this loop evaluates `kappa` and `W`,
+/// moves the plant and keeps the trace.
 pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<GeneralRun> {
     let c = &s.controller;
     let p = s.channels();
@@ -940,19 +994,10 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
     let lag = 66;
     let mut yh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
     let mut uh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
-    let mut eh: Vec<Ring> = (0..p).map(|_| Ring::new(MAX_TAPS + 1)).collect();
     let mut slots = vec![0.0; c.sources.len().max(1)];
-    let mut w = DMatrix::<f64>::zeros(p, n);
-    let mut theta = DVector::from_column_slice(&c.theta0);
-    let theta0 = theta.clone();
-    let mut u_fb = DVector::<f64>::zeros(p);
-    let mut u_ad = DVector::<f64>::zeros(p);
-    let mut tmp_n = DVector::<f64>::zeros(n);
-    let mut delta = DVector::<f64>::zeros(n);
-    let mut wg = DMatrix::<f64>::zeros(p, n);
-    let mut g = DMatrix::<f64>::zeros(p, p);
+    let mut ctl = core_controller(c)?;
+    let mut input = Box::new(CoreInput::zeros());
     let mut chans = vec![ChannelValues::default(); p];
-    let mut u = vec![0.0; p];
     let mut u_in = vec![0.0; p];
     let mut sum_sq = vec![0.0; p];
     let mut max_abs = vec![0.0_f64; p];
@@ -961,7 +1006,6 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
     let mut diverged_at = None;
     let mut reason = None;
     let mut last_theta: Vec<f64> = c.theta0.clone();
-    let learns = !matches!(c.law, RegressorLaw::Fixed);
     s.plant.outputs(&mut work, 0, 0.0, &x, &mut y);
     for k in 0..s.steps {
         let ki = k as i64;
@@ -969,11 +1013,11 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
         for i in 0..p {
             yh[i].set(ki, y[i]);
             let r = s.reference[i].at(ki);
-            let e = y[i] - r;
-            eh[i].set(ki, e);
+            input.output[i] = y[i];
+            input.target[i] = r;
             chans[i].xd = r;
             chans[i].y = y[i];
-            chans[i].e = e;
+            chans[i].e = y[i] - r;
         }
         // The controller's named values at k.
         for (slot, src) in slots.iter_mut().zip(&c.sources) {
@@ -999,63 +1043,31 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             k: k as f64,
         };
         for i in 0..p {
+            input.known[i] = c.kappa[i].eval(&sig);
             for j in 0..n {
-                w[(i, j)] = c.regressor[i * n + j].eval(&sig);
+                input.regressor[i][j] = c.regressor[i * n + j].eval(&sig);
             }
-            let m = c.gains[i].len();
-            let mut fb = 0.0;
-            for (tap, kk) in c.gains[i].iter().enumerate() {
-                // K1 on the oldest: e(k - m + 1 + tap).
-                fb += kk * eh[i].get(ki - (m - 1 - tap) as i64);
-            }
-            u_fb[i] = fb;
         }
-        // u_ff = kappa + W theta^.
+        let u = ctl.step(&input);
+        let rep = ctl.report();
         let mut finite = true;
         for i in 0..p {
-            let mut ff = c.kappa[i].eval(&sig);
-            for j in 0..n {
-                ff += w[(i, j)] * theta[j];
-            }
-            chans[i].u_ff = ff;
-            chans[i].u_fb = u_fb[i];
-        }
-        // G = W Gamma W^T (for fel's u_ad and normalisation).
-        let need_g = matches!(c.law, RegressorLaw::Fel { .. }) || c.normalize;
-        if need_g && n > 0 {
-            // wg = W Gamma (p x N), then G_ij = wg_i . W_j.
-            wg.gemm(1.0, &w, &c.gamma, 0.0);
-            for i in 0..p {
-                for j in 0..p {
-                    let mut acc = 0.0;
-                    for a in 0..n {
-                        acc += wg[(i, a)] * w[(j, a)];
-                    }
-                    g[(i, j)] = acc;
-                }
-            }
-        }
-        match c.law {
-            RegressorLaw::Fel { alpha } if n > 0 => {
-                u_ad.gemv(alpha, &g, &u_fb, 0.0);
-            }
-            _ => u_ad.fill(0.0),
-        }
-        for i in 0..p {
-            let mut ui = chans[i].u_ff - u_fb[i] + u_ad[i];
-            if let Some((lo, hi)) = c.u_limits {
-                ui = ui.clamp(lo, hi);
-            }
-            u[i] = ui;
-            chans[i].u = ui;
-            chans[i].u_ad = u_ad[i];
-            finite &= ui.is_finite();
-        }
-        // The row of step k (theta^(k)).
-        for i in 0..p {
+            chans[i].u = u[i];
+            chans[i].u_ff = rep.u_ff[i];
+            chans[i].u_fb = rep.u_fb[i];
+            chans[i].u_ad = rep.u_ad[i];
+            finite &= u[i].is_finite();
             sum_sq[i] += chans[i].e * chans[i].e;
             max_abs[i] = max_abs[i].max(chans[i].e.abs());
         }
+        let theta = ctl.theta_hat();
+        if theta.iter().any(|v| !v.is_finite()) {
+            diverged_at = Some(k);
+            reason = Some(format!("non-finite estimate theta^ at k = {k}"));
+            break;
+        }
+        last_theta.copy_from_slice(theta);
+        // The row of step k (theta^(k)).
         rows += 1;
         if skip > 0 {
             skip -= 1;
@@ -1064,7 +1076,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             sink.record(&GeneralRow {
                 k,
                 channels: &chans,
-                theta_hat: theta.as_slice(),
+                theta_hat: theta,
                 states: &x,
             });
         }
@@ -1072,35 +1084,6 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             diverged_at = Some(k);
             reason = Some(format!("non-finite input u at k = {k}"));
             break;
-        }
-        // theta^(k+1) = theta^(k) - Gamma W^T u_fb, with the safeguards.
-        if learns && n > 0 {
-            let dz = c.dead_zone.is_some_and(|d| u_fb.norm() <= d);
-            if !dz {
-                tmp_n.gemv_tr(-1.0, &w, &u_fb, 0.0); // -W^T u_fb
-                let scale = if c.normalize {
-                    1.0 / (1.0 + g.trace())
-                } else {
-                    1.0
-                };
-                delta.gemv(scale, &c.gamma, &tmp_n, 0.0);
-                if let Some(sigma) = c.leakage {
-                    delta.axpy(-sigma, &theta, 1.0);
-                    delta.axpy(sigma, &theta0, 1.0);
-                }
-                theta += &delta;
-                if let Some((lo, hi)) = &c.projection {
-                    for j in 0..n {
-                        theta[j] = theta[j].clamp(lo[j], hi[j]);
-                    }
-                }
-            }
-            if theta.iter().any(|v| !v.is_finite()) {
-                diverged_at = Some(k + 1);
-                reason = Some(format!("non-finite estimate theta^ at k = {}", k + 1));
-                break;
-            }
-            last_theta.copy_from_slice(theta.as_slice());
         }
         for i in 0..p {
             uh[i].set(ki, u[i]);
@@ -1126,6 +1109,14 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
                 format!("output y_{} is not finite", i + 1)
             });
             break;
+        }
+    }
+    if diverged_at.is_none() {
+        // The last step's update, from the following sample (theta_hat_final).
+        let target: Vec<f64> = (0..p).map(|i| s.reference[i].at(s.steps as i64)).collect();
+        ctl.finish(&y, &target);
+        if ctl.theta_hat().iter().all(|v| v.is_finite()) {
+            last_theta.copy_from_slice(ctl.theta_hat());
         }
     }
     let r = rows.max(1) as f64;

@@ -4,6 +4,7 @@
 //! problem class. Add new integration tests here as modules.
 
 mod augmented_fel;
+mod basis_families;
 mod common;
 mod expr_crosscheck;
 mod fuzz_regressions;
