@@ -120,7 +120,11 @@ fn report_lists_all_twelve_errata_with_computed_verdicts() {
     assert!(md.contains("| H(1) | -2.222222 |"));
     let html = std::fs::read_to_string(tmp.path().join("rep/report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
-    assert_eq!(html.matches("<svg").count(), 8, "eight figures inlined");
+    assert_eq!(
+        html.matches("<svg").count(),
+        9,
+        "nine figures inlined (the arm's included)"
+    );
     assert!(md.contains("Empirical stability maps of the three laws"));
     assert!(
         !html.contains("src=\""),

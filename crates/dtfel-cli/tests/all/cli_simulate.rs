@@ -539,12 +539,13 @@ fn every_shipped_scenario_runs() {
                         assert_eq!(s["steps"].as_u64(), Some(spec.steps), "{stem}");
                     }
                     let (header, _) = read_trace(&out.join("trace.csv"));
-                    let nb = spec
-                        .controller
-                        .basis
-                        .as_ref()
-                        .unwrap_or(&spec.plant.basis)
-                        .len();
+                    // Basis families count as the functions they expand to.
+                    let nb = dtfel::plant::basis::expand(
+                        "basis",
+                        spec.controller.basis.as_ref().unwrap_or(&spec.plant.basis),
+                    )
+                    .unwrap()
+                    .len();
                     assert_eq!(header, header_for(nb), "{stem}");
                     spec.controller.law.to_string()
                 })
