@@ -4,8 +4,10 @@
 //! * `step/<law> M=2 N=3`: the single-channel `Controller`;
 //! * `step/<law> M=2 N=1` against `regressor/<law> P=1 M=2 N=1`: the regressor-form
 //!   controller at the single-channel size (tight capacities), the pair whose ratio
-//!   BENCHMARKS.md records; `regressor/<law> P=1 M=2 N=1 cap=8x8x64` is the same loop
-//!   in the full-capacity type (what the C library holds).
+//!   BENCHMARKS.md records; `... escaped`: the same pairs with the controller behind an
+//!   opaque reference (its stores kept, as in a loop that reads the report);
+//!   `regressor/<law> P=1 M=2 N=1 cap=8x8x64` is the same loop in the full-capacity
+//!   type (what the C library holds).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dtfel_core::nalgebra::SVector;
@@ -53,9 +55,20 @@ fn regressor_inputs<const P: usize, const N: usize, const NI: usize>() -> Vec<Re
         .collect()
 }
 
-fn bench_law<L: Law<2, N>, const N: usize>(c: &mut Criterion, name: &str, law: L) {
-    let mut ctl: Controller<L, 2, N> =
+fn bench_law<L: Law<2, N>, const N: usize, const ESCAPED: bool>(
+    c: &mut Criterion,
+    name: &str,
+    law: L,
+) {
+    let mut owned: Controller<L, 2, N> =
         Controller::new([0.8, 1.0], AdaptationGain::scalar(0.1).unwrap(), law).unwrap();
+    // `escaped`: the controller is reached through an opaque reference, as in a
+    // loop that reads its report, so its stores cannot be dropped.
+    let ctl = if ESCAPED {
+        black_box(&mut owned)
+    } else {
+        &mut owned
+    };
     let inp = inputs::<N>();
     let mut i = 0usize;
     c.bench_function(name, |b| {
@@ -70,18 +83,23 @@ fn bench_law<L: Law<2, N>, const N: usize>(c: &mut Criterion, name: &str, law: L
     });
 }
 
-fn bench_regressor<const P: usize, const M: usize, const N: usize>(
+fn bench_regressor<const P: usize, const M: usize, const N: usize, const ESCAPED: bool>(
     c: &mut Criterion,
     name: &str,
     law: RegressorLaw<P, N>,
 ) {
-    let mut ctl: RegressorController<P, M, N> = RegressorController::new(
+    let mut owned: RegressorController<P, M, N> = RegressorController::new(
         ErrorStructure::NormalForm,
         &[&[0.8, 1.0]],
         RegressorGain::scalar(1, 0.1).unwrap(),
         law,
     )
     .unwrap();
+    let ctl = if ESCAPED {
+        black_box(&mut owned)
+    } else {
+        &mut owned
+    };
     // One input buffer refilled from compact samples, as a simulator does (1024
     // full-capacity inputs would not fit in cache).
     let inp = regressor_inputs::<1, 1, 1>();
@@ -106,16 +124,16 @@ fn bench_regressor<const P: usize, const M: usize, const N: usize>(
 }
 
 fn step(c: &mut Criterion) {
-    bench_law::<_, 3>(c, "step/fel M=2 N=3", Fel::new(-1.0).unwrap());
-    bench_law::<_, 3>(c, "step/composite M=2 N=3", Composite::new(0.25).unwrap());
-    bench_law::<_, 1>(c, "step/fel M=2 N=1", Fel::new(-1.0).unwrap());
-    bench_regressor::<1, 2, 1>(
+    bench_law::<_, 3, false>(c, "step/fel M=2 N=3", Fel::new(-1.0).unwrap());
+    bench_law::<_, 3, false>(c, "step/composite M=2 N=3", Composite::new(0.25).unwrap());
+    bench_law::<_, 1, false>(c, "step/fel M=2 N=1", Fel::new(-1.0).unwrap());
+    bench_regressor::<1, 2, 1, false>(
         c,
         "regressor/fel P=1 M=2 N=1",
         RegressorLaw::Fel { alpha: -1.0 },
     );
-    bench_law::<_, 1>(c, "step/composite M=2 N=1", Composite::new(0.25).unwrap());
-    bench_regressor::<1, 2, 1>(
+    bench_law::<_, 1, false>(c, "step/composite M=2 N=1", Composite::new(0.25).unwrap());
+    bench_regressor::<1, 2, 1, false>(
         c,
         "regressor/composite P=1 M=2 N=1",
         RegressorLaw::Composite {
@@ -123,12 +141,31 @@ fn step(c: &mut Criterion) {
             aux: None,
         },
     );
-    bench_regressor::<8, 8, 64>(
+    bench_law::<_, 1, true>(c, "step/fel M=2 N=1 escaped", Fel::new(-1.0).unwrap());
+    bench_regressor::<1, 2, 1, true>(
+        c,
+        "regressor/fel P=1 M=2 N=1 escaped",
+        RegressorLaw::Fel { alpha: -1.0 },
+    );
+    bench_law::<_, 1, true>(
+        c,
+        "step/composite M=2 N=1 escaped",
+        Composite::new(0.25).unwrap(),
+    );
+    bench_regressor::<1, 2, 1, true>(
+        c,
+        "regressor/composite P=1 M=2 N=1 escaped",
+        RegressorLaw::Composite {
+            d: [0.25],
+            aux: None,
+        },
+    );
+    bench_regressor::<8, 8, 64, false>(
         c,
         "regressor/fel P=1 M=2 N=1 cap=8x8x64",
         RegressorLaw::Fel { alpha: -1.0 },
     );
-    bench_regressor::<8, 8, 64>(
+    bench_regressor::<8, 8, 64, false>(
         c,
         "regressor/composite P=1 M=2 N=1 cap=8x8x64",
         RegressorLaw::Composite {

@@ -765,7 +765,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         // single-channel controller: a predictable branch or two per step.
         macro_rules! go {
             ($tag:expr) => {
-                if self.exact {
+                if Self::EXACT_COPIES && self.exact {
                     self.step_impl::<true, { $tag }>(input)
                 } else {
                     self.step_impl::<false, { $tag }>(input)
@@ -808,7 +808,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
     fn learn_dispatch(&mut self, v: &[f64; P]) {
         macro_rules! go {
             ($tag:expr) => {
-                if self.exact {
+                if Self::EXACT_COPIES && self.exact {
                     self.learn_inner::<true, { $tag }>(v)
                 } else {
                     self.learn_inner::<false, { $tag }>(v)
@@ -825,6 +825,12 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             RegressorLaw::AugmentedFel { .. } => go!(AUGMENTED_FEL),
         }
     }
+
+    /// Whether the constant-length copies of the step exist: for small capacities
+    /// only (a controller sized for its loop); at large ones their unrolled loops
+    /// would cost far more code than they save time, and lengths equal to such
+    /// capacities are rare.
+    const EXACT_COPIES: bool = P * N <= 64 && M <= 8;
 
     /// `p`: the capacity itself when `EXACT`, else the run-time length (bounded by
     /// the capacity, which tells the compiler the loops' bounds).
