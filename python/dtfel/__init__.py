@@ -243,7 +243,7 @@ def simulate(scenario: Scenario) -> Run:
 def sweep(scenario: Scenario, kp: Any, kd: Any, tol: float = 1e-2) -> Dict[str, np.ndarray]:
     """The full simulation at every point of a ``(Kp, Kd)`` grid of a two-tap
     scenario: a dict of numpy arrays with ``map.csv``'s columns (``kp, kd,
-    outcome, rms_tail, diverged_at``; NaN for an empty cell). ``kp`` and ``kd``
+    outcome, rms_tail, diverged_at, growth_rate``; NaN for an empty cell). ``kp`` and ``kd``
     are ``"LO:HI:N"`` or ``(lo, hi, n)``."""
     kind, value = _source(scenario)
 
@@ -256,8 +256,15 @@ def sweep(scenario: Scenario, kp: Any, kd: Any, tol: float = 1e-2) -> Dict[str, 
             raise ConfigError(f"{name}: expected 'LO:HI:N' or (lo, hi, n)") from None
         return f"{float(lo)!r}:{float(hi)!r}:{int(n)}"
 
-    kp_, kd_, out, rms, div = _dtfel.sweep(kind, value, axis(kp, "kp"), axis(kd, "kd"), float(tol))
-    return {"kp": kp_, "kd": kd_, "outcome": np.array(out, dtype=object), "rms_tail": rms, "diverged_at": div}
+    kp_, kd_, out, rms, div, rate = _dtfel.sweep(kind, value, axis(kp, "kp"), axis(kd, "kd"), float(tol))
+    return {
+        "kp": kp_,
+        "kd": kd_,
+        "outcome": np.array(out, dtype=object),
+        "rms_tail": rms,
+        "diverged_at": div,
+        "growth_rate": rate,
+    }
 
 
 def _vary_list(vary: Mapping[str, str]):

@@ -555,7 +555,7 @@ fn simulate<'py>(
 }
 
 /// A (Kp, Kd) sweep of a two-tap scenario: `map.csv`'s columns
-/// `(kp, kd, outcome, rms_tail, diverged_at)` (NaN for an empty cell).
+/// `(kp, kd, outcome, rms_tail, diverged_at, growth_rate)` (NaN for an empty cell).
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 fn sweep<'py>(
@@ -569,6 +569,7 @@ fn sweep<'py>(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Vec<&'static str>,
+    Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
 )> {
@@ -612,6 +613,13 @@ fn sweep<'py>(
             map.points
                 .iter()
                 .map(|p| p.diverged_at.map(|k| k as f64).unwrap_or(f64::NAN))
+                .collect(),
+        ),
+        PyArray1::from_vec(
+            py,
+            map.points
+                .iter()
+                .map(|p| p.growth_rate.unwrap_or(f64::NAN))
                 .collect(),
         ),
     ))
