@@ -2,7 +2,9 @@
 //!
 //! cbindgen is not a dependency (as a library it would add syn's full parser to
 //! every cold test build): the check runs where the `cbindgen` program is installed
-//! (`cargo install cbindgen`; `.ci/run` runs it too) and says so where it is not.
+//! (`cargo install cbindgen --version 0.29.4 --locked`) and says so where it is not;
+//! with `DTFEL_REQUIRE_CBINDGEN=1` (set by `.ci/run`, which installs that version)
+//! a missing cbindgen fails the test instead.
 
 use std::path::Path;
 use std::process::Command;
@@ -25,6 +27,10 @@ fn committed_header_is_current() {
         .arg(&out)
         .status();
     let Ok(status) = run else {
+        assert!(
+            std::env::var_os("DTFEL_REQUIRE_CBINDGEN").is_none_or(|v| v != "1"),
+            "DTFEL_REQUIRE_CBINDGEN=1 but `{cbindgen}` cannot be run"
+        );
         eprintln!("committed_header_is_current: `{cbindgen}` not installed, header not checked");
         return;
     };
