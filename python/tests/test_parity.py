@@ -173,3 +173,23 @@ def test_study_equals_the_cli(vary, extra, cli, tmp_path):
     for h in head:
         if h != "outcome":
             same_float_column(ours[h].tolist(), cols[h])
+
+
+def test_a_csv_reference_is_read_as_the_cli_reads_it(cli, tmp_path, monkeypatch):
+    s1 = [p for p in SCENARIOS if p.stem == "s1"][0].read_text()
+    start = s1.index("[reference]")
+    end = s1.index("[disturbance]")
+    text = s1[:start] + '[reference]\nkind = "csv"\nfile = "ref.csv"\ncolumn = "xd"\n\n' + s1[end:]
+    rows = "\n".join(f"{k},{math.sin(k / 7.0)!r}" for k in range(1002))
+    (tmp_path / "ref.csv").write_text("k,xd\n" + rows + "\n")
+    f = tmp_path / "csvref.toml"
+    f.write_text(text)
+    cli("simulate", f, "--out", tmp_path / "o", "--json")
+    theirs = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert dtfel.simulate(f).summary == theirs
+    # TOML text and dicts: relative to the working directory.
+    monkeypatch.chdir(tmp_path)
+    assert dtfel.simulate(text).summary == theirs
+    monkeypatch.chdir(tmp_path / "o")
+    with pytest.raises(dtfel.ConfigError, match="reference.file"):
+        dtfel.simulate(text)
