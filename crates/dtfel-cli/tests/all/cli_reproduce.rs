@@ -265,3 +265,64 @@ fn robust_figure_summary_and_report_show_each_safeguard() {
     assert!(!md.contains("NOT shown"));
     assert!(html.contains("<h2>Robust adaptation"));
 }
+
+/// Issue 11: summary.json lacked the errata's verdicts and the region and
+/// sweep counts (a script had to read markdown); erratum 1 printed an empty
+/// "(inside: )"; erratum 2 said "confirmed" beside 6 unexplained disagreeing
+/// points (grid points within rounding of the line Kd = Kp + 1, where d is
+/// undefined); report.html lacked report.md's estimates and drew the three
+/// sweep maps a third of the page wide.
+#[test]
+fn summary_and_report_carry_every_verdict_and_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    reproduce(tmp.path(), "rep");
+    let dir = tmp.path().join("rep");
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let errata = v["errata"].as_array().expect("errata array");
+    assert_eq!(errata.len(), 12);
+    for (i, e) in errata.iter().enumerate() {
+        assert_eq!(e["number"], i as u64 + 1);
+        let verdict = e["verdict"].as_str().unwrap();
+        assert!(verdict == "confirmed" || verdict == "not confirmed");
+        // The report says the same.
+        let title = e["title"].as_str().unwrap();
+        assert!(md.contains(&format!("### {}. {title}", i + 1)), "{title}");
+        assert!(!e["findings"].as_array().unwrap().is_empty());
+    }
+    assert!(!md.contains("(inside: )"));
+    let e2 = errata[1]["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["label"].as_str().unwrap().contains("agrees with"))
+        .expect("erratum 2's grid check");
+    let text = e2["value"].as_str().unwrap();
+    assert!(text.contains(" 0 disagree"), "{text}");
+    assert!(text.contains("Kd = Kp + 1"), "{text}");
+    // Region counts as in the report's table.
+    let r = &v["regions"];
+    for key in ["schur", "paper", "pr", "spr"] {
+        assert!(r[key].as_u64().is_some(), "regions.{key}");
+    }
+    assert!(md.contains(&format!("| Schur stable | {} |", r["schur"])));
+    // Sweep counts: every label, summing to the points.
+    for law in ["fel", "composite", "augmented-fel"] {
+        let c = &v["sweeps"][law];
+        let total: u64 = ["converged", "bounded", "growing", "diverged", "undefined"]
+            .iter()
+            .map(|k| c[k].as_u64().unwrap())
+            .sum();
+        assert_eq!(total, c["points"].as_u64().unwrap(), "{law}");
+        assert!(md.contains(&format!(
+            "| {law} | {} | {} | {} |",
+            c["converged"], c["bounded"], c["growing"]
+        )));
+    }
+    // The HTML has the estimates and the outcome rules, and no side-by-side maps.
+    assert_eq!(html.matches("θ^ at k = 399").count(), 3);
+    assert!(html.contains("growing"));
+    assert!(!html.contains("display:flex"));
+}

@@ -1,4 +1,4 @@
-//! The paper's errata (SPEC §7), each computed: every number in a finding
+//! The paper's errata (docs/theory.md, section 9), each computed: every number in a finding
 //! comes from the analysis or the simulator, run now, with the inputs given.
 //! Change an input (a gain pair, a law) and the verdict follows.
 
@@ -21,7 +21,7 @@ pub struct Finding {
 /// One erratum: the paper's claim, the correction, the computed findings and the verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Erratum {
-    /// SPEC §7 number.
+    /// The erratum's number in docs/theory.md, section 9.
     pub number: u8,
     /// Short title.
     pub title: String,
@@ -85,7 +85,7 @@ fn radius(gains: &[f64]) -> Result<f64> {
         .spectral_radius()
 }
 
-/// Inputs of the computed errata (defaults: the paper's data and SPEC §7's examples).
+/// Inputs of the computed errata (defaults: the paper's data and the examples of docs/theory.md, section 9).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrataInputs {
     /// The unstable pair that (21)–(22) accept (erratum 1, 5).
@@ -112,7 +112,7 @@ impl Default for ErrataInputs {
     }
 }
 
-/// Every erratum of SPEC §7, computed. `map` is a classified `(Kp, Kd)` grid
+/// Every erratum of docs/theory.md, section 9, computed. `map` is a classified `(Kp, Kd)` grid
 /// with the paper's `d` covering the Schur triangle (e.g. the region figure's).
 pub fn all(inputs: &ErrataInputs, map: &RegionMap) -> Result<Vec<Erratum>> {
     Ok(vec![
@@ -184,11 +184,15 @@ pub fn erratum1(pair: (f64, f64), n: usize) -> Result<Erratum> {
             f(format!("(Kp, Kd) = ({}, {}): (21), (22)", num(kp), num(kd)), format!("{}, {}", yes(pc.c21), yes(pc.c22))),
             f("its spectral radius (Schur?)", format!("{} ({})", num(r), yes(schur))),
             f(format!("grid {n}x{n} on [-3, 3]^2: points passing (21)–(22) with |Kp| >= 1"), printed_outside.to_string()),
-            f("points passing all of (21)–(24) with |Kp| >= 1 (inside: )", format!("{all_outside} (inside |Kp| < 1: {all_inside})")),
+            f("points passing all of (21)–(24) with |Kp| >= 1", format!("{all_outside} (with |Kp| < 1: {all_inside})")),
         ],
         confirmed: pc.jury_as_printed() && !schur && printed_outside > 0 && all_outside == 0 && all_inside > 0,
     })
 }
+
+/// Relative distance to the line `1 + Kp - Kd = 0` (where `A + I` is
+/// singular) below which erratum 2's grid check leaves a point out.
+pub const NEAR_SINGULAR: f64 = 1e-9;
 
 /// Erratum 2: Theorem 3 as printed is not sufficient (`H(1) >= 0`, i.e. `Kd >= 0`, is missing).
 pub fn erratum2(pair: (f64, f64), map: &RegionMap) -> Result<Erratum> {
@@ -199,10 +203,19 @@ pub fn erratum2(pair: (f64, f64), map: &RegionMap) -> Result<Erratum> {
     let h = model.transfer_function(d);
     let h1 = h.eval(Complex64::new(1.0, 0.0)).re;
     let v = passivity::analyse(&h, &SprSettings::default())?;
-    // The corrected characterisation PR <=> Schur and (24) and Kd >= 0 on the grid.
-    let (mut agree, mut disagree) = (0usize, 0usize);
+    // The corrected characterisation PR <=> Schur and (24) and Kd >= 0 on the
+    // grid. On the line 1 + Kp - Kd = 0, A has an eigenvalue at z = -1 and the
+    // paper's d = c (A+I)^-1 b is undefined; a grid point within rounding of
+    // it (1 + Kp - Kd ~ 1e-16) has d ~ 1e16, where (24) and the PR verdict
+    // are both decided by rounding. Such points are counted apart, not as
+    // agreement or disagreement.
+    let (mut agree, mut disagree, mut singular) = (0usize, 0usize, 0usize);
     for (i, cell) in map.cells.iter().enumerate() {
         let (p, q) = (map.kp[i % map.kp.len()], map.kd[i / map.kp.len()]);
+        if (1.0 + p - q).abs() <= NEAR_SINGULAR * (1.0 + p.abs() + q.abs()) {
+            singular += 1;
+            continue;
+        }
         let c = PaperConditions::new(p, q);
         let predicted = cell.schur && c.c24 && q >= 0.0;
         if predicted == cell.pr {
@@ -249,10 +262,12 @@ pub fn erratum2(pair: (f64, f64), map: &RegionMap) -> Result<Erratum> {
                     map.kp.len(),
                     map.kd.len()
                 ),
-                format!("{agree} points agree, {disagree} disagree"),
+                format!(
+                    "{agree} points agree, {disagree} disagree; {singular} within {NEAR_SINGULAR:e} (relative) of the line Kd = Kp + 1 (A + I singular, d undefined) left out"
+                ),
             ),
         ],
-        confirmed: holds && !v.positive_real && h1 < 0.0,
+        confirmed: holds && !v.positive_real && h1 < 0.0 && disagree == 0,
     })
 }
 
@@ -594,7 +609,7 @@ pub fn erratum12() -> Result<Erratum> {
         number: 12,
         title: "P2 is third order and biproper; parameters are missing".into(),
         claim: "\"the second-order system\" P2(z) = (z-0.1)(z-0.3)(z+0.8) / ((z-0.5)(z-0.7)(z+0.9)).".into(),
-        correction: "P2 has order 3 and a direct feedthrough; the paper gives no Γ, α, reference or disturbance (SPEC §5 fixes them).".into(),
+        correction: "P2 has order 3 and a direct feedthrough; the paper gives no Γ, α, reference or disturbance (docs/theory.md, section 8, fixes them).".into(),
         findings: vec![
             f("order of P2, feedthrough P2(∞)", format!("{}, {}", p2.order(), num(p2.feedthrough()))),
             f("strictly proper", yes(p2.is_strictly_proper())),

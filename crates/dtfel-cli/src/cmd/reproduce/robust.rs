@@ -15,7 +15,7 @@ use dtfel::sim::{Outcome, Scenario, ScenarioSpec, Summary, TraceRow, TraceSink, 
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 
-/// A safeguard of SPEC §3 that a robust scenario turns on.
+/// A safeguard (docs/scenario-format.md, `[controller]`) that a robust scenario turns on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Safeguard {
     /// `projection = { min, max }`.
@@ -567,10 +567,7 @@ fn notes(results: &[RobustResult]) -> Vec<String> {
 /// The report's markdown section.
 pub fn report_md(results: &[RobustResult]) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "## Robust adaptation: each safeguard on and off (SPEC §3)\n"
-    );
+    let _ = writeln!(s, "## Robust adaptation: each safeguard on and off\n");
     let _ = writeln!(s, "{INTRO}\n");
     let head: Vec<String> = HEAD.iter().map(|c| c.replace('|', "\\|")).collect();
     let _ = writeln!(s, "| {} |", head.join(" | "));
