@@ -159,7 +159,7 @@ def gains(gains: Sequence[float], d: Union[str, float] = "paper") -> Dict[str, A
     conditions for m = 2, the certificate ``P`` as a numpy array).
 
     >>> g = gains([0.8, 1.0])
-    >>> g["schur"], g["d"]
+    >>> g["schur"], round(g["d"], 12)
     (True, 0.25)
     """
     out = json.loads(_dtfel.gains_json(_coefficients(gains, "gains"), str(d)))
