@@ -1,4 +1,4 @@
-//! An independent evaluator of SPEC §6 expressions (recursive descent, the
+//! An independent evaluator of docs/scenario-format.md expressions (recursive descent, the
 //! usual precedence: `^` binds tightest and is right-associative, unary minus
 //! binds looser than `^`, so `-2^2 = -4` and `2^-1 = 0.5`), used as the oracle
 //! of the `expr` fuzz target.

@@ -8,7 +8,7 @@ use crate::gain::AdaptationGain;
 use crate::law::{Law, Sample};
 use crate::safeguards::Safeguards;
 
-/// What a real loop has at time `k` (SPEC §3): the newest measured output, the
+/// What a real loop has at time `k` (docs/theory.md): the newest measured output, the
 /// reference and its one-step preview, and the caller-evaluated `f0(k)`, `phi(k)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInput<const N: usize> {
@@ -32,7 +32,7 @@ impl<const N: usize> StepInput<N> {
     }
 }
 
-/// Everything a trace needs about the latest step `k` (SPEC §6 trace columns).
+/// Everything a trace needs about the latest step `k` (docs/scenario-format.md trace columns).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepReport<const N: usize> {
     /// The time index `k` of the step.
@@ -91,7 +91,7 @@ struct Pending<const N: usize> {
     g: f64,
 }
 
-/// The DTFEL controller of SPEC §3: `M` error taps, `N` basis functions, law `L`.
+/// The DTFEL controller of docs/theory.md: `M` error taps, `N` basis functions, law `L`.
 ///
 /// `u(k) = x_d(k+n) - f0(k) - phi(k)^T theta^(k) - K E(k) + u_ad(k)` (eq. 7).
 ///

@@ -1,5 +1,5 @@
 //! The adaptation laws: the [`Law`] trait (the two moments of a time step) and
-//! one type per law of SPEC §3.
+//! one type per law of docs/theory.md.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -96,7 +96,7 @@ fn check_mu(mu: f64) -> Result<f64, CoreError> {
 ///
 /// The update needs no `v`, but is applied at the same moment as the others
 /// (when step `k+1` begins), so `theta^(k+1)` is first used in `u(k+1)`.
-/// Nothing is proven for it (SPEC §3, erratum 7).
+/// Nothing is proven for it (erratum 7, docs/theory.md, section 9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fel {
     alpha: f64,

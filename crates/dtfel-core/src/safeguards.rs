@@ -6,7 +6,7 @@ use nalgebra::SVector;
 use crate::error::{CoreError, finite};
 use crate::law::Update;
 
-/// The robustness options of SPEC §3, all off by default. The controller applies
+/// The robustness options of docs/theory.md, all off by default. The controller applies
 /// them to every adaptive law, in this order:
 ///
 /// 1. **dead zone**: if `|signal| <= delta`, no update at all (`theta^(k+1) = theta^(k)`);

@@ -1,5 +1,5 @@
 //! Simulation benchmarks (issue 3, 5): steps per second of `dtfel::sim::run`
-//! on the paper's S1 (SPEC §5) with a `NoTrace` sink, beside baselines of the
+//! on the paper's S1 (docs/theory.md, section 8) with a `NoTrace` sink, beside baselines of the
 //! same run:
 //!
 //! - `plain`: a hand-written Rust loop of the same plant and law (no
@@ -25,7 +25,7 @@ use dtfel_core::{AdaptationGain, Composite, Controller, Fel, Law, StepInput};
 use std::f64::consts::PI;
 use std::hint::black_box;
 
-/// S1's constants (SPEC §5).
+/// S1's constants (docs/theory.md, section 8).
 const K1: f64 = 0.8;
 const K2: f64 = 1.0;
 const GAMMA: f64 = 0.1;

@@ -13,7 +13,7 @@ use dtfel::lti::Complex64;
 use dtfel::passivity::{Certificate, Verdict};
 use serde_json::{Value, json};
 
-/// `{"p": [[..]], "residual": x}` (SPEC §6).
+/// `{"p": [[..]], "residual": x}` (docs/scenario-format.md).
 pub fn certificate_json(c: &Certificate) -> Value {
     let rows: Vec<Vec<f64>> = (0..c.p.nrows())
         .map(|i| (0..c.p.ncols()).map(|j| c.p[(i, j)]).collect())

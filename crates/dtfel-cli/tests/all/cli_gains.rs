@@ -1,4 +1,4 @@
-//! Command-line tests of `dtfel gains` (SPEC §6): one gain vector (JSON fields,
+//! Command-line tests of `dtfel gains` (docs/scenario-format.md): one gain vector (JSON fields,
 //! d choices, verdicts checked against independent computations, the KYP
 //! certificate), the grid form (files, counts, inclusive ranges, fresh output
 //! folders), values with a leading minus sign, readable output, and bad input

@@ -1,5 +1,5 @@
 //! Command-line tests of `dtfel simulate SCENARIO.toml [--out DIR] [--json]`
-//! (SPEC §6): the files and their layout, `--json`, fresh default output
+//! (docs/scenario-format.md): the files and their layout, `--json`, fresh default output
 //! folders, `[output] every`, a diverged run, the shipped scenarios (S1–S3 are
 //! exactly `dtfel::paper::s1..s3`), and the catalogue of bad scenario files
 //! (exit 2, one line naming the field, no panic, nothing written).

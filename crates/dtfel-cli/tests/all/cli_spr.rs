@@ -1,4 +1,4 @@
-//! Command-line tests of `dtfel spr` (SPEC §6): the JSON object, verdicts checked
+//! Command-line tests of `dtfel spr` (docs/scenario-format.md): the JSON object, verdicts checked
 //! against independent computations (dense sampling of `Re H`, a hand-written
 //! KYP check of the certificate), values with a leading minus sign, readable
 //! output, and bad input (exit 2, one line naming the argument, no files).
@@ -34,7 +34,7 @@ fn spr_json(num: &str, den: &str) -> Value {
     v
 }
 
-/// Exactly the SPEC §6 keys; certificate null or {"p": [[..]], "residual": x}.
+/// Exactly the documented keys; certificate null or {"p": [[..]], "residual": x}.
 fn check_shape(v: &Value) {
     let obj = v.as_object().expect("a JSON object");
     let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();

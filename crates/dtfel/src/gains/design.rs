@@ -117,7 +117,7 @@ pub fn satisfies(gains: &[f64], choice: Feedthrough, req: Requirement) -> bool {
         return true;
     }
     if let Feedthrough::Spr { margin } = choice {
-        // d = d* + margin with margin > 0: every Schur K is SPR (SPEC §4).
+        // d = d* + margin with margin > 0: every Schur K is SPR (docs/theory.md).
         if margin > 0.0 {
             return true;
         }
@@ -306,7 +306,7 @@ pub fn design(s: &DesignSettings) -> Result<Design> {
     match (s.require, s.feedthrough) {
         (Requirement::Spr, Feedthrough::Paper) => {
             return Err(Error::Infeasible(
-                "--require spr with --d paper is impossible: d = c (A+I)^-1 b makes H(-1) = 0, so Re H touches zero at θ = π (SPEC §4)".into(),
+                "--require spr with --d paper is impossible: d = c (A+I)^-1 b makes H(-1) = 0, so Re H touches zero at θ = π (docs/theory.md)".into(),
             ));
         }
         (Requirement::Spr | Requirement::Pr, Feedthrough::Value(d)) if d <= 0.0 => {

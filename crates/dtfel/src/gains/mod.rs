@@ -1,4 +1,4 @@
-//! Feedback gains and their error model (SPEC §3, §4): the companion matrix of
+//! Feedback gains and their error model (docs/theory.md): the companion matrix of
 //! a gain vector, the feedthrough choices, the paper's conditions (21)–(24),
 //! and gain regions over a `(Kp, Kd)` grid.
 
@@ -16,7 +16,7 @@ use num_complex::Complex64;
 /// Default SPR margin added to `d*` by [`Feedthrough::Spr`].
 pub const DEFAULT_SPR_MARGIN: f64 = 0.1;
 
-/// How the feedthrough `d` of `H(z) = c (zI - A)^-1 b + d` is chosen (SPEC §3).
+/// How the feedthrough `d` of `H(z) = c (zI - A)^-1 b + d` is chosen (docs/theory.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Feedthrough {
     /// The paper's eq. (20): `d = c (A + I)^-1 b`; an error when `A + I` is singular.

@@ -1,5 +1,5 @@
 //! Linear time-invariant tools: polynomials, transfer functions, state space,
-//! Jury's test (SPEC §4).
+//! Jury's test (docs/theory.md).
 
 pub(crate) mod chebyshev;
 mod jury;

@@ -5,7 +5,7 @@ use crate::lti::roots;
 use num_complex::Complex64;
 
 /// A real polynomial `p(z) = c[0] z^n + c[1] z^(n-1) + ... + c[n]`
-/// (coefficients in **descending** powers of `z`, as SPEC §4 and MATLAB use).
+/// (coefficients in **descending** powers of `z`, as docs/theory.md and MATLAB use).
 ///
 /// Leading zeros are trimmed on construction, so [`Poly::degree`] is the true
 /// degree; the zero polynomial is `[0]` with degree 0.

@@ -1,4 +1,4 @@
-//! The paper's scenarios (SPEC §5), in one place. `scenarios/s1.toml` ..
+//! The paper's scenarios (docs/theory.md, section 8), in one place. `scenarios/s1.toml` ..
 //! `s3.toml` hold the same data (a test checks they agree).
 //!
 //! All: `alpha = -1`, `Gamma = 0.1`, `theta^(0) = 0`, zero initial conditions,

@@ -1,7 +1,7 @@
 //! The exact minimum of `Re H(e^{j theta})` over the unit circle.
 //!
 //! `Re H = R(x) / Q(x)` with `x = cos(theta)`, `R = Re[N(z) D(1/z)]` and
-//! `Q = |D|^2` both Chebyshev series in `x` (SPEC §4: the self-reciprocal
+//! `Q = |D|^2` both Chebyshev series in `x` (docs/theory.md: the self-reciprocal
 //! polynomial `z^deg [N(z) D(1/z) + N(1/z) D(z)]` is `2 R` written in `z`). Its
 //! critical points on `(-1, 1)` are the real roots of the Chebyshev series
 //! `R' Q - R Q'`, found as eigenvalues of the colleague matrix; `theta = 0` and

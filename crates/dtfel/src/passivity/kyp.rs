@@ -32,7 +32,7 @@ use crate::lti::{Poly, StateSpace, TransferFunction, chebyshev, roots};
 use nalgebra::{Cholesky, DMatrix, DVector, RowDVector};
 use num_complex::Complex64;
 
-/// Lemma 2 of the paper (corrected as SPEC §7 erratum 10), for `P_paper = P / 2`:
+/// Lemma 2 of the paper (corrected as erratum 10), for `P_paper = P / 2`:
 /// `A^T P A - P = -q q^T - epsilon L`, `A^T P b = c^T/2 + nu q`, `b^T P b = d - nu^2`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lemma2 {
@@ -69,7 +69,7 @@ pub struct Certificate {
     pub lemma2: Lemma2,
 }
 
-/// The KYP matrix `M` of SPEC §3 for `(A, b, c, d)` and `P`.
+/// The KYP matrix `M` of docs/theory.md for `(A, b, c, d)` and `P`.
 pub fn kyp_matrix(ss: &StateSpace, p: &DMatrix<f64>) -> DMatrix<f64> {
     let n = ss.order();
     let (a, b, c, d) = (&ss.a, &ss.b, &ss.c, ss.d);

@@ -1,4 +1,4 @@
-//! Positive realness, exactly (SPEC §4): PR/SPR verdicts from polynomial roots,
+//! Positive realness, exactly (docs/theory.md): PR/SPR verdicts from polynomial roots,
 //! KYP certificates, and the paper's own conditions (Tao–Ioannou Theorem 2).
 
 mod frequency;

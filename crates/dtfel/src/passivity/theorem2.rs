@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 /// The three conditions of the paper's Theorem 2 for `(A, b, c)` with
 /// `d = c (A + I)^-1 b` (eq. 20): (i) `A` Schur, (ii) `c (A+I)^-2 b > 0`,
 /// (iii) `2 c (A+I)^-1 (A-I) (A+I)^-2 b <= 0`. The paper claims (Theorem 3)
-/// these are necessary and sufficient for PR when `n <= 2`; SPEC §7 erratum 2
+/// these are necessary and sufficient for PR when `n <= 2`; erratum 2 (docs/theory.md, section 9)
 /// shows they are not sufficient (`H(1) >= 0` is missing).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Theorem2 {

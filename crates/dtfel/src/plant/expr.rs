@@ -1,4 +1,4 @@
-//! Expressions for the plant's known part and basis functions (SPEC §6).
+//! Expressions for the plant's known part and basis functions (docs/scenario-format.md).
 //!
 //! Names: `x1..xn` (state, `x_i = y(k+i-1)`), `y1, y2, ..` (`y(k-1), y(k-2), ..`),
 //! `u1, u2, ..` (`u(k-1), ..`), `k`; operators `+ - * / ^`; functions `sin cos

@@ -125,7 +125,7 @@ impl Signals for History {
     }
 }
 
-/// The signals on the desired trajectory, for the `inverse-model` law (SPEC §3):
+/// The signals on the desired trajectory, for the `inverse-model` law (docs/theory.md):
 /// `x_i -> x_d(k+i-1)`, `y_j -> x_d(k-j)`; past inputs stay actual.
 pub struct DesiredSignals<'a, F: Fn(i64) -> f64> {
     /// The actual history (for past inputs and `k`).

@@ -1,4 +1,4 @@
-//! Plants of SPEC §2: relative degree `n`, state `x(k) = [y(k) .. y(k+n-1)]`,
+//! Plants of docs/theory.md: relative degree `n`, state `x(k) = [y(k) .. y(k+n-1)]`,
 //!
 //! ```text
 //! y(k+n) = f(k) + u(k) + w(k),    f = f0 + theta^T phi_p,
@@ -15,7 +15,7 @@ pub use history::{DesiredSignals, History, Ring};
 
 use crate::error::{Error, Result, check_finite};
 
-/// A plant of the SPEC §2 class.
+/// A plant of the docs/theory.md class.
 pub trait Plant {
     /// Relative degree `n >= 1`.
     fn order(&self) -> usize;
@@ -25,7 +25,7 @@ pub trait Plant {
     fn next_output(&self, history: &History, u: f64, w: f64) -> f64;
 }
 
-/// A plant whose known part and basis are expressions (SPEC §6 names).
+/// A plant whose known part and basis are expressions (docs/scenario-format.md names).
 #[derive(Debug, Clone)]
 pub struct ExprPlant {
     order: usize,

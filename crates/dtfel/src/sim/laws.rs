@@ -8,7 +8,7 @@ use dtfel_core::{
     AugmentedFel, Composite, Fel, Fixed, InverseModel, Law, NormalizedGradient, Sample, Update,
 };
 
-/// The `oracle` law (SPEC §3): the law the paper's Lyapunov theorem covers.
+/// The `oracle` law (docs/theory.md): the law the paper's Lyapunov theorem covers.
 ///
 /// `e1(k) = (K E(k) - d phi^T theta~(k)) / (1 - alpha d g(k))`, `u_ad = alpha g e1(k)`,
 /// `theta^(k+1) = theta^(k) + Gamma phi(k) e1(k)`. It needs `theta~ = theta^ - theta`,
@@ -55,7 +55,7 @@ impl<const M: usize, const N: usize> Law<M, N> for Oracle<N> {
     }
 }
 
-/// Any law of SPEC §3, for `M` taps and `N` basis functions.
+/// Any law of docs/theory.md, for `M` taps and `N` basis functions.
 #[derive(Debug, Clone, Copy)]
 pub enum AnyLaw<const M: usize, const N: usize> {
     /// `fel`.

@@ -1,5 +1,5 @@
 //! The simulation loop: the core's [`Controller`] on a plant, with traces,
-//! an online summary and the Lyapunov monitor of SPEC §3.
+//! an online summary and the Lyapunov monitor of docs/theory.md.
 
 use super::laws::AnyLaw;
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
@@ -13,7 +13,7 @@ use dtfel_core::{AdaptationGain, Controller, Safeguards, StepInput};
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-/// One row of the trace (SPEC §6 `trace.csv`), for time `k`.
+/// One row of the trace (docs/scenario-format.md `trace.csv`), for time `k`.
 #[derive(Debug, Clone, Copy)]
 pub struct TraceRow<'a> {
     /// Time step.

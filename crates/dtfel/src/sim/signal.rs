@@ -1,4 +1,4 @@
-//! Reference trajectories `x_d(k)` and disturbances `w(k)` (SPEC §5, §6).
+//! Reference trajectories `x_d(k)` and disturbances `w(k)` (docs/scenario-format.md).
 
 use crate::error::{Error, Result, check_finite};
 use crate::plant::Expr;
@@ -158,7 +158,7 @@ impl Reference {
     }
 }
 
-/// A disturbance `w(k)` entering the plant (SPEC §2).
+/// A disturbance `w(k)` entering the plant (docs/theory.md).
 #[derive(Debug, Clone)]
 pub enum Disturbance {
     /// `w = 0`.

@@ -1,4 +1,4 @@
-//! `augmented-fel` (SPEC §3, issue 7): with a matched basis and no
+//! `augmented-fel` (docs/theory.md, sections 3–5): with a matched basis and no
 //! disturbance, `theta~^T Gamma^-1 theta~` never increases, from the first step
 //! when the run starts on the reference; from other initial states no run
 //! diverges. The same runs with `fel` show how often the paper's law diverges.

@@ -26,7 +26,7 @@ fn paper(kp: f64, kd: f64) -> bool {
     kp + kd > -1.0 && kp - kd > -1.0 && c23 && c24
 }
 
-/// PR with the paper's d, by SPEC §4's characterisation (checked against the
+/// PR with the paper's d, by docs/theory.md's characterisation (checked against the
 /// exact verdict point by point in `spec_facts::pr_iff_schur_and_24_and_kd_nonnegative`).
 fn pr(kp: f64, kd: f64) -> bool {
     let den = -kd + 1.0 + kp;
@@ -214,7 +214,7 @@ fn region_areas_match_independent_integration() {
         boundary_cells(&map, |c| c.pr),
     );
 
-    // SPEC §4 claims: area 4, "about 1.14", "about 0.81". Only the Schur
+    // docs/theory.md claims: area 4, "about 1.14", "about 0.81". Only the Schur
     // length jumps (at Kp = 1); the other two lengths vanish at the ends of
     // their Kp-ranges, so their references are far more accurate than ref_err
     // (1.1375 and 0.8042). "About" is taken as one unit in the last digit:
@@ -405,7 +405,7 @@ fn grid_flags_equal_analyse_on_a_grid_with_every_choice() {
 
 #[test]
 fn spr_feedthrough_makes_every_schur_point_spr() {
-    // d = d* + margin: SPR exactly on the Schur region (SPEC §4).
+    // d = d* + margin: SPR exactly on the Schur region (docs/theory.md).
     let kp = GridAxis::new("kp", BOX_KP.0, BOX_KP.1, 121).unwrap();
     let kd = GridAxis::new("kd", BOX_KD.0, BOX_KD.1, 121).unwrap();
     let rows = AtomicUsize::new(0);

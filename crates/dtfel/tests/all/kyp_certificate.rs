@@ -12,7 +12,7 @@ use dtfel::passivity::{
 use nalgebra::{Cholesky, DMatrix};
 use num_complex::Complex64;
 
-/// `M` of SPEC §3, written out here (not the library's `kyp_matrix`).
+/// `M` of docs/theory.md, written out here (not the library's `kyp_matrix`).
 fn m_by_hand(ss: &StateSpace, p: &DMatrix<f64>) -> DMatrix<f64> {
     let n = ss.order();
     let at = ss.a.transpose();
@@ -54,7 +54,7 @@ fn check_certificate(h: &TransferFunction, ss: &StateSpace, cert: &Certificate) 
     let m = m_by_hand(ss, p);
     assert!(
         (&m_lib - &m).amax() <= 1e-12 * m.amax().max(1.0),
-        "kyp_matrix differs from SPEC's M"
+        "kyp_matrix differs from docs/theory.md's M"
     );
     assert!(
         (&cert.m - &m).amax() <= 1e-12 * m.amax().max(1.0),
@@ -159,7 +159,7 @@ fn certificate_found_for_spr_systems_with_margin() {
 }
 
 /// Error models of random Schur gains (m = 1..6) with `d = d* + margin`
-/// (SPEC's `spr` choice): certified, and the certificate holds.
+/// (the `spr` choice): certified, and the certificate holds.
 #[test]
 fn certificate_for_spr_feedthrough_of_schur_gains() {
     let mut rng = Rng::new(77);

@@ -20,7 +20,7 @@ use std::f64::consts::PI;
 // ---------------------------------------------------------------------------
 // The hand-written loop
 
-/// The named signals of SPEC §6 at one step: `x1..xn`, `y1, y2, ..`, `u1, u2, ..`.
+/// The named signals of docs/scenario-format.md at one step: `x1..xn`, `y1, y2, ..`, `u1, u2, ..`.
 struct Sig {
     x: Vec<f64>,
     y: Vec<f64>,

@@ -1,4 +1,4 @@
-//! Each law against its first steps worked out from SPEC §3's formulas, on a
+//! Each law against its first steps worked out from docs/theory.md's formulas, on a
 //! small scenario: `n = 1`, `y(k+1) = a y(k) + theta sin(u(k-1)) + u(k) + w`,
 //! a sine reference with phase and offset (so `x_d(0) != 0`), `y(0) != 0`,
 //! `theta^(0) != 0`.
@@ -111,7 +111,7 @@ struct Row {
     theta_hat: f64,
 }
 
-/// SPEC §3, step by step, scalar arithmetic, nothing shared with the code under test.
+/// docs/theory.md, step by step, scalar arithmetic, nothing shared with the code under test.
 fn hand(law: Law) -> Vec<Row> {
     let mut rows: Vec<Row> = Vec::new();
     let mut y = vec![Y0]; // y(0), y(1), ..

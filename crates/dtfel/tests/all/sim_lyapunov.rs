@@ -1,4 +1,4 @@
-//! The Lyapunov monitor of SPEC §3 on the `oracle` law.
+//! The Lyapunov monitor of docs/theory.md on the `oracle` law.
 //!
 //! With a KYP certificate `P` of `(A, b, c, d)` and `V(k) = E^T P E + theta~^T Gamma^-1 theta~`,
 //! the oracle law satisfies, step by step,
@@ -87,7 +87,7 @@ fn kyp(gains: &[f64], d: f64) -> Kyp {
     let cert = verdict.certificate.expect("a KYP certificate");
     let p = cert.p.clone();
     let mm = gains.len();
-    // (A, b, c) built here from the SPEC: companion, last row [-K1 .. -Km], b = e_m, c = K.
+    // (A, b, c) built here from docs/theory.md: companion, last row [-K1 .. -Km], b = e_m, c = K.
     let mut a = DMatrix::<f64>::zeros(mm, mm);
     for i in 0..mm - 1 {
         a[(i, i + 1)] = 1.0;
@@ -149,7 +149,7 @@ struct Checked {
 }
 
 /// Checks, for every row: `V(k)` from its definition; `dV(k) = V(k+1) - V(k)`
-/// against the next row; and the SPEC §3 identity to 1e-10 relative.
+/// against the next row; and the docs/theory.md identity to 1e-10 relative.
 fn check_identity(
     rows: &[OwnedRow],
     k: &Kyp,

@@ -1,4 +1,4 @@
-//! The paper's scenarios (SPEC §5) through the simulator: S1 tracks and learns
+//! The paper's scenarios (docs/theory.md, section 8) through the simulator: S1 tracks and learns
 //! `theta = 0.1` with `fel` and `composite`, S2 diverges within 60 steps with a
 //! clean trace, S3 completes.
 

@@ -1,4 +1,4 @@
-//! The facts of SPEC §4 and the errata of §7 that concern the analysis, each
+//! The facts of docs/theory.md (section 6) and the errata (section 9) that concern the analysis, each
 //! computed here (nothing pasted but the claims being checked).
 
 use crate::common;
@@ -137,7 +137,7 @@ fn mean_of_re_h_equals_feedthrough() {
 #[test]
 fn strictly_proper_stable_is_never_pr() {
     // Mean of Re G is 0 (previous test), so unless Re G = 0 everywhere its
-    // minimum is negative (SPEC §7 erratum 4).
+    // minimum is negative (erratum 4 (docs/theory.md, section 9)).
     let mut rng = Rng::new(13);
     for _ in 0..80 {
         let n = rng.int(1, 8);
@@ -340,7 +340,7 @@ fn erratum2_counterexample_passes_theorem2_but_is_not_pr() {
     let h = model.transfer_function(d);
     let h1 = h.eval(Complex64::new(1.0, 0.0));
     assert!(h1.im.abs() < 1e-15 && (h1.re - h1_by_hand).abs() < 1e-12);
-    // SPEC §7 erratum 2 says H(1) = -2.22: confirm the claim, to its 2 decimals.
+    // erratum 2 (docs/theory.md, section 9) says H(1) = -2.22: confirm the claim, to its 2 decimals.
     assert!((h1.re - (-2.22)).abs() < 0.005, "H(1) = {}", h1.re);
     let v = analyse(&h, &no_cert()).unwrap();
     assert!(v.stable && !v.positive_real && !v.strictly_positive_real);
