@@ -21,7 +21,7 @@ pub fn load(path: &Path) -> Result<Scenario> {
 
 /// A validated scenario of either plant family.
 pub enum Loaded {
-    /// A normal-form plant (SPEC §2).
+    /// A normal-form plant (docs/theory.md).
     Normal(Box<Scenario>),
     /// A `discrete` or `continuous` plant.
     General(Box<GeneralScenario>),

@@ -45,8 +45,7 @@ fn base(name: &str, known: &str, gains: [f64; 2], law: &str) -> ScenarioSpec {
             end: 450,
         }),
         controller: ControllerSpec {
-            law: LawName::from_name(law)
-                .unwrap_or_else(|| panic!("'{law}' is not a law of SPEC §3")),
+            law: LawName::from_name(law).unwrap_or_else(|| panic!("'{law}' is not a control law")),
             gains: gains.to_vec(),
             d: Some(FeedthroughSpec::Name(FeedthroughName::Paper)),
             // alpha = -1 (the paper's); only the laws with a u_ad term take it.
@@ -68,7 +67,7 @@ fn base(name: &str, known: &str, gains: [f64; 2], law: &str) -> ScenarioSpec {
     }
 }
 
-/// S1 (Fig. 3). Panics if `law` is not a law name of SPEC §3 (the callers
+/// S1 (Fig. 3). Panics if `law` is not a control law's name (the callers
 /// pass constants).
 ///
 /// S1 (Fig. 3): `y(k+1) = -0.5 y(k) + 0.1 sin(u(k-1)) + u(k) + w(k)`, gains `[0.8, 1.0]`.

@@ -74,7 +74,7 @@ pub trait Names {
     }
 }
 
-/// The names of a SPEC §6 normal-form expression for a plant of relative
+/// The names of a normal-form expression (docs/scenario-format.md) for a plant of relative
 /// degree `order` (`x1..xn`, `y1, y2, ..`, `u1, u2, ..`, `k`, and the
 /// time-indexed `y1[k+j]`, `y1[k-j]`, `u1[k-j]` of a one-channel plant);
 /// order 0 means expressions in `k` alone.

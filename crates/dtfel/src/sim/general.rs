@@ -60,13 +60,13 @@ impl RegressorLaw {
     }
 }
 
-/// A reference or disturbance of one channel: a SPEC §6 signal in `k`, or an
+/// A reference or disturbance of one channel: a signal of docs/scenario-format.md in `k`, or an
 /// expression that may also name `t = k dt`.
 #[derive(Debug, Clone)]
 pub enum ChannelSignal {
-    /// A signal of §6 (an expression in `k` alone included).
+    /// A reference of docs/scenario-format.md (an expression in `k` alone included).
     Std(Reference),
-    /// A disturbance of §6.
+    /// A disturbance of docs/scenario-format.md.
     Dist(Disturbance),
     /// An expression in `k` and `t` (slot 0 is `t`).
     Timed(Expr, f64),
@@ -457,7 +457,7 @@ impl GeneralScenario {
         self.plant.channels()
     }
 
-    /// The trace's column names (docs/plants.md): SPEC §6's for one channel,
+    /// The trace's column names (docs/plants.md): the normal form's for one channel,
     /// per-channel names for several, then `theta_hat_1..N`, `V`, `dV`, and
     /// `state_NAME` per state.
     pub fn columns(&self) -> Vec<String> {
@@ -869,7 +869,7 @@ impl GeneralSink for NoGeneralTrace {
     fn record(&mut self, _row: &GeneralRow<'_>) {}
 }
 
-/// A number per channel (a bare number for one channel, as SPEC §6).
+/// A number per channel (a bare number for one channel, as for the normal form).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum PerChannel {

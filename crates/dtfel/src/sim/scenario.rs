@@ -625,7 +625,7 @@ pub fn gamma_matrix(g: Option<&GammaSpec>, nb: usize) -> Result<DMatrix<f64>> {
     Ok(m)
 }
 
-/// The safeguard options of SPEC §3, validated (one check for every plant kind).
+/// The safeguard options, validated (one check for every plant kind).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Safeguarded {
     pub leakage: Option<f64>,

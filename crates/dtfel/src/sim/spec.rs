@@ -273,7 +273,7 @@ fn one() -> f64 {
     1.0
 }
 
-/// The control laws' names in scenario files (SPEC §3's table).
+/// The control laws' names in scenario files (docs/scenario-format.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LawName {
@@ -300,7 +300,7 @@ impl std::fmt::Display for LawName {
 }
 
 impl LawName {
-    /// Every law, in SPEC §3's order.
+    /// Every law, in the order of docs/scenario-format.md.
     pub const ALL: [LawName; 7] = [
         LawName::Fel,
         LawName::Composite,
@@ -334,7 +334,7 @@ impl LawName {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PlantKindSpec {
-    /// The SPEC §2 normal form (the default).
+    /// The normal form of docs/theory.md (the default).
     NormalForm,
     /// `x(k+1) = F(x, u, k)`, `y = h(x)`.
     Discrete,
