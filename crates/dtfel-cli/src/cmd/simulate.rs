@@ -62,6 +62,18 @@ fn print_summary(s: &Scenario, r: &Run, dir: &Path) {
         list(&c.gains),
         r.info.d.map(fmt_num).unwrap_or_else(|| "undefined".into())
     );
+    // The feedback alone: unstable gains make any learning irrelevant.
+    if let Ok(model) = dtfel::gains::ErrorModel::new(&c.gains) {
+        let rho = model.characteristic_polynomial().spectral_radius();
+        let rho = rho.map(fmt_num).unwrap_or_else(|_| "undefined".into());
+        if model.is_schur() {
+            println!("gains       spectral radius {rho} (Schur)");
+        } else {
+            println!(
+                "gains       spectral radius {rho}: warning: not Schur, the error model is unstable before any learning"
+            );
+        }
+    }
     match sm.diverged_at {
         None => println!("outcome     completed {} steps", sm.steps),
         Some(k) => println!("outcome     diverged at k = {k} (after {} steps)", sm.steps),

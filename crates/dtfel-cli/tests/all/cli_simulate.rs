@@ -1045,3 +1045,38 @@ fn constant_reference_and_disturbance_take_value_or_amplitude() {
         .replace("NAME = 0.5", "value = 0.5\namplitude = 0.5");
     rejected_text("value and amplitude", &both, &["reference"]);
 }
+
+/// Issue 11: `simulate` did not say when the gains themselves are unstable.
+#[test]
+fn simulate_prints_the_spectral_radius_and_warns_when_not_schur() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("s2");
+    let stdout = run_ok(
+        tmp.path(),
+        &[
+            "simulate",
+            shipped("s2.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    // Gains [3, 2]: z^2 + 2 z + 3, |z| = sqrt(3).
+    assert!(stdout.contains("spectral radius 1.7320508"), "{stdout}");
+    assert!(stdout.contains("warning: not Schur"), "{stdout}");
+    let out = tmp.path().join("s1");
+    let stdout = run_ok(
+        tmp.path(),
+        &[
+            "simulate",
+            shipped("s1.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    // Gains [0.8, 1.0]: |z| = sqrt(0.8).
+    assert!(stdout.contains("spectral radius 0.894427"), "{stdout}");
+    assert!(
+        stdout.contains("(Schur)") && !stdout.contains("warning"),
+        "{stdout}"
+    );
+}
