@@ -83,7 +83,7 @@ fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {
 /// JSON of one gain analysis.
 pub fn analysis_json(a: &GainAnalysis) -> Value {
     let v = &a.verdict;
-    json!({
+    let mut obj = json!({
         "gains": a.gains,
         "schur": a.schur,
         "poles": complex_list_json(&a.poles),
@@ -106,7 +106,9 @@ pub fn analysis_json(a: &GainAnalysis) -> Value {
             "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
         })),
         "certificate": v.certificate.as_ref().map(certificate_json),
-    })
+    });
+    super::add_certified_json(&mut obj, v);
+    obj
 }
 
 fn analysis_rows(a: &GainAnalysis) -> Vec<(String, String)> {
@@ -200,6 +202,7 @@ fn grid(
     let c = map.counts();
     let summary = json!({
         "points": c.points, "schur": c.schur, "paper": c.paper, "pr": c.pr, "spr": c.spr,
+        "undecided": c.undecided,
     });
     output::write_json(&dir.join("summary.json"), &summary)?;
     if json_out {

@@ -58,6 +58,55 @@ pub fn yn(b: bool) -> &'static str {
 }
 
 /// The table lines describing a verdict's PR/SPR part and certificate.
+/// `yes` / `no`, or `undecided` when the verdict is not proven.
+fn verdict_word(v: &Verdict, b: bool) -> &'static str {
+    if v.certified.is_proven() {
+        yn(b)
+    } else {
+        "undecided"
+    }
+}
+
+/// How the verdict is proven, in words (docs/analysis.md).
+pub fn certified_text(c: &dtfel::passivity::Certified) -> String {
+    use dtfel::passivity::Certified;
+    match c {
+        Certified::Exact => "exact (for the exact value of the coefficients)".into(),
+        Certified::Tolerance(t) => {
+            format!("up to tolerance {} (see docs/analysis.md)", fmt_num(*t))
+        }
+        Certified::Undecided(r) => format!("undecided: {r}"),
+    }
+}
+
+/// The JSON fields of a verdict's certification: `certified` (`exact`,
+/// `tolerance`, `undecided`), `tolerance` (with `tolerance`) and
+/// `undecided_reason` (with `undecided`); `positive_real` and
+/// `strictly_positive_real` are null when undecided.
+pub fn add_certified_json(obj: &mut serde_json::Value, v: &Verdict) {
+    use dtfel::passivity::Certified;
+    let o = obj.as_object_mut().expect("an object");
+    o.insert("certified".into(), v.certified.label().into());
+    o.insert(
+        "tolerance".into(),
+        match v.certified {
+            Certified::Tolerance(t) => t.into(),
+            _ => serde_json::Value::Null,
+        },
+    );
+    o.insert(
+        "undecided_reason".into(),
+        match &v.certified {
+            Certified::Undecided(r) => r.clone().into(),
+            _ => serde_json::Value::Null,
+        },
+    );
+    if !v.certified.is_proven() {
+        o.insert("positive_real".into(), serde_json::Value::Null);
+        o.insert("strictly_positive_real".into(), serde_json::Value::Null);
+    }
+}
+
 pub fn verdict_lines(v: &Verdict) -> Vec<(String, String)> {
     let mut rows = vec![
         (
@@ -68,11 +117,15 @@ pub fn verdict_lines(v: &Verdict) -> Vec<(String, String)> {
                 fmt_num(v.spectral_radius)
             ),
         ),
-        ("positive real".into(), yn(v.positive_real).into()),
+        (
+            "positive real".into(),
+            verdict_word(v, v.positive_real).into(),
+        ),
         (
             "strictly positive real".into(),
-            yn(v.strictly_positive_real).into(),
+            verdict_word(v, v.strictly_positive_real).into(),
         ),
+        ("certified".into(), certified_text(&v.certified)),
     ];
     match (v.min_re, v.theta_at_min) {
         (Some(m), Some(t)) => rows.push((

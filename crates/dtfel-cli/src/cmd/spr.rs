@@ -1,6 +1,6 @@
 //! `dtfel spr --num .. --den .. [--json]`: the exact PR/SPR test of `H = N/D`.
 
-use super::{certificate_json, print_table, verdict_lines};
+use super::{add_certified_json, certificate_json, print_table, verdict_lines};
 use crate::cli::SprArgs;
 use crate::exit::from_lib;
 use crate::parse::number_list;
@@ -21,7 +21,7 @@ pub fn run(args: &SprArgs) -> Result<()> {
     })?;
     let v = analyse(&h, &SprSettings::default()).map_err(from_lib)?;
     if args.json {
-        let obj = json!({
+        let mut obj = json!({
             "stable": v.stable,
             "spectral_radius": v.spectral_radius,
             "positive_real": v.positive_real,
@@ -30,6 +30,7 @@ pub fn run(args: &SprArgs) -> Result<()> {
             "theta_at_min": v.theta_at_min,
             "certificate": v.certificate.as_ref().map(certificate_json),
         });
+        add_certified_json(&mut obj, &v);
         println!("{}", serde_json::to_string_pretty(&obj)?);
     } else {
         let mut rows = vec![(

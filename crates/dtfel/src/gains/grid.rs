@@ -101,6 +101,9 @@ pub struct RegionCell {
     pub spr: bool,
     /// `d` is defined at this point (false where `d = paper` meets a singular `A + I`).
     pub d_defined: bool,
+    /// The PR/SPR verdict could not be proven (then `pr` and `spr` are false
+    /// and claim nothing; docs/analysis.md).
+    pub undecided: bool,
 }
 
 /// Counts over a grid (`summary.json` of `dtfel gains` grid mode).
@@ -116,6 +119,8 @@ pub struct RegionCounts {
     pub pr: usize,
     /// SPR points.
     pub spr: usize,
+    /// Points whose PR/SPR verdict is undecided.
+    pub undecided: usize,
 }
 
 /// A classified `(Kp, Kd)` grid; `cells[i_kd * kp.len() + i_kp]`.
@@ -148,6 +153,7 @@ impl RegionMap {
             c.paper += cell.paper as usize;
             c.pr += cell.pr as usize;
             c.spr += cell.spr as usize;
+            c.undecided += cell.undecided as usize;
         }
         c
     }
@@ -176,8 +182,9 @@ impl RegionMap {
 /// closed form of Jury's test, `|Kp| < 1` and `|Kd| < 1 + Kp`.
 pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSettings) -> RegionCell {
     let paper = PaperConditions::new(kp, kd).all();
-    // Jury's test for z^2 + Kd z + Kp in closed form: |Kp| < 1 and |Kd| < 1 + Kp.
-    let schur = kp.abs() < 1.0 && kd.abs() < 1.0 + kp;
+    // Jury's test for z^2 + Kd z + Kp in closed form: |Kp| < 1 and |Kd| < 1 + Kp,
+    // the second compared exactly (1 + Kp rounds).
+    let schur = kp.abs() < 1.0 && lt_one_plus(kd.abs(), kp);
     let mut cell = RegionCell {
         schur,
         paper,
@@ -221,11 +228,34 @@ pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSetti
     // `analyse` normalises H; its denominator is monic already (a division
     // by 1 changes nothing), so this is the same H, and its poles are `poles`.
     let h = model.transfer_function(d);
-    if let Ok(v) = passivity::decide(&h, &poles, settings, false) {
+    let input = passivity::ExactInput {
+        den: h.den(),
+        tf: None,
+        escalate_touching: false,
+        shift: 0,
+    };
+    if let Ok(v) = passivity::decide(&h, &poles, settings, false, &input) {
         cell.pr = v.positive_real;
         cell.spr = v.strictly_positive_real;
+        cell.undecided = !v.certified.is_proven();
     }
     cell
+}
+
+/// `x < 1 + y` exactly, for `x >= 0` and `|y| < 1`: `1 + y = s + e` exactly
+/// (Fast2Sum), and where `x` is within a factor two of `s` the difference
+/// `x - s` is exact (Sterbenz).
+pub(crate) fn lt_one_plus(x: f64, y: f64) -> bool {
+    let s = 1.0 + y;
+    let e = y - (s - 1.0);
+    if e == 0.0 {
+        return x < s;
+    }
+    if x >= 0.5 * s && x <= 2.0 * s {
+        x - s < e
+    } else {
+        x < s
+    }
 }
 
 /// Classifies every point of a `(Kp, Kd)` grid in parallel (rayon). `progress`

@@ -162,6 +162,41 @@ impl ErrorModel {
         Ok(-(g.num().eval(-1.0) / den))
     }
 
+    /// `H = G + d` with the paper's `d = -G(-1)` as the exact rational it is
+    /// (its rounding would put `Re H(-1) = 0` on either side of zero):
+    /// `H = (b N - a D) / (b D)`, `a = N(-1)`, `b = D(-1)`, in integers.
+    pub(crate) fn exact_paper_model(&self) -> passivity::exact::ExactTf {
+        use num_bigint::BigInt;
+        use num_traits::Signed;
+        use passivity::exact::{IntPoly, dyadic_ints};
+        let mut v = vec![1.0];
+        v.extend(&self.gains);
+        let (c, _) = dyadic_ints(&v);
+        let m = self.gains.len();
+        let nk = IntPoly::new(c[1..].to_vec());
+        let mut dc = c[1..].to_vec();
+        dc.push(c[0].clone());
+        let dc = IntPoly::new(dc);
+        let at_minus_one = |p: &IntPoly| -> BigInt {
+            p.0.iter()
+                .enumerate()
+                .map(|(i, x)| if i % 2 == 0 { x.clone() } else { -x })
+                .sum()
+        };
+        let (a, b) = (at_minus_one(&nk), at_minus_one(&dc));
+        let _ = m;
+        let cst = |x: BigInt| IntPoly::new(vec![x]);
+        let mut num = cst(b.clone()).mul(&nk).sub(&cst(a).mul(&dc));
+        if b.is_negative() {
+            num = IntPoly::new(num.0.into_iter().map(|x| -x).collect());
+        }
+        passivity::exact::ExactTf {
+            num,
+            den: cst(b.abs()).mul(&dc),
+            exp: 0,
+        }
+    }
+
     /// `d* = -min_theta Re G(e^{j theta})`: `H = G + d` has `min Re H = d - d*`.
     pub fn critical_feedthrough(&self) -> Result<f64> {
         let g = self.strictly_proper();
@@ -191,7 +226,12 @@ impl ErrorModel {
     pub fn analyse(&self, choice: Feedthrough, settings: &SprSettings) -> Result<GainAnalysis> {
         let d = self.feedthrough(choice)?;
         let d_star = self.critical_feedthrough().ok();
-        let verdict = passivity::analyse(&self.transfer_function(d), settings)?;
+        let exact = match choice {
+            Feedthrough::Paper => Some(self.exact_paper_model()),
+            _ => None,
+        };
+        let verdict =
+            passivity::analyse_with(&self.transfer_function(d), settings, exact.as_ref())?;
         let theorem2 = passivity::theorem2(&self.state_space(0.0));
         Ok(GainAnalysis {
             gains: self.gains.clone(),

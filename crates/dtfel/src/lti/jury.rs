@@ -13,8 +13,15 @@ use crate::lti::Poly;
 /// stable), decided by Jury's test in its Schur–Cohn recursion form: with
 /// `k = a_n / a_0`, `p` is Schur iff `|k| < 1` and the degree-`(n-1)` polynomial
 /// `a_i - k a_(n-i)` is Schur. Constants are stable (no roots).
+///
+/// The verdict is exact: the recursion runs in big integers on the exact
+/// (dyadic-rational) value of the coefficients, so a root exactly on the
+/// circle, like `z = 1` of `(z - 1)(z + 0.875)(z + 0.625)`, is never taken
+/// for one inside (docs/analysis.md). [`jury_reflection_coefficients`] keeps
+/// the double-double recursion for its coefficients.
 pub fn is_schur(p: &Poly) -> bool {
-    recursion(p).is_some_and(|ks| ks.iter().all(|k| k.abs_lt_one()))
+    let (c, _) = crate::passivity::exact::dyadic_ints(&p.ascending());
+    crate::passivity::exact::schur(&crate::passivity::exact::IntPoly::new(c))
 }
 
 /// The reflection coefficients `k_n, k_(n-1), ..., k_1` of Jury's recursion

@@ -33,6 +33,10 @@ pub struct RealPartExtrema {
     pub theta_at_min: f64,
     /// `max_theta Re H(e^{j theta})` over the critical points (a scale for tolerances).
     pub max: f64,
+    /// Whether every critical point was enclosed (the minimum is then at one
+    /// of the candidates evaluated); otherwise the seeded search, which may
+    /// miss a narrow dip.
+    pub enclosed: bool,
 }
 
 /// Uniform samples of `Re H` per degree of `H` used as extra seeds (order >= 3).
@@ -438,6 +442,7 @@ fn extrema_certified(num: &Poly, den: &Poly, crit: &[Enclosed]) -> RealPartExtre
         min: best.0,
         theta_at_min: best.1,
         max,
+        enclosed: true,
     }
 }
 
@@ -539,6 +544,7 @@ fn extrema_seeded(
         min: best.0,
         theta_at_min: best.1,
         max,
+        enclosed: false,
     }
 }
 

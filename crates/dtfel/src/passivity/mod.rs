@@ -1,6 +1,7 @@
 //! Positive realness, exactly (SPEC §4): PR/SPR verdicts from polynomial roots,
 //! KYP certificates, and the paper's own conditions (Tao–Ioannou Theorem 2).
 
+pub(crate) mod exact;
 mod frequency;
 mod kyp;
 mod lyapunov;
@@ -28,11 +29,9 @@ pub struct SprSettings {
     /// part left after splitting off the lossless terms, and `s` is at least
     /// `|Re|` of those. The gain grid uses the same rule. Default `1e-10`.
     pub zero_tol: f64,
-    /// Poles with `| |p| - 1 | <= unit_circle_tol` are on the unit circle,
-    /// unless a root-inclusion disc proves them off it: then provably
-    /// outside counts as outside (not PR), provably inside is an
-    /// `IllConditioned` error (no confident verdict so close to a pole).
-    /// Default `1e-9`.
+    /// Poles with `| |p| - 1 | <= unit_circle_tol` are candidates for the
+    /// unit circle; whether they are on it, inside or outside is then decided
+    /// exactly (docs/analysis.md), never by this number alone. Default `1e-9`.
     pub unit_circle_tol: f64,
     /// Whether to compute a KYP certificate for SPR systems. Default `true`.
     pub certificate: bool,
@@ -71,6 +70,8 @@ pub struct Verdict {
     pub theta_at_min: Option<f64>,
     /// The tolerance used for "touches zero".
     pub tolerance: f64,
+    /// How the PR and SPR verdicts are proven (`stable` is always exact).
+    pub certified: Certified,
     /// Poles of `H`.
     pub poles: Vec<Complex64>,
     /// Poles on the unit circle.
@@ -81,6 +82,39 @@ pub struct Verdict {
     pub realization: StateSpace,
 }
 
+/// How a PR/SPR verdict is proven (docs/analysis.md).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Certified {
+    /// Proven for the exact value of the input coefficients (every `f64` is
+    /// a dyadic rational): by floating point with its rounding bounded, or
+    /// by exact integer arithmetic where that bound is too wide.
+    Exact,
+    /// `min Re H` is proven within `±tolerance` of zero (or, with poles on
+    /// the circle, the residue test passed within its tolerance): `H` is PR
+    /// and not SPR up to a change of its feedthrough `d` by at most
+    /// `tolerance`; the exact input may lie on either side of the boundary.
+    Tolerance(f64),
+    /// Not decided (the reason); `positive_real` and
+    /// `strictly_positive_real` are then not claims.
+    Undecided(String),
+}
+
+impl Certified {
+    /// `exact`, `tolerance` or `undecided` (the JSON value).
+    pub fn label(&self) -> &'static str {
+        match self {
+            Certified::Exact => "exact",
+            Certified::Tolerance(_) => "tolerance",
+            Certified::Undecided(_) => "undecided",
+        }
+    }
+
+    /// Whether the verdict is proven (exactly or within the tolerance).
+    pub fn is_proven(&self) -> bool {
+        !matches!(self, Certified::Undecided(_))
+    }
+}
+
 /// Decides PR and SPR for `h` exactly (no frequency sampling).
 ///
 /// The minimum of `Re H` comes from the critical points of `Re H(theta)`, the
@@ -89,11 +123,42 @@ pub struct Verdict {
 /// Definition 1: each must be simple with `Res(H, p) / p` real and positive,
 /// and the lossless part is split off before the minimum is taken.
 pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> {
+    analyse_with(h, settings, None)
+}
+
+/// [`analyse`] with the exact value of `H` given (e.g. the paper's `d` as
+/// the exact rational `c (A + I)^-1 b`, not its rounding): the verdicts
+/// certified `exact` are then proven for `exact`, which `h` approximates
+/// (with the same denominator).
+pub(crate) fn analyse_with(
+    h: &TransferFunction,
+    settings: &SprSettings,
+    exact: Option<&exact::ExactTf>,
+) -> Result<Verdict> {
+    let own = exact::ExactTf::from_f64(h.num().coeffs(), h.den().coeffs());
+    // Numerator and denominator scaled apart by powers of two (exact), so
+    // that normalising neither underflows nor overflows: `H = 2^shift H'`.
+    let (hb, shift) = balanced(h);
+    let input = ExactInput {
+        den: h.den(),
+        tf: Some(exact.unwrap_or(&own)),
+        escalate_touching: true,
+        shift,
+    };
+    let h = hb;
     let h = h.normalized();
     let realization = StateSpace::from_tf(&h);
     let poles = h.poles()?;
     let spectral_radius = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
-    let d = decide(&h, &poles, settings, true)?;
+    let mut d = decide(&h, &poles, settings, true, &input)?;
+    if shift != 0 {
+        let f = |v: f64| libm::scalbn(v, shift);
+        d.min_re = d.min_re.map(f);
+        d.tolerance = f(d.tolerance);
+        if let Certified::Tolerance(t) = d.certified {
+            d.certified = Certified::Tolerance(f(t));
+        }
+    }
     let mut verdict = Verdict {
         stable: d.stable,
         spectral_radius,
@@ -102,6 +167,7 @@ pub fn analyse(h: &TransferFunction, settings: &SprSettings) -> Result<Verdict> 
         min_re: d.min_re,
         theta_at_min: d.theta_at_min,
         tolerance: d.tolerance,
+        certified: d.certified,
         poles,
         unit_circle_poles: d.unit_circle_poles,
         certificate: None,
@@ -206,33 +272,63 @@ pub(crate) struct Decision {
     pub(crate) min_re: Option<f64>,
     pub(crate) theta_at_min: Option<f64>,
     pub(crate) tolerance: f64,
+    pub(crate) certified: Certified,
     pub(crate) unit_circle_poles: Vec<Complex64>,
 }
+
+/// What [`decide`] needs to prove its verdicts for the exact input.
+pub(crate) struct ExactInput<'a> {
+    /// The denominator as given (its exact value is the exact denominator
+    /// up to a positive factor): the root-inclusion discs of
+    /// [`schur_by_discs`] are taken for it.
+    pub(crate) den: &'a Poly,
+    /// The exact `H` (`None`: the exact value of `den` and of `h`'s numerator).
+    pub(crate) tf: Option<&'a exact::ExactTf>,
+    /// Whether a minimum within the tolerance of zero is checked exactly
+    /// (exact when `Re H` touches zero exactly; else the tolerance verdict).
+    /// The gain grid does without (its verdicts there are `tolerance`).
+    pub(crate) escalate_touching: bool,
+    /// `tf = 2^shift h` (the power of two [`analyse`] scales by).
+    pub(crate) shift: i32,
+}
+
+/// Sturm-sequence evaluations the exact sign decision may spend.
+const EXACT_BUDGET: usize = 20_000;
+
+/// Largest degree of `R(x)` the exact path takes on (beyond it, big-integer
+/// Sturm sequences take too long for an interactive answer).
+const EXACT_MAX_DEGREE: usize = 160;
 
 /// Decides PR and SPR for a normalised `h` with poles `poles` (its
 /// denominator's roots): what [`analyse`] reports, and what the gain grid
 /// classifies, so that the two always agree. With `min_if_unstable` false,
 /// `min Re H` of an unstable `h` without unit-circle poles (which is neither
 /// PR nor SPR whatever it is) is not computed.
+///
+/// Stability is always exact: root-inclusion discs where they settle it,
+/// else the Schur–Cohn recursion in big integers. The sign of `min Re H` is
+/// taken from floating point only where that is proven (every critical point
+/// enclosed, and `min Re H` farther from the decision thresholds than its
+/// rounding bound); otherwise it is decided exactly on the integer
+/// polynomials (docs/analysis.md), and `min Re H` is re-evaluated exactly.
 pub(crate) fn decide(
     h: &TransferFunction,
     poles: &[Complex64],
     settings: &SprSettings,
     min_if_unstable: bool,
+    input: &ExactInput<'_>,
 ) -> Result<Decision> {
+    let own = std::cell::OnceCell::new();
+    let ex = || -> &exact::ExactTf {
+        input.tf.unwrap_or_else(|| {
+            own.get_or_init(|| exact::ExactTf::from_f64(h.num().coeffs(), input.den.coeffs()))
+        })
+    };
     let st = stability(h.den(), poles, settings);
-    if let (Some(p), false) = (st.inside_band, st.outside) {
-        // Re H swings by |Res| / (1 - |p|) within that distance of the pole's
-        // angle, far beyond what double precision resolves at the 1e-10 the
-        // tolerance asks for: no confident verdict.
-        return Err(crate::error::Error::IllConditioned(format!(
-            "a pole at radius 1 - {:.1e} lies within unit_circle_tol = {:e} of the unit circle \
-             (provably inside it): the verdict would rest on Re H within that distance of a pole",
-            1.0 - p.norm(),
-            settings.unit_circle_tol
-        )));
-    }
-    let (stable, uc, outside) = (st.stable, st.unit_circle, st.outside);
+    let stable = match schur_by_discs(input.den, poles) {
+        Some(b) => b,
+        None => exact::schur(&ex().den),
+    };
     let mut d = Decision {
         stable,
         positive_real: false,
@@ -240,59 +336,302 @@ pub(crate) fn decide(
         min_re: None,
         theta_at_min: None,
         tolerance: 0.0,
-        unit_circle_poles: uc,
+        certified: Certified::Exact,
+        unit_circle_poles: Vec::new(),
     };
-    if stable || (d.unit_circle_poles.is_empty() && min_if_unstable) {
-        let ext = real_part_extrema(h.num(), h.den(), &pole_seeds(poles))?;
-        if !ext.min.is_finite() {
-            // E.g. a numerator coefficient of 1e308: Re H overflows.
-            return Err(crate::error::Error::IllConditioned(format!(
-                "min Re H evaluates to {} (the coefficients overflow double precision)",
-                ext.min
-            )));
-        }
-        let tol = zero_tolerance(h, ext.min, ext.theta_at_min, settings.zero_tol);
-        d.min_re = Some(ext.min);
-        d.theta_at_min = Some(ext.theta_at_min);
+    if stable {
+        let ext = real_part_extrema(h.num(), h.den(), &pole_seeds(poles)).ok();
+        let (min, theta) = ext.map_or((f64::NAN, 0.0), |e| (e.min, e.theta_at_min));
+        let tol = if min.is_finite() {
+            zero_tolerance(h, min, theta, settings.zero_tol)
+        } else {
+            0.0
+        };
+        let eb = re_h_error_bound(h, theta);
         d.tolerance = tol;
-        if stable {
-            (d.positive_real, d.strictly_positive_real) = touches_zero(ext.min, tol);
-        }
-    } else if d.unit_circle_poles.is_empty() {
-        // Unstable, min Re H not wanted: neither PR nor SPR.
-    } else if let Some((min, theta, tol)) =
-        marginal_min_re(h, &d.unit_circle_poles, settings.zero_tol)?
-    {
-        if min.is_nan() {
-            return Err(crate::error::Error::IllConditioned(
-                "min Re H evaluates to NaN (the coefficients overflow double precision)".into(),
-            ));
-        }
-        // Any imaginary part of `Res/p` makes `Re H` dip (like
-        // `Im(rho) cot(delta/2)`, unbounded) beside the pole; the residue
-        // test allows `1e-11` (relative) for rounding. As a safeguard, Re H
-        // itself `1e-2` to either side of each unit-circle pole (far enough
-        // for its rounding error, about `eps / delta^2`) must not go below
-        // the split-off minimum.
-        let (mut min, mut theta) = (min, theta);
-        for p in &d.unit_circle_poles {
-            let a = p.arg().abs();
-            for t in [a - 1e-2, a + 1e-2] {
-                if !(0.0..=std::f64::consts::PI).contains(&t) {
-                    continue;
-                }
-                let v = h.freq_response(t).re;
-                if v < min {
-                    (min, theta) = (v, t);
-                }
-            }
-        }
         d.min_re = Some(min);
         d.theta_at_min = Some(theta);
-        d.tolerance = tol;
-        d.positive_real = !outside && touches_zero(min, tol).0;
+        let proven = ext.is_some_and(|e| e.enclosed) && min.is_finite() && eb.is_finite();
+        if proven && min - eb > tol {
+            d.positive_real = true;
+            d.strictly_positive_real = true;
+        } else if proven && min + eb < -tol {
+        } else if proven && min.abs() + eb <= tol && !input.escalate_touching {
+            d.positive_real = true;
+            d.certified = Certified::Tolerance(tol);
+        } else {
+            escalate(h, ex(), input.shift, settings, theta, &mut d);
+        }
+        return Ok(d);
+    }
+    // Not Schur (exactly). PR is still possible with simple poles on the
+    // circle (Definition 1); those are exactly the common roots of D and
+    // its reverse (or pairs r, 1/r, one of them outside).
+    let candidates = !st.unit_circle.is_empty() || st.inside_band.is_some();
+    if candidates && !st.outside && exact::has_reciprocal_roots(&ex().den) {
+        d.unit_circle_poles = st.unit_circle.clone();
+        if d.unit_circle_poles.is_empty() {
+            // The poles near the circle are inside by the discs, yet D has
+            // reciprocal roots: nothing floating point can resolve.
+            d.certified = Certified::Undecided(
+                "poles within the rounding error of the unit circle that floating point cannot place"
+                    .into(),
+            );
+            return Ok(d);
+        }
+        match marginal_min_re(h, &d.unit_circle_poles, settings.zero_tol)? {
+            Some((min, theta, tol)) => {
+                if min.is_nan() {
+                    return Err(crate::error::Error::IllConditioned(
+                        "min Re H evaluates to NaN (the coefficients overflow double precision)"
+                            .into(),
+                    ));
+                }
+                let (mut min, mut theta) = (min, theta);
+                for p in &d.unit_circle_poles {
+                    let a = p.arg().abs();
+                    for t in [a - 1e-2, a + 1e-2] {
+                        if !(0.0..=std::f64::consts::PI).contains(&t) {
+                            continue;
+                        }
+                        let v = h.freq_response(t).re;
+                        if v < min {
+                            (min, theta) = (v, t);
+                        }
+                    }
+                }
+                d.min_re = Some(min);
+                d.theta_at_min = Some(theta);
+                d.tolerance = tol;
+                d.positive_real = touches_zero(min, tol).0;
+                d.certified = Certified::Tolerance(tol);
+            }
+            None => {
+                // Repeated poles on the circle, or a residue with Res/p not
+                // real and positive: not PR, with the residue test's tolerance.
+                d.certified = Certified::Tolerance(settings.zero_tol);
+            }
+        }
+        return Ok(d);
+    }
+    // Some root outside (or, with the candidates, provably no root on the
+    // circle): neither PR nor SPR, exactly.
+    if min_if_unstable && st.unit_circle.is_empty() {
+        if let Ok(ext) = real_part_extrema(h.num(), h.den(), &pole_seeds(poles)) {
+            if ext.min.is_finite() {
+                d.tolerance = zero_tolerance(h, ext.min, ext.theta_at_min, settings.zero_tol);
+                d.min_re = Some(ext.min);
+                d.theta_at_min = Some(ext.theta_at_min);
+            }
+        }
     }
     Ok(d)
+}
+
+/// The exact sign decision for a Schur-stable `H` (see [`decide`]), with
+/// `min Re H` re-evaluated exactly from the floating-point argmin and
+/// further seeds, polished by Newton's method on exact values.
+fn escalate(
+    h: &TransferFunction,
+    ex: &exact::ExactTf,
+    shift: i32,
+    settings: &SprSettings,
+    theta: f64,
+    d: &mut Decision,
+) {
+    let r = ex.re_numerator();
+    if r.degree() > EXACT_MAX_DEGREE {
+        d.positive_real = false;
+        d.strictly_positive_real = false;
+        d.certified = Certified::Undecided(format!(
+            "floating point cannot bound min Re H's rounding, and R(x) of degree {} exceeds the exact path's limit {EXACT_MAX_DEGREE}",
+            r.degree()
+        ));
+        return;
+    }
+    let mut budget = exact::Budget {
+        evaluations: EXACT_BUDGET,
+    };
+    let Some(sign) = exact::sign_on_unit_interval(&r, &mut budget) else {
+        d.positive_real = false;
+        d.strictly_positive_real = false;
+        d.certified = Certified::Undecided(
+            "the real roots of R(x) are too close to separate within the exact path's budget"
+                .into(),
+        );
+        return;
+    };
+    let q = ex.re_denominator();
+    let mut seeds: Vec<f64> = vec![-1.0, 1.0];
+    if theta.is_finite() {
+        seeds.push(theta.cos());
+    }
+    if let exact::SignOnInterval::Negative { at } = &sign {
+        seeds.push(at.to_f64());
+    }
+    // Near a pole close to the circle Re H swings within about 1 - |p| of
+    // its angle: seeds across that width.
+    let poles = h.poles().unwrap_or_default();
+    for p in poles.iter().filter(|p| p.im >= 0.0) {
+        let (a, w) = (p.arg(), (1.0 - p.norm()).abs().max(1e-15));
+        seeds.push(a.cos());
+        if p.norm() > 0.5 {
+            for k in [0.25, 0.5, 1.0, 2.0, 4.0, 16.0] {
+                seeds.push((a + k * w).cos());
+                seeds.push((a - k * w).cos());
+            }
+        }
+    }
+    for i in 0..=32 {
+        seeds.push((std::f64::consts::PI * i as f64 / 32.0).cos());
+    }
+    let (m, x) = exact::minimise(&r, &q, ex.exp - shift as i64, &seeds);
+    let m = if sign == exact::SignOnInterval::Touches {
+        m.min(0.0).max(0.0)
+    } else {
+        m
+    };
+    let tol = if m.is_finite() {
+        zero_tolerance(h, m, x.acos(), settings.zero_tol)
+    } else {
+        d.tolerance
+    };
+    d.min_re = Some(m);
+    d.theta_at_min = Some(x.clamp(-1.0, 1.0).acos());
+    d.tolerance = tol;
+    match sign {
+        exact::SignOnInterval::Touches => {
+            d.positive_real = true;
+            d.strictly_positive_real = false;
+            d.certified = Certified::Exact;
+        }
+        exact::SignOnInterval::Positive if m > tol => {
+            d.positive_real = true;
+            d.strictly_positive_real = true;
+            d.certified = Certified::Exact;
+        }
+        exact::SignOnInterval::Negative { .. } if m < -tol => {
+            d.positive_real = false;
+            d.strictly_positive_real = false;
+            d.certified = Certified::Exact;
+        }
+        _ => {
+            // Within the tolerance of zero, on one side of it exactly: the
+            // tolerance rule (PR, not SPR), said as such.
+            d.positive_real = true;
+            d.strictly_positive_real = false;
+            d.certified = Certified::Tolerance(tol);
+        }
+    }
+}
+
+/// A bound on the rounding error of `Re H(e^{j theta})` evaluated by
+/// Horner's scheme: `gamma (sum |n_i| + |H| sum |d_i|) / |D|` (first order,
+/// doubled), infinite where `D(e^{j theta})` is too small to divide by. It
+/// grows like `1 / min |D|`: the reason poles near the circle escalate.
+fn re_h_error_bound(h: &TransferFunction, theta: f64) -> f64 {
+    let z = crate::lti::unit(theta);
+    let n = h.den().degree().max(h.num().degree()) as f64;
+    let nv = h.num().eval_complex(z);
+    let dv = h.den().eval_complex(z);
+    let dm = dv.norm();
+    if !(dm > 0.0) {
+        return f64::INFINITY;
+    }
+    let hm = nv.norm() / dm;
+    let g = 8.0 * (n + 2.0) * f64::EPSILON;
+    let b = g * (h.num().norm1() + hm * h.den().norm1()) / dm + hm * 4.0 * f64::EPSILON;
+    if b.is_finite() { b } else { f64::INFINITY }
+}
+
+/// Schur stability of `den` (exactly, for its coefficients as given) from
+/// root-inclusion discs around the computed roots `poles`: for distinct
+/// `z_i`, every root lies in the union of the discs
+/// `|z - z_i| <= n |D(z_i)| / |lead prod_{j != i} (z_i - z_j)|`
+/// (Gerschgorin on the Durand–Kerner matrix), with `|D(z_i)|` enlarged by
+/// the rounding of Horner's scheme; a disc meeting no other holds exactly
+/// one root. `Some(true)` when every disc lies inside the unit circle,
+/// `Some(false)` when an isolated disc lies outside it, else `None`.
+pub(crate) fn schur_by_discs(den: &Poly, poles: &[Complex64]) -> Option<bool> {
+    let c = den.coeffs();
+    let n = c.len() - 1;
+    if n == 0 {
+        return Some(true);
+    }
+    if poles.len() != n || poles.iter().any(|p| !p.is_finite()) {
+        return None;
+    }
+    let lead = c[0].abs();
+    let g = 8.0 * (n as f64 + 1.0) * f64::EPSILON;
+    let mut radius = Vec::with_capacity(n);
+    for (i, &zi) in poles.iter().enumerate() {
+        let v = den.eval_complex(zi);
+        let az = zi.norm();
+        let mut m0 = 0.0_f64;
+        for &ci in c {
+            m0 = m0 * az + ci.abs();
+        }
+        let mut prod = lead;
+        for (j, &zj) in poles.iter().enumerate() {
+            if j != i {
+                prod *= (zi - zj).norm();
+            }
+        }
+        if !(prod > 0.0) || !prod.is_finite() {
+            return None;
+        }
+        let r = n as f64 * (v.norm() + g * m0 + f64::MIN_POSITIVE) / prod * (1.0 + 1e-12)
+            + 4.0 * f64::EPSILON * (1.0 + az);
+        if !r.is_finite() {
+            return None;
+        }
+        radius.push(r);
+    }
+    if poles.iter().zip(&radius).all(|(z, r)| z.norm() + r < 1.0) {
+        return Some(true);
+    }
+    for (i, (z, r)) in poles.iter().zip(&radius).enumerate() {
+        if z.norm() - r > 1.0
+            && (0..n).all(|j| j == i || (z - poles[j]).norm() > (r + radius[j]) * (1.0 + 1e-12))
+        {
+            return Some(false);
+        }
+    }
+    None
+}
+
+/// `(h', k)` with `h = 2^k h'` and the numerator and denominator of `h'`
+/// each scaled by a power of two (exactly) so that its largest coefficient
+/// is in `[1, 2)`, unless that would make a coefficient subnormal.
+fn balanced(h: &TransferFunction) -> (TransferFunction, i32) {
+    fn exponent(p: &Poly) -> i32 {
+        let m = p.coeffs().iter().fold(0.0_f64, |a, c| a.max(c.abs()));
+        if m == 0.0 {
+            return 0;
+        }
+        let e = libm::ilogb(m);
+        let smallest = p
+            .coeffs()
+            .iter()
+            .filter(|c| **c != 0.0)
+            .fold(f64::INFINITY, |a, c| a.min(c.abs()));
+        // Scaling by 2^-e must keep every coefficient normal and finite.
+        if libm::ilogb(smallest) - e < -1020 {
+            0
+        } else {
+            e
+        }
+    }
+    let (en, ed) = (exponent(h.num()), exponent(h.den()));
+    if en == 0 && ed == 0 {
+        return (h.clone(), 0);
+    }
+    let scale = |p: &Poly, e: i32| {
+        Poly::from_vec_unchecked(p.coeffs().iter().map(|c| libm::scalbn(*c, -e)).collect())
+    };
+    let t = TransferFunction::from_polys(scale(h.num(), en), scale(h.den(), ed))
+        .unwrap_or_else(|_| h.clone());
+    (t, en - ed)
 }
 
 /// The "touches zero" tolerance, the one rule for every PR/SPR decision
@@ -418,6 +757,7 @@ fn marginal_min_re(
             min: v,
             theta_at_min: 0.0,
             max: v,
+            enclosed: true,
         }
     } else {
         let seeds = pole_seeds(&ds.roots()?);

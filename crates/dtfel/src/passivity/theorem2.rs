@@ -49,7 +49,13 @@ pub fn theorem2(ss: &StateSpace) -> Option<Theorem2> {
     let ii_value = (&ss.c * &inv2 * &ss.b)[(0, 0)];
     let x = (&ss.c * &inv * (&ss.a - &i) * &inv2 * &ss.b)[(0, 0)];
     let iii_value = 2.0 * x;
-    let charpoly = crate::lti::characteristic_polynomial(&ss.a).ok()?;
+    // The companion form (the error model's) has its characteristic
+    // polynomial in its last row, exactly; the eigenvalue route rounds, and
+    // an eigenvalue exactly on the circle must not come out inside.
+    let charpoly = match companion_charpoly(&ss.a) {
+        Some(p) => p,
+        None => crate::lti::characteristic_polynomial(&ss.a).ok()?,
+    };
     Some(Theorem2 {
         d,
         i_schur: is_schur(&charpoly),
@@ -58,4 +64,23 @@ pub fn theorem2(ss: &StateSpace) -> Option<Theorem2> {
         iii_value,
         iii: iii_value <= 0.0,
     })
+}
+
+/// `z^m + a_{m,m} z^(m-1) .. ` read off a companion matrix (ones on the
+/// superdiagonal, zeros elsewhere but the last row `[-K1 .. -Km]`), exactly.
+fn companion_charpoly(a: &nalgebra::DMatrix<f64>) -> Option<crate::lti::Poly> {
+    let m = a.nrows();
+    if m == 0 || a.ncols() != m {
+        return None;
+    }
+    for i in 0..m - 1 {
+        for j in 0..m {
+            if a[(i, j)] != if j == i + 1 { 1.0 } else { 0.0 } {
+                return None;
+            }
+        }
+    }
+    let mut c = vec![1.0];
+    c.extend((0..m).rev().map(|j| -a[(m - 1, j)]));
+    crate::lti::Poly::new(c).ok()
 }

@@ -1,0 +1,707 @@
+//! Exact decisions on the exact value of the coefficients (docs/analysis.md).
+//!
+//! A finite `f64` is a dyadic rational `m 2^e`, so a polynomial with `f64`
+//! coefficients is, after multiplying by a power of two, an integer
+//! polynomial with the same roots. On those integer polynomials:
+//!
+//! - **Schur**: the Schur–Cohn recursion. `p(z) = a_0 + .. + a_n z^n` has all
+//!   roots in `|z| < 1` iff `|a_0| < |a_n|` and `(a_n p(z) - a_0 p*(z)) / z`
+//!   (degree `n - 1`, `p*` the reversed polynomial) has too. Each step is
+//!   made primitive (divided by the gcd of its coefficients, a positive
+//!   factor, which changes no root).
+//! - **The sign of `Re H` on the circle**: with `x = cos(theta)`,
+//!   `Re H(e^{j theta}) = R(x) / Q(x)`, `R = Re[N(z) D(1/z)]` and
+//!   `Q = |D(z)|^2`, both integer polynomials in `x` (`cos(k theta) = T_k(x)`).
+//!   Where `D` has no root on the circle, `Q > 0` on `[-1, 1]`, so the sign of
+//!   `Re H` is that of `R`, decided on `[-1, 1]` by a Sturm sequence of the
+//!   square-free part of `R` (distinct real roots counted in any interval)
+//!   and the sign of `R` at dyadic points between them, all in big integers.
+//!
+//! Nothing here rounds: the answers are those of the exact input.
+
+use num_bigint::{BigInt, Sign};
+use num_integer::Integer;
+use num_rational::BigRational;
+use num_traits::{One, Signed, ToPrimitive, Zero};
+
+/// An integer polynomial, ascending powers, without trailing zeros (the
+/// zero polynomial is empty).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct IntPoly(pub(crate) Vec<BigInt>);
+
+/// `x = m 2^e` exactly (`m` odd, or zero).
+fn f64_parts(x: f64) -> (BigInt, i64) {
+    debug_assert!(x.is_finite());
+    if x == 0.0 {
+        return (BigInt::zero(), 0);
+    }
+    let bits = x.to_bits();
+    let negative = bits >> 63 == 1;
+    let ex = ((bits >> 52) & 0x7ff) as i64;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (mut m, mut e) = if ex == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), ex - 1075)
+    };
+    let tz = m.trailing_zeros();
+    m >>= tz;
+    e += tz as i64;
+    let m = BigInt::from(m);
+    (if negative { -m } else { m }, e)
+}
+
+/// Integers `c_i` and an exponent `e` with `values[i] = c_i 2^e` exactly.
+pub(crate) fn dyadic_ints(values: &[f64]) -> (Vec<BigInt>, i64) {
+    let parts: Vec<(BigInt, i64)> = values.iter().map(|&v| f64_parts(v)).collect();
+    let emin = parts
+        .iter()
+        .filter(|(m, _)| !m.is_zero())
+        .map(|(_, e)| *e)
+        .min()
+        .unwrap_or(0);
+    let ints = parts
+        .into_iter()
+        .map(|(m, e)| {
+            if m.is_zero() {
+                m
+            } else {
+                m << ((e - emin) as usize)
+            }
+        })
+        .collect();
+    (ints, emin)
+}
+
+impl IntPoly {
+    /// From ascending coefficients (trailing zeros dropped).
+    pub(crate) fn new(mut c: Vec<BigInt>) -> Self {
+        while c.last().is_some_and(|v| v.is_zero()) {
+            c.pop();
+        }
+        IntPoly(c)
+    }
+
+    /// From rational ascending coefficients, times the (positive) least
+    /// common multiple of their denominators.
+    pub(crate) fn from_rationals(c: &[BigRational]) -> Self {
+        let mut l = BigInt::one();
+        for v in c {
+            l = l.lcm(v.denom());
+        }
+        IntPoly::new(c.iter().map(|v| v.numer() * (&l / v.denom())).collect()).primitive()
+    }
+
+    pub(crate) fn is_zero(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Degree (0 for the zero polynomial too).
+    pub(crate) fn degree(&self) -> usize {
+        self.0.len().saturating_sub(1)
+    }
+
+    fn lead(&self) -> &BigInt {
+        self.0.last().expect("nonzero polynomial")
+    }
+
+    /// Divided by the gcd of its coefficients (a positive factor).
+    pub(crate) fn primitive(self) -> Self {
+        let mut g = BigInt::zero();
+        for c in &self.0 {
+            g = g.gcd(c);
+            if g.is_one() {
+                return self;
+            }
+        }
+        if g.is_zero() {
+            return self;
+        }
+        IntPoly(self.0.into_iter().map(|c| c / &g).collect())
+    }
+
+    fn neg(self) -> Self {
+        IntPoly(self.0.into_iter().map(|c| -c).collect())
+    }
+
+    pub(crate) fn add(&self, o: &Self) -> Self {
+        let n = self.0.len().max(o.0.len());
+        IntPoly::new(
+            (0..n)
+                .map(|i| {
+                    let a = self.0.get(i).cloned().unwrap_or_default();
+                    a + o.0.get(i).cloned().unwrap_or_default()
+                })
+                .collect(),
+        )
+    }
+
+    pub(crate) fn sub(&self, o: &Self) -> Self {
+        self.add(&o.clone().neg())
+    }
+
+    pub(crate) fn mul(&self, o: &Self) -> Self {
+        if self.is_zero() || o.is_zero() {
+            return IntPoly(Vec::new());
+        }
+        let mut c = vec![BigInt::zero(); self.0.len() + o.0.len() - 1];
+        for (i, a) in self.0.iter().enumerate() {
+            if a.is_zero() {
+                continue;
+            }
+            for (j, b) in o.0.iter().enumerate() {
+                c[i + j] += a * b;
+            }
+        }
+        IntPoly::new(c)
+    }
+
+    pub(crate) fn derivative(&self) -> Self {
+        IntPoly::new(
+            self.0
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(i, c)| c * BigInt::from(i))
+                .collect(),
+        )
+    }
+
+    /// The reversed polynomial `z^n p(1/z)`.
+    pub(crate) fn reversed(&self) -> Self {
+        IntPoly::new(self.0.iter().rev().cloned().collect())
+    }
+
+    /// `2^(k n) p(m / 2^k)`, `n` the degree: the value's sign is `p`'s at `m / 2^k`.
+    fn eval_hom(&self, x: &Dyadic) -> BigInt {
+        let n = self.degree();
+        let mut acc = BigInt::zero();
+        for (i, c) in self.0.iter().enumerate().rev() {
+            acc = acc * &x.m + (c << (x.k as usize * (n - i)));
+        }
+        acc
+    }
+
+    /// The sign of `p(x)`.
+    pub(crate) fn sign_at(&self, x: &Dyadic) -> Sign {
+        if self.is_zero() {
+            return Sign::NoSign;
+        }
+        self.eval_hom(x).sign()
+    }
+
+    /// A positive multiple of the remainder of `self` divided by `b`.
+    fn pseudo_rem(&self, b: &Self) -> Self {
+        let lb = b.lead().clone();
+        let (alb, slb) = (lb.abs(), lb.signum());
+        let mut r = self.clone();
+        while !r.is_zero() && r.degree() >= b.degree() {
+            let shift = r.degree() - b.degree();
+            let lr = r.lead().clone();
+            let mut c: Vec<BigInt> = r.0.iter().map(|v| v * &alb).collect();
+            let f = &lr * &slb;
+            for (j, bj) in b.0.iter().enumerate() {
+                c[j + shift] -= &f * bj;
+            }
+            r = IntPoly::new(c).primitive();
+        }
+        r
+    }
+
+    /// The greatest common divisor (primitive, positive leading coefficient).
+    pub(crate) fn gcd(&self, o: &Self) -> Self {
+        let (mut a, mut b) = (self.clone().primitive(), o.clone().primitive());
+        if a.degree() < b.degree() {
+            std::mem::swap(&mut a, &mut b);
+        }
+        while !b.is_zero() {
+            let r = a.pseudo_rem(&b);
+            a = b;
+            b = r;
+        }
+        if !a.is_zero() && a.lead().is_negative() {
+            a = a.neg();
+        }
+        a
+    }
+
+    /// `self / g` for a divisor `g` (exact over the rationals), made primitive
+    /// with the sign of `self / g` kept up to a positive factor.
+    pub(crate) fn div_exact(&self, g: &Self) -> Self {
+        if g.degree() == 0 {
+            return if g.lead().is_negative() {
+                self.clone().neg().primitive()
+            } else {
+                self.clone().primitive()
+            };
+        }
+        // Long division over Q: the quotient times lead(g)^(n - m + 1).
+        let (n, m) = (self.degree(), g.degree());
+        let lg = g.lead().clone();
+        let mut r: Vec<BigRational> = self
+            .0
+            .iter()
+            .map(|c| BigRational::from(c.clone()))
+            .collect();
+        let mut q = vec![BigRational::zero(); n - m + 1];
+        for i in (0..=n - m).rev() {
+            let c = &r[i + m] / BigRational::from(lg.clone());
+            for (j, gj) in g.0.iter().enumerate() {
+                r[i + j] -= &c * BigRational::from(gj.clone());
+            }
+            q[i] = c;
+        }
+        IntPoly::from_rationals(&q)
+    }
+}
+
+/// A dyadic rational `m / 2^k`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Dyadic {
+    pub(crate) m: BigInt,
+    pub(crate) k: u32,
+}
+
+impl Dyadic {
+    pub(crate) fn int(v: i64) -> Self {
+        Dyadic {
+            m: BigInt::from(v),
+            k: 0,
+        }
+    }
+
+    /// The exact value of a finite `f64`.
+    pub(crate) fn from_f64(x: f64) -> Self {
+        let (m, e) = f64_parts(x);
+        if e >= 0 {
+            Dyadic {
+                m: m << (e as usize),
+                k: 0,
+            }
+        } else {
+            Dyadic { m, k: (-e) as u32 }
+        }
+    }
+
+    fn mid(&self, o: &Self) -> Self {
+        let k = self.k.max(o.k);
+        let a = &self.m << ((k - self.k) as usize);
+        let b = &o.m << ((k - o.k) as usize);
+        Dyadic { m: a + b, k: k + 1 }
+    }
+
+    pub(crate) fn to_f64(&self) -> f64 {
+        BigRational::new(self.m.clone(), BigInt::one() << (self.k as usize))
+            .to_f64()
+            .unwrap_or(f64::NAN)
+    }
+}
+
+/// All roots of `p` (integer, ascending) in `|z| < 1`: the Schur–Cohn
+/// recursion in exact arithmetic. A constant has no roots (true); the zero
+/// polynomial is not Schur.
+pub(crate) fn schur(p: &IntPoly) -> bool {
+    let mut a = p.clone().primitive();
+    if a.is_zero() {
+        return false;
+    }
+    loop {
+        let n = a.degree();
+        if n == 0 {
+            return true;
+        }
+        let (a0, an) = (&a.0[0], &a.0[n]);
+        if a0.abs() >= an.abs() {
+            return false;
+        }
+        let b: Vec<BigInt> = (0..n)
+            .map(|k| an * &a.0[k + 1] - a0 * &a.0[n - 1 - k])
+            .collect();
+        a = IntPoly::new(b).primitive();
+    }
+}
+
+/// Whether `p` has a root on the unit circle or a pair of roots `r, 1/r`
+/// (both are roots of `p` and of its reverse): `gcd(p, p*)` not constant.
+pub(crate) fn has_reciprocal_roots(p: &IntPoly) -> bool {
+    p.gcd(&p.reversed()).degree() > 0
+}
+
+/// `sum_k c_k cos(k theta)` for `N(z) D(1/z)` with ascending integer
+/// coefficients: `c_0 = sum n_i d_i`, `c_m = sum_i n_i (d_{i-m} + d_{i+m})`.
+fn cross_cosine(n: &[BigInt], d: &[BigInt]) -> Vec<BigInt> {
+    let len = n.len().max(d.len());
+    let mut c = vec![BigInt::zero(); len];
+    for (i, ni) in n.iter().enumerate() {
+        for (k, dk) in d.iter().enumerate() {
+            let m = i.abs_diff(k);
+            c[m] += ni * dk;
+        }
+    }
+    c
+}
+
+/// `sum_k c_k T_k(x)` in powers of `x`.
+fn chebyshev_to_power(c: &[BigInt]) -> IntPoly {
+    let n = c.len();
+    let mut out = vec![BigInt::zero(); n.max(1)];
+    let mut t_prev: Vec<BigInt> = vec![BigInt::one()];
+    let mut t_cur: Vec<BigInt> = vec![BigInt::zero(), BigInt::one()];
+    for (k, ck) in c.iter().enumerate() {
+        let t = match k {
+            0 => &t_prev,
+            1 => &t_cur,
+            _ => {
+                let mut next = vec![BigInt::zero(); k + 1];
+                for (i, v) in t_cur.iter().enumerate() {
+                    next[i + 1] += v << 1usize;
+                }
+                for (i, v) in t_prev.iter().enumerate() {
+                    next[i] -= v;
+                }
+                t_prev = std::mem::replace(&mut t_cur, next);
+                &t_cur
+            }
+        };
+        if !ck.is_zero() {
+            for (i, v) in t.iter().enumerate() {
+                out[i] += ck * v;
+            }
+        }
+    }
+    IntPoly::new(out)
+}
+
+/// `H = 2^exp * num / den` with integer polynomials (ascending).
+#[derive(Clone, Debug)]
+pub(crate) struct ExactTf {
+    pub(crate) num: IntPoly,
+    pub(crate) den: IntPoly,
+    pub(crate) exp: i64,
+}
+
+impl ExactTf {
+    /// The exact value of `f64` coefficients (descending powers, as `Poly` keeps them).
+    pub(crate) fn from_f64(num_desc: &[f64], den_desc: &[f64]) -> Self {
+        let rev = |v: &[f64]| v.iter().rev().copied().collect::<Vec<_>>();
+        let (n, en) = dyadic_ints(&rev(num_desc));
+        let (d, ed) = dyadic_ints(&rev(den_desc));
+        ExactTf {
+            num: IntPoly::new(n),
+            den: IntPoly::new(d),
+            exp: en - ed,
+        }
+    }
+
+    /// `R(x)` with `Re H(e^{j theta}) = 2^exp R(x) / Q(x)`, `x = cos(theta)`.
+    pub(crate) fn re_numerator(&self) -> IntPoly {
+        chebyshev_to_power(&cross_cosine(&self.num.0, &self.den.0))
+    }
+
+    /// `Q(x) = |D(e^{j theta})|^2`.
+    pub(crate) fn re_denominator(&self) -> IntPoly {
+        chebyshev_to_power(&cross_cosine(&self.den.0, &self.den.0))
+    }
+}
+
+/// The sign of a polynomial on `[-1, 1]`.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum SignOnInterval {
+    /// Positive everywhere on `[-1, 1]`.
+    Positive,
+    /// Nonnegative, and zero somewhere (or everywhere).
+    Touches,
+    /// Negative at `at` (a dyadic point of `[-1, 1]`).
+    Negative { at: Dyadic },
+}
+
+/// What the exact sign decision may spend.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Budget {
+    /// Sturm sequence evaluations left.
+    pub(crate) evaluations: usize,
+}
+
+/// A Sturm sequence of a square-free polynomial.
+struct Sturm(Vec<IntPoly>);
+
+impl Sturm {
+    fn new(s: &IntPoly) -> Self {
+        let mut seq = vec![s.clone(), s.derivative().primitive()];
+        while !seq[seq.len() - 1].is_zero() {
+            let n = seq.len();
+            let r = seq[n - 2].pseudo_rem(&seq[n - 1]).neg();
+            seq.push(r);
+        }
+        seq.pop();
+        Sturm(seq)
+    }
+
+    /// Sign variations at `x`, zeros skipped.
+    fn variations(&self, x: &Dyadic) -> usize {
+        let mut last = Sign::NoSign;
+        let mut v = 0;
+        for p in &self.0 {
+            let s = p.sign_at(x);
+            if s == Sign::NoSign {
+                continue;
+            }
+            if last != Sign::NoSign && s != last {
+                v += 1;
+            }
+            last = s;
+        }
+        v
+    }
+
+    /// Distinct roots in the open interval `(a, b)`: `V(a) - V(b)` counts
+    /// those in `(a, b]` (zeros skipped: at a simple root the pair `p, p'`
+    /// counts as just right of it), less one when `b` is a root.
+    fn count_open(&self, a: &Dyadic, b: &Dyadic) -> usize {
+        let at_b = (self.0[0].sign_at(b) == Sign::NoSign) as usize;
+        (self.variations(a) - self.variations(b)).saturating_sub(at_b)
+    }
+}
+
+/// The sign of `r` on `[-1, 1]`, exactly; `None` when `budget` runs out
+/// (roots so close that separating them would take more bisections).
+pub(crate) fn sign_on_unit_interval(r: &IntPoly, budget: &mut Budget) -> Option<SignOnInterval> {
+    if r.is_zero() {
+        return Some(SignOnInterval::Touches);
+    }
+    let (lo, hi) = (Dyadic::int(-1), Dyadic::int(1));
+    let (s_lo, s_hi) = (r.sign_at(&lo), r.sign_at(&hi));
+    for (x, s) in [(&lo, s_lo), (&hi, s_hi)] {
+        if s == Sign::Minus {
+            return Some(SignOnInterval::Negative { at: x.clone() });
+        }
+    }
+    if r.degree() == 0 {
+        return Some(SignOnInterval::Positive);
+    }
+    let g = r.gcd(&r.derivative());
+    let sq = r.div_exact(&g);
+    let sturm = Sturm::new(&sq);
+    let mut touches = s_lo == Sign::NoSign || s_hi == Sign::NoSign;
+    let mut stack = vec![(lo, s_lo, hi, s_hi)];
+    while let Some((a, sa, b, sb)) = stack.pop() {
+        if budget.evaluations == 0 {
+            return None;
+        }
+        budget.evaluations -= 1;
+        let k = sturm.count_open(&a, &b);
+        if k == 0 {
+            // No root inside: one sign on (a, b).
+            let s = if sa != Sign::NoSign {
+                sa
+            } else if sb != Sign::NoSign {
+                sb
+            } else {
+                r.sign_at(&a.mid(&b))
+            };
+            if s == Sign::Minus {
+                return Some(SignOnInterval::Negative { at: a.mid(&b) });
+            }
+            continue;
+        }
+        touches = true;
+        if k == 1 && sa != Sign::NoSign && sb != Sign::NoSign {
+            // One root: the sign is sa left of it and sb right of it.
+            if sa == Sign::Minus {
+                return Some(SignOnInterval::Negative { at: a });
+            }
+            if sb == Sign::Minus {
+                return Some(SignOnInterval::Negative { at: b });
+            }
+            continue;
+        }
+        let m = a.mid(&b);
+        let sm = r.sign_at(&m);
+        if sm == Sign::Minus {
+            return Some(SignOnInterval::Negative { at: m });
+        }
+        stack.push((a, sa, m.clone(), sm));
+        stack.push((m, sm, b, sb));
+    }
+    Some(if touches {
+        SignOnInterval::Touches
+    } else {
+        SignOnInterval::Positive
+    })
+}
+
+/// `2^exp R(x) / Q(x)` exactly, rounded to the nearest `f64` (`None` where `Q(x) = 0`).
+pub(crate) fn re_h_at(r: &IntPoly, q: &IntPoly, exp: i64, x: &Dyadic) -> Option<f64> {
+    let (rv, qv) = (r.eval_hom(x), q.eval_hom(x));
+    if qv.is_zero() {
+        return None;
+    }
+    // rv = 2^(k deg R) R(x), qv = 2^(k deg Q) Q(x).
+    let shift = exp + x.k as i64 * (q.degree() as i64 - r.degree() as i64);
+    let (n, d) = if shift >= 0 {
+        (rv << (shift as usize), qv)
+    } else {
+        (rv, qv << ((-shift) as usize))
+    };
+    if r.is_zero() {
+        return Some(0.0);
+    }
+    BigRational::new(n, d).to_f64()
+}
+
+/// `p(x)` exactly, as a rational.
+fn value(p: &IntPoly, x: &Dyadic) -> BigRational {
+    if p.is_zero() {
+        return BigRational::zero();
+    }
+    let den = BigInt::one() << (x.k as usize * p.degree());
+    BigRational::new(p.eval_hom(x), den)
+}
+
+/// The least of `2^exp R(x) / Q(x)` found from `seeds` (points of `[-1, 1]`):
+/// the best few seeds by exact value are polished by Newton's method on
+/// `d/dx (R / Q)`, every step evaluated exactly and kept only if it lowers
+/// the exact value. Returns the value (a value `Re H` takes, rounded to the
+/// nearest `f64`) and its `x`. `Q` must not vanish on `[-1, 1]`.
+pub(crate) fn minimise(r: &IntPoly, q: &IntPoly, exp: i64, seeds: &[f64]) -> (f64, f64) {
+    let f = |x: f64| re_h_at(r, q, exp, &Dyadic::from_f64(x)).unwrap_or(f64::INFINITY);
+    let mut scored: Vec<(f64, f64)> = seeds
+        .iter()
+        .filter(|x| x.is_finite())
+        .map(|&x| {
+            let x = x.clamp(-1.0, 1.0);
+            (f(x), x)
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored.dedup_by(|a, b| a.1 == b.1);
+    let (r1, q1) = (r.derivative(), q.derivative());
+    let (r2, q2) = (r1.derivative(), q1.derivative());
+    let mut best = scored.first().copied().unwrap_or((f64::INFINITY, 0.0));
+    // The best few, and every local minimum among the seeds in `x` order
+    // (a narrow dip beside a pole may start higher than a broad minimum).
+    let mut by_x = scored.clone();
+    by_x.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut starts: Vec<(f64, f64)> = scored.iter().take(4).copied().collect();
+    for i in 0..by_x.len() {
+        let lower_left = i == 0 || by_x[i].0 <= by_x[i - 1].0;
+        let lower_right = i + 1 == by_x.len() || by_x[i].0 <= by_x[i + 1].0;
+        if lower_left && lower_right {
+            starts.push(by_x[i]);
+        }
+    }
+    for &(v0, x0) in &starts {
+        let (mut v, mut x) = (v0, x0);
+        for _ in 0..60 {
+            let xd = Dyadic::from_f64(x);
+            let (rv, qv) = (value(r, &xd), value(q, &xd));
+            let (rv1, qv1) = (value(&r1, &xd), value(&q1, &xd));
+            let (rv2, qv2) = (value(&r2, &xd), value(&q2, &xd));
+            // f' = s / Q^2, s = R'Q - RQ'; f'' = (s' Q - 2 Q' s) / Q^3, s' = R''Q - RQ''.
+            let s = &rv1 * &qv - &rv * &qv1;
+            let s1 = &rv2 * &qv - &rv * &qv2;
+            let num = &s * &qv;
+            let den = &s1 * &qv - BigRational::from(BigInt::from(2)) * &qv1 * &s;
+            let g = s.to_f64().unwrap_or(0.0).signum();
+            if s.is_zero() {
+                break;
+            }
+            let mut step = if den.is_positive() {
+                -(num / den).to_f64().unwrap_or(0.0)
+            } else {
+                -g * 1e-3
+            };
+            if !step.is_finite() {
+                break;
+            }
+            step = step.clamp(-0.5, 0.5);
+            let mut moved = false;
+            for _ in 0..40 {
+                let xn = (x + step).clamp(-1.0, 1.0);
+                if xn == x {
+                    break;
+                }
+                let vn = f(xn);
+                if vn < v {
+                    (v, x) = (vn, xn);
+                    moved = true;
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !moved {
+                break;
+            }
+        }
+        if v < best.0 {
+            best = (v, x);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ip(c: &[i64]) -> IntPoly {
+        IntPoly::new(c.iter().map(|&v| BigInt::from(v)).collect())
+    }
+
+    #[test]
+    fn dyadic_round_trip() {
+        for x in [0.1, -3.5, 1e-300, 5e-324, 1e300, 0.0, -1.0] {
+            assert_eq!(Dyadic::from_f64(x).to_f64(), x);
+        }
+        let (c, e) = dyadic_ints(&[0.5, 0.25, 3.0]);
+        assert_eq!(e, -2);
+        assert_eq!(c, vec![BigInt::from(2), BigInt::from(1), BigInt::from(12)]);
+    }
+
+    #[test]
+    fn schur_cohn_examples() {
+        // z^2 - 0.25 (roots +-0.5), z - 1 (on the circle), 2z + 1, z + 2.
+        assert!(schur(&ip(&[-1, 0, 4])));
+        assert!(!schur(&ip(&[-1, 1])));
+        assert!(schur(&ip(&[1, 2])));
+        assert!(!schur(&ip(&[2, 1])));
+        // (z - 1)(z + 7/8)(z + 5/8), times 64: on the circle, not Schur.
+        let p = ip(&[-1, 1]).mul(&ip(&[7, 8])).mul(&ip(&[5, 8]));
+        assert!(!schur(&p));
+        assert!(has_reciprocal_roots(&p));
+    }
+
+    #[test]
+    fn sign_examples() {
+        let mut b = Budget {
+            evaluations: 10_000,
+        };
+        // 1 + x: zero at -1 only.
+        assert_eq!(
+            sign_on_unit_interval(&ip(&[1, 1]), &mut b),
+            Some(SignOnInterval::Touches)
+        );
+        // (x - 1/2)^2: touches inside.
+        assert_eq!(
+            sign_on_unit_interval(&ip(&[1, -4, 4]), &mut b),
+            Some(SignOnInterval::Touches)
+        );
+        // 2 + x: positive.
+        assert_eq!(
+            sign_on_unit_interval(&ip(&[2, 1]), &mut b),
+            Some(SignOnInterval::Positive)
+        );
+        // (2x - 1)^4 - 1: negative at 1/2.
+        let p = ip(&[1, -4, 4]).mul(&ip(&[1, -4, 4])).sub(&ip(&[1]));
+        assert!(matches!(
+            sign_on_unit_interval(&p, &mut b),
+            Some(SignOnInterval::Negative { .. })
+        ));
+        // (4x^2 - 1)^2: double roots at +-1/2.
+        let p = ip(&[-1, 0, 4]).mul(&ip(&[-1, 0, 4]));
+        assert_eq!(
+            sign_on_unit_interval(&p, &mut b),
+            Some(SignOnInterval::Touches)
+        );
+    }
+}
