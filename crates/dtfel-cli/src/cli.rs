@@ -106,14 +106,35 @@ pub struct SimulateArgs {
 #[derive(Debug, Args)]
 pub struct SprArgs {
     /// Numerator coefficients, descending powers of z (spaces or commas): "B0 B1 ..".
-    #[arg(long, allow_hyphen_values = true, value_name = "COEFFS")]
-    pub num: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "COEFFS",
+        required_unless_present = "batch"
+    )]
+    pub num: Option<String>,
     /// Denominator coefficients, descending powers of z: "A0 A1 ..".
-    #[arg(long, allow_hyphen_values = true, value_name = "COEFFS")]
-    pub den: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "COEFFS",
+        required_unless_present = "batch"
+    )]
+    pub den: Option<String>,
     /// Print one JSON object instead of a table.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "batch")]
     pub json: bool,
+    /// Analyse many systems in one process: FILE (or - for stdin) holds one
+    /// JSON object {"num": [..], "den": [..]} a line; one JSON object a line
+    /// is written (to --batch-out, default - for stdout) in the same order,
+    /// as `--json` prints it plus "line"; a bad line gives
+    /// {"line": N, "error": ".."} in its place (exit 0; stderr counts them).
+    /// At most 1000000 lines of at most 65536 bytes.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["num", "den"])]
+    pub batch: Option<String>,
+    /// Where the batch's results go: a file (written whole or not at all) or - (stdout).
+    #[arg(long, value_name = "FILE", requires = "batch", default_value = "-")]
+    pub batch_out: String,
 }
 
 /// `dtfel gains`.

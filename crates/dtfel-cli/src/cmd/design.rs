@@ -5,7 +5,7 @@ use crate::cli::DesignArgs;
 use crate::cmd::gains::analysis_json;
 use crate::exit::{from_lib, usage};
 use anyhow::Result;
-use dtfel::gains::design::{DesignSettings, Requirement, design};
+use dtfel::gains::design::{DesignSettings, MarginKind, Requirement, design};
 use dtfel::gains::{ErrorModel, Feedthrough};
 use dtfel::passivity::SprSettings;
 use serde_json::json;
@@ -40,7 +40,13 @@ pub fn run_cmd(args: &DesignArgs) -> Result<()> {
             "d_choice": choice.label(),
             "d": found.d,
             "margin": found.margin,
-            "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement (estimated along rays)",
+            "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement; the reported margin is never larger unless margin_kind is ray_estimate",
+            "margin_kind": match found.margin_kind {
+                MarginKind::SchurDistance => "schur_distance",
+                MarginKind::ProvenLowerBound => "proven_lower_bound",
+                MarginKind::RayEstimate => "ray_estimate",
+            },
+            "margin_covers": found.margin_kind.describe(choice, require),
             "verified": holds,
             "evaluations": found.evaluations,
             "analysis": analysis_json(&analysis),
@@ -63,9 +69,9 @@ pub fn run_cmd(args: &DesignArgs) -> Result<()> {
             (
                 "margin".into(),
                 format!(
-                    "{} (every gain vector within this distance also satisfies {})",
+                    "{} ({})",
                     fmt_num(found.margin),
-                    require.name()
+                    found.margin_kind.describe(choice, require)
                 ),
             ),
             (

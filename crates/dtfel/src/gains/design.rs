@@ -4,16 +4,23 @@
 //! **The margin** of a gain vector `K` for a requirement (Schur, PR or SPR with
 //! a feedthrough rule) is the radius of the largest ball around `K`, in gain
 //! space, whose points all satisfy it: how far the gains may be perturbed (by
-//! tuning error, drift, quantisation) before the property is lost.
+//! tuning error, drift, quantisation) before the property is lost. What is
+//! reported is never larger than that radius (docs/analysis.md):
 //!
-//! - For Schur (and for SPR or PR with `d = d* + margin`, which every Schur `K`
-//!   satisfies) it is exact: the distance to the nearest `K` with a root on the
-//!   unit circle ([`schur_distance`]).
-//! - For PR/SPR with `d = paper` or a fixed `d` it is the smaller of that and
-//!   the distance to the passivity boundary estimated from the first exit point
-//!   along `D` rays from `K` (the axes and seeded random unit vectors), each
-//!   found by geometric stepping and bisection; with finitely many rays this is
-//!   an upper bound of the true radius that converges as `D` grows.
+//! - Schur, and SPR or PR with `d = d* + margin` (`d` re-chosen for every
+//!   gain vector, which makes every Schur `K` SPR): the distance to the
+//!   nearest `K` with a root on the unit circle ([`schur_distance`]).
+//! - PR/SPR with a fixed number `d`: a proven lower bound
+//!   ([`fixed_d_margin`]): with `G = 1 - z^m / D`, a change `delta` of the
+//!   gains changes `D` on the circle by at most `||delta||_1 <= sqrt(m) rho`,
+//!   so `Re H` falls by at most `s / (|D| (|D| - s))`, `s = sqrt(m) rho`,
+//!   and `D` keeps its roots inside while `s < |D|` (Rouché); the bound is
+//!   the least over the circle of the `rho` this allows, evaluated on a grid
+//!   with the variation between grid points bounded.
+//! - PR with `d = paper` (`d` re-chosen by eq. 20, `Re H(-1) = 0` for every
+//!   `K`): no proven bound is available; the distance to the first failure
+//!   along `D` rays (axes and seeded random unit vectors) is reported as an
+//!   estimate, labelled as such ([`MarginKind::RayEstimate`]).
 //!
 //! Every point is classified by the exact tests (Jury; the root-based PR/SPR
 //! decision).
@@ -92,6 +99,53 @@ impl DesignSettings {
     }
 }
 
+/// What a reported margin is (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarginKind {
+    /// The distance to the boundary of the Schur region (`d` fixed or
+    /// re-chosen as `d* + margin`, which keeps every Schur `K` SPR).
+    SchurDistance,
+    /// A proven lower bound of the radius, for the fixed `d`.
+    ProvenLowerBound,
+    /// The distance to the first failure along finitely many rays: an
+    /// estimate, not a proven bound (PR with `d = paper`).
+    RayEstimate,
+}
+
+impl MarginKind {
+    /// The margin's kind for a requirement and feedthrough rule.
+    pub fn of(choice: Feedthrough, req: Requirement) -> Self {
+        match (req, choice) {
+            (Requirement::Schur, _) => MarginKind::SchurDistance,
+            (_, Feedthrough::Spr { margin }) if margin > 0.0 => MarginKind::SchurDistance,
+            (_, Feedthrough::Value(_)) => MarginKind::ProvenLowerBound,
+            _ => MarginKind::RayEstimate,
+        }
+    }
+
+    /// What the margin covers, in words.
+    pub fn describe(&self, choice: Feedthrough, req: Requirement) -> String {
+        match self {
+            MarginKind::SchurDistance if req == Requirement::Schur => {
+                "every gain vector within this distance is Schur".into()
+            }
+            MarginKind::SchurDistance => format!(
+                "every gain vector within this distance is Schur, hence {} once d is re-chosen as d* + margin for it (d moves with the gains)",
+                req.name()
+            ),
+            MarginKind::ProvenLowerBound => format!(
+                "proven: every gain vector within this distance satisfies {} with the same d = {}",
+                req.name(),
+                choice.label()
+            ),
+            MarginKind::RayEstimate => format!(
+                "estimate, not a proven bound: the nearest failure of {} (d re-chosen by eq. 20) along sampled directions",
+                req.name()
+            ),
+        }
+    }
+}
+
 /// A designed gain vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Design {
@@ -99,6 +153,8 @@ pub struct Design {
     pub gains: Vec<f64>,
     /// The margin (ball radius in gain space, see the module docs).
     pub margin: f64,
+    /// What the margin is.
+    pub margin_kind: MarginKind,
     /// The feedthrough at these gains.
     pub d: f64,
     /// Margin evaluations spent.
@@ -250,6 +306,9 @@ pub fn margin(
     if req == Requirement::Schur || passivity_is_schur {
         return schur;
     }
+    if let Feedthrough::Value(d) = choice {
+        return fixed_d_margin(gains, d, req);
+    }
     const FAR: f64 = 4.0;
     let at =
         |u: &[f64], t: f64| -> Vec<f64> { gains.iter().zip(u).map(|(k, x)| k + t * x).collect() };
@@ -277,6 +336,64 @@ pub fn margin(
         })
         .reduce(|| FAR, f64::min)
         .min(schur)
+}
+
+/// Angles of [`fixed_d_margin`]'s grid on `[0, pi]`.
+const MARGIN_GRID: usize = 2048;
+
+/// A proven lower bound of the radius of the ball of gain vectors around
+/// `gains` that are PR (or SPR) with the fixed feedthrough `d`, and Schur.
+///
+/// `H = d + 1 - z^m / D(z)`, `D = z^m + Km z^(m-1) + .. + K1`. A change
+/// `delta` with `||delta||_2 <= rho` changes `D` on the circle by at most
+/// `s = sqrt(m) rho`; where `s < |D|` everywhere, `D + Delta` keeps all its
+/// roots inside (Rouché) and `|Re H' - Re H| <= s / (|D| (|D| - s))`. So
+/// the ball is inside the region while `s < r a^2 / (1 + r a)` at every
+/// angle (`r = Re H`, `a = |D|`, `r > 0`; the right side is below `a`). On
+/// each cell of a grid of [`MARGIN_GRID`] angles, `a` and `r` are bounded
+/// below from their values at the cell's centre and bounds of their slopes
+/// (`|dD/dtheta| <= sum i |c_i|`, `|d Re H/dtheta| <= (m a + |D'|) / a^2`).
+/// The rounding of the evaluations is covered by a relative margin of
+/// `1e-9`. 0 when the bound cannot show any ball (e.g. `min Re H = 0`).
+pub fn fixed_d_margin(gains: &[f64], d: f64, req: Requirement) -> f64 {
+    let _ = req; // PR and SPR: the same ball condition (strict inequalities).
+    let m = gains.len();
+    let mut c = vec![1.0];
+    c.extend(gains.iter().rev());
+    let den = crate::lti::Poly::from_vec_unchecked(c.clone());
+    // |D'(z)| on the circle <= sum i |c_i| (descending: power m - k).
+    let ld: f64 = c
+        .iter()
+        .enumerate()
+        .map(|(k, ci)| (m - k) as f64 * ci.abs())
+        .sum();
+    let h = std::f64::consts::PI / MARGIN_GRID as f64;
+    let mut s_min = f64::INFINITY;
+    for i in 0..MARGIN_GRID {
+        let theta = (i as f64 + 0.5) * h;
+        let z = crate::lti::unit(theta);
+        let dv = den.eval_complex(z);
+        // Horner's rounding must stay far inside the 1e-9 allowed for it.
+        if 8.0 * (m as f64 + 1.0) * f64::EPSILON * den.norm1() > 1e-10 * dv.norm() {
+            return 0.0;
+        }
+        let a0 = dv.norm() * (1.0 - 1e-9);
+        let a = a0 - ld * h / 2.0;
+        if !(a > 0.0) {
+            return 0.0;
+        }
+        let zm = z.powi(m as i32);
+        let r0 = d + 1.0 - (zm / dv).re;
+        let r0 = r0 - 1e-9 * (1.0 + 1.0 / a0);
+        let slope = (m as f64 * a + ld) / (a * a);
+        let r = r0 - slope * h / 2.0;
+        if !(r > 0.0) {
+            return 0.0;
+        }
+        s_min = s_min.min(r * a * a / (1.0 + r * a));
+    }
+    let rho = s_min / (m as f64).sqrt() * (1.0 - 1e-9);
+    if rho.is_finite() { rho.max(0.0) } else { 0.0 }
 }
 
 struct NegMargin<'a> {
@@ -404,6 +521,7 @@ pub fn design(s: &DesignSettings) -> Result<Design> {
     Ok(Design {
         gains,
         margin: mgn,
+        margin_kind: MarginKind::of(s.feedthrough, s.require),
         d,
         evaluations,
     })

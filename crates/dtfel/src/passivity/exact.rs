@@ -546,23 +546,41 @@ pub(crate) fn re_h_at(r: &IntPoly, q: &IntPoly, exp: i64, x: &Dyadic) -> Option<
     if r.is_zero() {
         return Some(0.0);
     }
-    BigRational::new(n, d).to_f64()
+    ratio_f64(&n, &d)
 }
 
-/// `p(x)` exactly, as a rational.
-fn value(p: &IntPoly, x: &Dyadic) -> BigRational {
-    if p.is_zero() {
-        return BigRational::zero();
+/// `n / d` rounded to within an ulp or two (no gcd: a 64-bit quotient of
+/// shifted integers, then the exponent), `None` when `d = 0`.
+pub(crate) fn ratio_f64(n: &BigInt, d: &BigInt) -> Option<f64> {
+    if d.is_zero() {
+        return None;
     }
-    let den = BigInt::one() << (x.k as usize * p.degree());
-    BigRational::new(p.eval_hom(x), den)
+    if n.is_zero() {
+        return Some(0.0);
+    }
+    let shift = 66 - (n.bits() as i64 - d.bits() as i64);
+    let q = if shift >= 0 {
+        (n << (shift as usize)) / d
+    } else {
+        n / (d << ((-shift) as usize))
+    };
+    let v = q.to_f64()?;
+    let e = -shift;
+    Some(if e > 2000 {
+        v.signum() * f64::INFINITY
+    } else if e < -2200 {
+        v.signum() * 0.0
+    } else {
+        libm::scalbn(v, e as i32)
+    })
 }
 
 /// The least of `2^exp R(x) / Q(x)` found from `seeds` (points of `[-1, 1]`):
-/// the best few seeds by exact value are polished by Newton's method on
-/// `d/dx (R / Q)`, every step evaluated exactly and kept only if it lowers
-/// the exact value. Returns the value (a value `Re H` takes, rounded to the
-/// nearest `f64`) and its `x`. `Q` must not vanish on `[-1, 1]`.
+/// the best few seeds by exact value, and every local minimum among them,
+/// are polished by Newton's method on `d/dx (R / Q)`, every step evaluated
+/// exactly and kept only if it lowers the exact value. Returns the value
+/// (a value `Re H` takes, rounded to `f64`) and its `x`. `Q` must not vanish
+/// on `[-1, 1]`.
 pub(crate) fn minimise(r: &IntPoly, q: &IntPoly, exp: i64, seeds: &[f64]) -> (f64, f64) {
     let f = |x: f64| re_h_at(r, q, exp, &Dyadic::from_f64(x)).unwrap_or(f64::INFINITY);
     let mut scored: Vec<(f64, f64)> = seeds
@@ -590,24 +608,31 @@ pub(crate) fn minimise(r: &IntPoly, q: &IntPoly, exp: i64, seeds: &[f64]) -> (f6
             starts.push(by_x[i]);
         }
     }
+    starts.sort_by(|a, b| a.1.total_cmp(&b.1));
+    starts.dedup_by(|a, b| a.1 == b.1);
     for &(v0, x0) in &starts {
         let (mut v, mut x) = (v0, x0);
         for _ in 0..60 {
             let xd = Dyadic::from_f64(x);
-            let (rv, qv) = (value(r, &xd), value(q, &xd));
-            let (rv1, qv1) = (value(&r1, &xd), value(&q1, &xd));
-            let (rv2, qv2) = (value(&r2, &xd), value(&q2, &xd));
+            // Homogeneous values (2^(k deg) p(x)); each product below has
+            // one homogeneous degree, so the quotient needs one 2^-k.
+            let (rv, qv) = (r.eval_hom(&xd), q.eval_hom(&xd));
+            let (rv1, qv1) = (r1.eval_hom(&xd), q1.eval_hom(&xd));
+            let (rv2, qv2) = (r2.eval_hom(&xd), q2.eval_hom(&xd));
             // f' = s / Q^2, s = R'Q - RQ'; f'' = (s' Q - 2 Q' s) / Q^3, s' = R''Q - RQ''.
             let s = &rv1 * &qv - &rv * &qv1;
-            let s1 = &rv2 * &qv - &rv * &qv2;
-            let num = &s * &qv;
-            let den = &s1 * &qv - BigRational::from(BigInt::from(2)) * &qv1 * &s;
-            let g = s.to_f64().unwrap_or(0.0).signum();
             if s.is_zero() {
                 break;
             }
+            let s1 = &rv2 * &qv - &rv * &qv2;
+            let num = &s * &qv;
+            let den = &s1 * &qv - (&qv1 * &s << 1usize);
+            let g = if s.is_positive() { 1.0 } else { -1.0 };
             let mut step = if den.is_positive() {
-                -(num / den).to_f64().unwrap_or(0.0)
+                match ratio_f64(&num, &den) {
+                    Some(t) => -libm::scalbn(t, -(xd.k as i32)),
+                    None => break,
+                }
             } else {
                 -g * 1e-3
             };

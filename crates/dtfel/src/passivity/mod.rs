@@ -145,9 +145,11 @@ pub(crate) fn analyse_with(
         escalate_touching: true,
         shift,
     };
-    let h = hb;
-    let h = h.normalized();
-    let realization = StateSpace::from_tf(&h);
+    // The realisation and certificate are of H itself (normalised as
+    // before); the decision works on the balanced H' (same denominator).
+    let hn = h.normalized();
+    let realization = StateSpace::from_tf(&hn);
+    let h = hb.normalized();
     let poles = h.poles()?;
     let spectral_radius = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
     let mut d = decide(&h, &poles, settings, true, &input)?;
@@ -174,7 +176,7 @@ pub(crate) fn analyse_with(
         realization,
     };
     if verdict.strictly_positive_real && settings.certificate {
-        verdict.certificate = kyp::certificate(&verdict.realization, &h)?;
+        verdict.certificate = kyp::certificate(&verdict.realization, &hn)?;
     }
     Ok(verdict)
 }

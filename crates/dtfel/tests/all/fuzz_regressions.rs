@@ -390,7 +390,7 @@ fn poles_just_off_the_circle_are_not_taken_as_on_it() {
     }
     // H = 2 + 1e-3 (z + r) / (z - r): for r = 1 a lossless pole with
     // Res/p = 2e-3 > 0 (PR, not SPR); r = 1 + 5e-10 puts it outside (not
-    // PR), r = 1 - 5e-10 inside, 5e-10 from the circle (no verdict).
+    // PR), r = 1 - 5e-10 inside, 5e-10 from the circle (SPR, exactly).
     let h = |r: f64| (vec![2.0 + 1e-3, -2.0 * r + 1e-3 * r], vec![1.0, -r]);
     let (num, den) = h(1.0);
     let v = check(&num, &den).verdict();
@@ -399,14 +399,20 @@ fn poles_just_off_the_circle_are_not_taken_as_on_it() {
     let (num, den) = h(1.0 + 5e-10);
     let v = check(&num, &den).verdict();
     assert!(!v.positive_real && !v.stable, "{v:?}");
+    // Inside, 5e-10 from the circle: decided exactly now (it used to be an
+    // IllConditioned error): Re (z + r) / (z - r) = (1 - r^2) / |z - r|^2 > 0,
+    // so Re H > 2: SPR.
     let (num, den) = h(1.0 - 5e-10);
-    match analyse(
+    let v = analyse(
         &TransferFunction::new(&num, &den).unwrap(),
         &SprSettings::default(),
-    ) {
-        Err(dtfel::Error::IllConditioned(msg)) => assert!(msg.contains("inside"), "{msg}"),
-        other => panic!("expected IllConditioned, got {other:?}"),
-    }
+    )
+    .unwrap();
+    assert!(
+        v.stable && v.positive_real && v.strictly_positive_real,
+        "{v:?}"
+    );
+    assert_eq!(v.certified, dtfel::passivity::Certified::Exact);
     // Roots exactly on the circle of a higher-degree denominator stay on
     // it: (z^2 - 1) / (z^2 + 1) + 0.5 and z / (z^2 + z + 1) + 1 (poles at
     // e^{+-2 pi j / 3}, Res/p complex: not PR, but on the circle).

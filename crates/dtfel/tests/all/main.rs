@@ -5,6 +5,8 @@
 
 mod augmented_fel;
 mod common;
+mod exact_check;
+mod exact_property;
 mod expr_crosscheck;
 mod fuzz_regressions;
 mod gain_regions;
@@ -19,3 +21,4 @@ mod sim_lyapunov;
 mod sim_paper;
 mod spec_facts;
 mod spr_exact;
+mod trust;
