@@ -108,3 +108,29 @@ fn infeasible_requests_are_refused_with_the_reason() {
         assert!(out.is_empty());
     }
 }
+
+/// Issue 11: `--taps 2 --require spr` claimed "every gain vector within this
+/// distance also satisfies spr", true only with d re-chosen per gain vector;
+/// the words now say so, and a fixed d says "same d".
+#[test]
+fn margin_says_what_it_covers() {
+    let (code, out, err) = run(&["design", "--taps", "2", "--require", "spr"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("re-chosen"), "{out}");
+    let v = design(&["--taps", "2", "--require", "spr"]);
+    assert_eq!(v["margin_kind"], "schur_distance");
+    let v = design(&["--taps", "2", "--require", "pr", "--d", "1"]);
+    assert_eq!(v["margin_kind"], "proven_lower_bound");
+    assert!(v["margin_covers"].as_str().unwrap().contains("same d"));
+}
+
+/// Issue 12: `--d 1e-12 --require spr` was infeasible, though K = [0, 0]
+/// (H = 1e-12) is SPR.
+#[test]
+fn tiny_fixed_d_is_feasible() {
+    let v = design(&["--taps", "2", "--d", "1e-12", "--require", "spr"]);
+    let m = v["margin"].as_f64().unwrap();
+    assert!(m > 0.0 && m < 1e-11, "{v}");
+    let g = gains_json(&gains_of(&v), "1e-12");
+    assert_eq!(g["strictly_positive_real"], true);
+}

@@ -55,6 +55,7 @@ fn check_single_shape(v: &Value) {
         "theta_at_min",
         "paper_conditions",
         "certificate",
+        "certified",
     ] {
         assert!(obj.contains_key(k), "missing {k}: {v}");
     }
@@ -490,7 +491,12 @@ fn summary_eq(summary: &Value, csv: &Csv) {
     let obj = summary.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["paper", "points", "pr", "schur", "spr"], "{summary}");
+    assert_eq!(
+        keys,
+        ["paper", "points", "pr", "schur", "spr", "undecided"],
+        "{summary}"
+    );
+    assert!(summary["undecided"].as_u64().unwrap() <= summary["points"].as_u64().unwrap());
     let n = counts(csv);
     assert_eq!(summary["points"], csv.rows.len() as u64);
     assert_eq!(summary["schur"], n[0]);

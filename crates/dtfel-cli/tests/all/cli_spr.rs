@@ -34,7 +34,8 @@ fn spr_json(num: &str, den: &str) -> Value {
     v
 }
 
-/// Exactly the SPEC §6 keys; certificate null or {"p": [[..]], "residual": x}.
+/// The interface's keys plus the certification ones (added, never
+/// renamed); certificate null or {"p": [[..]], "residual": x}.
 fn check_shape(v: &Value) {
     let obj = v.as_object().expect("a JSON object");
     let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
@@ -47,11 +48,27 @@ fn check_shape(v: &Value) {
         "min_re",
         "theta_at_min",
         "certificate",
+        "certified",
+        "tolerance",
+        "undecided_reason",
     ];
     want.sort_unstable();
     assert_eq!(keys, want, "{v}");
-    for k in ["stable", "positive_real", "strictly_positive_real"] {
-        assert!(v[k].is_boolean(), "{k}: {v}");
+    let certified = v["certified"].as_str().expect("certified");
+    assert!(
+        ["exact", "tolerance", "undecided"].contains(&certified),
+        "{v}"
+    );
+    assert_eq!(v["tolerance"].is_f64(), certified == "tolerance", "{v}");
+    assert_eq!(
+        v["undecided_reason"].is_string(),
+        certified == "undecided",
+        "{v}"
+    );
+    assert!(v["stable"].is_boolean(), "{v}");
+    for k in ["positive_real", "strictly_positive_real"] {
+        // null exactly when undecided.
+        assert_eq!(v[k].is_boolean(), certified != "undecided", "{k}: {v}");
     }
     assert!(v["spectral_radius"].as_f64().is_some(), "{v}");
     for k in ["min_re", "theta_at_min"] {
@@ -582,4 +599,93 @@ fn missing_and_unknown_arguments() {
     assert_usage_error(&["spr", "--num", "1", "--num", "2", "--den", "1"], "--num");
     assert_usage_error(&["spr", "--num", "1", "--den", "1 0.5", "extra"], "extra");
     assert_usage_error(&["frobnicate"], "frobnicate");
+}
+
+// ---------------------------------------------------------------------------
+// Certification (docs/analysis.md) and batch mode
+
+/// Issue 11: a pole pair at radius 1 - 1e-8 was "not PR" with min_re of the
+/// wrong sign; it is SPR, exactly, with a positive minimum.
+#[test]
+fn near_circle_pair_is_spr_exactly() {
+    let v = spr_json(
+        "894268.9653678215 2781271.6619468024 3242733.9635538952 1269136.8535331062 -410253.23804226075 -370175.58942578663",
+        "1.0 3.110107805663607 3.62613103128528 1.4191890543460368 -0.45876181107185665 -0.4139444007222871",
+    );
+    assert_eq!(v["certified"], "exact", "{v}");
+    assert_eq!(v["strictly_positive_real"], true, "{v}");
+    assert!(v["min_re"].as_f64().unwrap() > 0.0, "{v}");
+}
+
+/// Issue 12: normalising underflowed the numerator to 0 (then "PR").
+#[test]
+fn tiny_scale_is_not_pr() {
+    let v = spr_json("1e-200", "1e200 0.5");
+    assert_eq!(v["positive_real"], false, "{v}");
+    assert_eq!(v["certified"], "exact", "{v}");
+}
+
+/// `--batch`: one output line per input line, in order, equal to what
+/// `spr --json` prints plus "line"; bad lines give error objects naming
+/// the line (exit 0, stderr counts them); `-` reads stdin.
+#[test]
+fn batch_lines_in_order_with_error_objects() {
+    let systems = [
+        ("[1, 0.5]", "[1, -0.5]", "1 0.5", "1 -0.5"),
+        ("[0, 1]", "[1, 0]", "0 1", "1 0"),
+        ("[1, 1]", "[1, 0]", "1 1", "1 0"),
+        ("[2, 0.3, 0.1]", "[1, 0.2, 0.05]", "2 0.3 0.1", "1 0.2 0.05"),
+    ];
+    let mut input = String::new();
+    for (i, (n, d, _, _)) in systems.iter().enumerate() {
+        input.push_str(&format!("{{\"num\": {n}, \"den\": {d}}}\n"));
+        if i == 1 {
+            input.push_str("{\"num\": [1], \"den\": [1, 0.5], \"extra\": 1}\n");
+            input.push_str("not json\n");
+            input.push('\n');
+        }
+    }
+    let out = dtfel()
+        .args(["spr", "--batch", "-"])
+        .write_stdin(input)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("2 bad line(s)") && stderr.contains("line 3"),
+        "{stderr}"
+    );
+    let lines: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 6);
+    let line_numbers: Vec<u64> = lines.iter().map(|v| v["line"].as_u64().unwrap()).collect();
+    assert_eq!(line_numbers, [1, 2, 3, 4, 6, 7]);
+    for bad in [&lines[2], &lines[3]] {
+        let e = bad["error"].as_str().expect("an error object");
+        assert!(e.starts_with(&format!("line {}", bad["line"])), "{e}");
+    }
+    assert!(lines[2]["error"].as_str().unwrap().contains("extra"));
+    for (v, (_, _, n, d)) in [&lines[0], &lines[1], &lines[4], &lines[5]]
+        .iter()
+        .zip(&systems)
+    {
+        let mut single = spr_json(n, d);
+        single["line"] = v["line"].clone();
+        assert_eq!(**v, single);
+    }
+}
+
+/// `--batch` with a file that does not exist: exit 2 naming the argument.
+#[test]
+fn batch_missing_file_is_refused() {
+    let out = dtfel()
+        .args(["spr", "--batch", "/nonexistent/batch.jsonl"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--batch"));
 }

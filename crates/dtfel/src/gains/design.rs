@@ -369,6 +369,7 @@ pub fn fixed_d_margin(gains: &[f64], d: f64, req: Requirement) -> f64 {
         .sum();
     let h = std::f64::consts::PI / MARGIN_GRID as f64;
     let mut s_min = f64::INFINITY;
+    let mut a_min = f64::INFINITY;
     for i in 0..MARGIN_GRID {
         let theta = (i as f64 + 0.5) * h;
         let z = crate::lti::unit(theta);
@@ -384,13 +385,36 @@ pub fn fixed_d_margin(gains: &[f64], d: f64, req: Requirement) -> f64 {
         }
         let zm = z.powi(m as i32);
         let r0 = d + 1.0 - (zm / dv).re;
-        let r0 = r0 - 1e-9 * (1.0 + 1.0 / a0);
+        let r0 =
+            r0 - 64.0 * (m as f64 + 2.0) * f64::EPSILON * (2.0 + d.abs() + den.norm1() / a0) / a0;
         let slope = (m as f64 * a + ld) / (a * a);
         let r = r0 - slope * h / 2.0;
-        if !(r > 0.0) {
-            return 0.0;
+        a_min = a_min.min(a);
+        s_min = s_min.min(if r > 0.0 {
+            r * a * a / (1.0 + r * a)
+        } else {
+            0.0
+        });
+    }
+    // The same condition with the least |D| and a proven lower bound of
+    // min Re H (exactly: Re H > c everywhere, c just below the minimum),
+    // which wins where Re H is flat (a constant H, a tiny d).
+    let model = ErrorModel {
+        gains: gains.to_vec(),
+    };
+    if let Ok(v) = passivity::analyse(
+        &model.transfer_function(d),
+        &SprSettings {
+            certificate: false,
+            ..SprSettings::default()
+        },
+    ) {
+        if let Some(m_re) = v.min_re.filter(|x| *x > 0.0 && v.stable) {
+            let c = m_re * (1.0 - 1e-6);
+            if model.exact_model(d).re_exceeds(c) == Some(true) {
+                s_min = s_min.max(c * a_min * a_min / (1.0 + c * a_min));
+            }
         }
-        s_min = s_min.min(r * a * a / (1.0 + r * a));
     }
     let rho = s_min / (m as f64).sqrt() * (1.0 - 1e-9);
     if rho.is_finite() { rho.max(0.0) } else { 0.0 }

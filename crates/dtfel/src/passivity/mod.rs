@@ -488,8 +488,9 @@ fn escalate(
         seeds.push((std::f64::consts::PI * i as f64 / 32.0).cos());
     }
     let (m, x) = exact::minimise(&r, &q, ex.exp - shift as i64, &seeds);
+    // Touching: R >= 0 with a root, so the infimum is 0 exactly.
     let m = if sign == exact::SignOnInterval::Touches {
-        m.min(0.0).max(0.0)
+        0.0
     } else {
         m
     };

@@ -262,3 +262,52 @@ fn paper_feedthrough_touches_zero_exactly() {
     }
     assert!(exact > 0, "no PR point among the cases");
 }
+
+/// Issue 11 item 4: with a fixed d the margin claimed up to 37 % more than
+/// the true radius. Now a proven lower bound: every point of the ball
+/// (dense random sampling, its surface included) satisfies the requirement.
+#[test]
+fn fixed_d_margin_is_never_larger_than_the_radius() {
+    use dtfel::gains::design::{Requirement, fixed_d_margin, satisfies};
+    let mut rng = super::common::Rng::new(4);
+    let mut tested = 0;
+    for case in 0..24 {
+        let m = 2 + case % 3;
+        let (gains, _) = super::common::random_schur_gains(&mut rng, m, 0.7);
+        let d = [0.5, 1.0, 2.0][case % 3];
+        let req = if case % 2 == 0 {
+            Requirement::Pr
+        } else {
+            Requirement::Spr
+        };
+        let choice = Feedthrough::Value(d);
+        if !satisfies(&gains, choice, req) {
+            assert!(fixed_d_margin(&gains, d, req) <= 0.0, "{gains:?} d {d}");
+            continue;
+        }
+        let rho = fixed_d_margin(&gains, d, req);
+        if rho == 0.0 {
+            continue;
+        }
+        tested += 1;
+        for i in 0..300 {
+            let mut u: Vec<f64> = (0..m).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let t = if i % 3 == 0 {
+                1.0
+            } else {
+                rng.unit().powf(1.0 / m as f64)
+            };
+            for x in &mut u {
+                *x *= rho * t / n;
+            }
+            let k: Vec<f64> = gains.iter().zip(&u).map(|(a, b)| a + b).collect();
+            assert!(
+                satisfies(&k, choice, req),
+                "{k:?} at {} of {gains:?} (margin {rho}) fails {req:?} with d = {d}",
+                rho * t
+            );
+        }
+    }
+    assert!(tested >= 8, "{tested}");
+}
