@@ -15,19 +15,26 @@ use crate::output;
 use anyhow::Result;
 use dtfel::gains::{Feedthrough, GridAxis, RegionMap};
 use dtfel::paper::{self, errata};
+use dtfel::sim::{OutcomeRules, SweepCounts, sweep};
 use dtfel::sim::{OwnedRow, Run, Scenario, ScenarioSpec, VecTrace, run};
-use dtfel::sim::{SweepCounts, sweep};
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// The outcome rules in one sentence, for the reports (the same rules as
+/// `dtfel::sim::outcome` with its default numbers).
+pub const OUTCOME_SENTENCE: &str = "with tail the RMS error over the last quarter of the run, prev the RMS over the quarter before and r the RMS of the reference over the last quarter, \
+    a run is *diverged* if it crossed the divergence limit, *growing* if tail > 1.2 prev or tail > 10 r, \
+    *converged* if otherwise tail <= 0.01 r, *bounded* if otherwise tail <= 10 r; \
+    *undefined* where d = c (A+I)^-1 b does not exist (docs/scenario-format.md, \"Outcomes\").";
 
 /// Points per axis of the empirical maps.
 const SWEEP_POINTS: usize = 61;
 
 type Sweeps = [(&'static str, String, SweepCounts)];
 
-fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
+fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 8]> {
     sweeps
         .iter()
         .map(|(law, _, c)| {
@@ -35,6 +42,7 @@ fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
                 law.to_string(),
                 c.converged.to_string(),
                 c.bounded.to_string(),
+                c.growing.to_string(),
                 c.diverged.to_string(),
                 c.undefined.to_string(),
                 c.converged_outside_pr.to_string(),
@@ -44,10 +52,11 @@ fn sweep_rows(sweeps: &Sweeps) -> Vec<[String; 7]> {
         .collect()
 }
 
-const SWEEP_HEAD: [&str; 7] = [
+const SWEEP_HEAD: [&str; 8] = [
     "law",
     "converged",
     "bounded",
+    "growing",
     "diverged",
     "undefined",
     "converged outside exact PR",
@@ -216,7 +225,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         .map_err(from_lib)?;
         let kp = GridAxis::new("kp", -1.2, 1.2, SWEEP_POINTS).map_err(from_lib)?;
         let kd = GridAxis::new("kd", -2.2, 2.2, SWEEP_POINTS).map_err(from_lib)?;
-        let m = sweep(&base, &kp, &kd, 1e-2, &|_| {}).map_err(from_lib)?;
+        let m = sweep(&base, &kp, &kd, &OutcomeRules::default(), &|_| {}).map_err(from_lib)?;
         let id = format!("sweep-{law}");
         figures::region_figure(&dir.join(&id), &map_figure(&m, "S1", law))?;
         progress(&format!("sweep {law}"));
@@ -234,6 +243,9 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     let mut summary = summary_json(&results);
     if let Value::Object(m) = &mut summary {
         m.insert("robust".into(), robust::summary_json(&robust));
+        m.insert("regions".into(), regions_json(&map));
+        m.insert("sweeps".into(), sweeps_json(&sweeps));
+        m.insert("errata".into(), errata_json(&all));
     }
     output::write_json(&dir.join("summary.json"), &summary)?;
     let md = report_md(&results, &map, &all, &sweeps, &robust);
@@ -353,6 +365,50 @@ fn summary_json(results: &[(&Figure, Vec<LawRun>)]) -> Value {
     Value::Object(top)
 }
 
+/// The region counts of the region figure's grid, for `summary.json`.
+fn regions_json(map: &RegionMap) -> Value {
+    let c = map.counts();
+    json!({
+        "grid": {"kp": [map.kp[0], map.kp.last()], "kd": [map.kd[0], map.kd.last()],
+                 "points_per_axis": [map.kp.len(), map.kd.len()]},
+        "d": map.feedthrough.label(),
+        "points": c.points,
+        "schur": c.schur,
+        "paper": c.paper,
+        "pr": c.pr,
+        "spr": c.spr,
+    })
+}
+
+/// Each law's map counts, for `summary.json`.
+fn sweeps_json(sweeps: &Sweeps) -> Value {
+    let mut m = Map::new();
+    for (law, _, c) in sweeps {
+        m.insert(
+            law.to_string(),
+            serde_json::to_value(c).unwrap_or(Value::Null),
+        );
+    }
+    Value::Object(m)
+}
+
+/// Every erratum with its verdict and findings, for `summary.json` (a script
+/// can check the report without reading markdown).
+fn errata_json(all: &[errata::Erratum]) -> Value {
+    Value::Array(
+        all.iter()
+            .map(|e| {
+                json!({
+                    "number": e.number,
+                    "title": e.title,
+                    "verdict": if e.confirmed { "confirmed" } else { "not confirmed" },
+                    "findings": e.findings.iter().map(|f| json!({"label": f.label, "value": f.value})).collect::<Vec<_>>(),
+                })
+            })
+            .collect(),
+    )
+}
+
 fn opt(x: Option<f64>) -> String {
     x.map(fmt_num).unwrap_or_else(|| "—".into())
 }
@@ -375,7 +431,7 @@ fn rows(results: &[(&Figure, Vec<LawRun>)]) -> Vec<Row> {
                 fig: fig.id,
                 law: r.law,
                 outcome: match s.diverged_at {
-                    None => "completed".into(),
+                    None => format!("completed, {}", s.behaviour),
                     Some(k) => format!("diverged at k = {k}"),
                 },
                 before: opt(r.rms(100, 400)),
@@ -394,12 +450,12 @@ fn rows(results: &[(&Figure, Vec<LawRun>)]) -> Vec<Row> {
 fn print_table(results: &[(&Figure, Vec<LawRun>)], all: &[errata::Erratum]) {
     let rows = rows(results);
     println!(
-        "{:<6} {:<14} {:<20} {:>16} {:>16} {:>14}",
+        "{:<6} {:<14} {:<22} {:>16} {:>16} {:>14}",
         "figure", "law", "outcome", "RMS [100,400)", "RMS [600,1000)", "final theta^"
     );
     for r in &rows {
         println!(
-            "{:<6} {:<14} {:<20} {:>16} {:>16} {:>14}",
+            "{:<6} {:<14} {:<22} {:>16} {:>16} {:>14}",
             r.fig, r.law, r.outcome, r.before, r.after, r.theta
         );
     }
@@ -408,6 +464,14 @@ fn print_table(results: &[(&Figure, Vec<LawRun>)], all: &[errata::Erratum]) {
         "errata: {confirmed} of {} confirmed by computation (report.md)",
         all.len()
     );
+}
+
+/// `theta^` at `k = 399` (just before the disturbance) for each law.
+fn estimates_at_399(runs: &[LawRun]) -> String {
+    runs.iter()
+        .map(|r| format!("{} ({})", opt(r.theta_at(399)), r.law))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn region_lines(map: &RegionMap) -> Vec<(String, usize, f64)> {
@@ -438,7 +502,10 @@ fn report_md(
          Generated by `dtfel reproduce` (dtfel {}). Every number below was computed during this run.\n",
         env!("CARGO_PKG_VERSION")
     );
-    let _ = writeln!(s, "## Simulations (SPEC §5)\n");
+    let _ = writeln!(
+        s,
+        "## Simulations (the paper's scenarios: docs/theory.md, section 8)\n"
+    );
     let _ = writeln!(
         s,
         "All: α = -1, Γ = 0.1, θ^(0) = 0, x_d(k) = sin(2πk/100), 1000 steps, w = 0.5 for 400 <= k < 450, d = c (A+I)^-1 b. \
@@ -459,11 +526,7 @@ fn report_md(
     let _ = writeln!(s);
     for (fig, runs) in results {
         let _ = writeln!(s, "### {}\n\n![{}]({}.svg)\n", fig.title, fig.id, fig.id);
-        let at399: Vec<String> = runs
-            .iter()
-            .map(|r| format!("{} ({})", opt(r.theta_at(399)), r.law))
-            .collect();
-        let _ = writeln!(s, "θ^ at k = 399: {}.\n", at399.join(", "));
+        let _ = writeln!(s, "θ^ at k = 399: {}.\n", estimates_at_399(runs));
     }
     let _ = writeln!(s, "## Gain regions in the (Kp, Kd) plane\n");
     let _ = writeln!(
@@ -488,7 +551,8 @@ fn report_md(
     );
     let _ = writeln!(
         s,
-        "The full simulation at each of {n} x {n} gain pairs (Kp in [-1.2, 1.2], Kd in [-2.2, 2.2]); converged: RMS error over the last quarter below 1e-2.\n",
+        "The full simulation at each of {n} x {n} gain pairs (Kp in [-1.2, 1.2], Kd in [-2.2, 2.2]), each labelled by the outcome rules: {}\n",
+        OUTCOME_SENTENCE,
         n = SWEEP_POINTS
     );
     let _ = writeln!(s, "| {} |", SWEEP_HEAD.join(" | "));
@@ -502,7 +566,7 @@ fn report_md(
     }
     let _ = writeln!(s);
     s.push_str(&robust::report_md(robust));
-    let _ = writeln!(s, "## Errata (SPEC §7)\n");
+    let _ = writeln!(s, "## Errata (docs/theory.md, section 9)\n");
     for e in all {
         let _ = writeln!(s, "### {}. {}\n", e.number, e.title);
         let _ = writeln!(s, "- **The paper:** {}", e.claim);
@@ -577,7 +641,13 @@ fn report_html(
     );
     let _ = writeln!(
         s,
-        "<h2>Simulations</h2><table><tr><th>figure</th><th>law</th><th>outcome</th><th>RMS e on [100, 400)</th><th>RMS e on [600, 1000)</th><th>final θ^</th></tr>"
+        "<h2>Simulations</h2><p>All: α = -1, Γ = 0.1, θ^(0) = 0, x_d(k) = sin(2πk/100), 1000 steps, w = 0.5 for 400 &lt;= k &lt; 450, d = c (A+I)^-1 b. \
+         <code>fel</code> is the paper's law as printed, made causal; <code>composite</code> is the recommended law. Outcome labels: {}</p>",
+        esc(OUTCOME_SENTENCE)
+    );
+    let _ = writeln!(
+        s,
+        "<table><tr><th>figure</th><th>law</th><th>outcome</th><th>RMS e on [100, 400)</th><th>RMS e on [600, 1000)</th><th>final θ^</th></tr>"
     );
     for r in rows(results) {
         let _ = writeln!(
@@ -592,12 +662,13 @@ fn report_html(
         );
     }
     let _ = writeln!(s, "</table>");
-    for (fig, _) in results {
+    for (fig, runs) in results {
         let _ = writeln!(
             s,
-            "<figure><figcaption>{}</figcaption>{}</figure>",
+            "<h3>{}</h3><figure>{}</figure><p>θ^ at k = 399: {}.</p>",
             esc(fig.title),
-            inline_svg(dir, fig.id)?
+            inline_svg(dir, fig.id)?,
+            esc(&estimates_at_399(runs))
         );
     }
     let _ = writeln!(
@@ -619,7 +690,9 @@ fn report_html(
     );
     let _ = writeln!(
         s,
-        "<h2>Empirical stability maps of the three laws (S1's plant)</h2><table><tr>"
+        "<h2>Empirical stability maps of the three laws (S1's plant)</h2><p>The full simulation at each of {n} x {n} gain pairs (Kp in [-1.2, 1.2], Kd in [-2.2, 2.2]), each labelled by the outcome rules: {}</p><table><tr>",
+        esc(OUTCOME_SENTENCE),
+        n = SWEEP_POINTS
     );
     for h in SWEEP_HEAD {
         let _ = write!(s, "<th>{}</th>", esc(h));
@@ -634,15 +707,17 @@ fn report_html(
                 .collect::<String>()
         );
     }
-    let _ = writeln!(s, "</table><div style=\"display:flex;gap:0.5em\">");
-    for (_, id, _) in sweeps {
+    let _ = writeln!(s, "</table>");
+    // One map per row, at the page's full width (side by side they were a
+    // third of it, too small to read).
+    for (law, id, _) in sweeps {
         let _ = writeln!(
             s,
-            "<figure style=\"flex:1\">{}</figure>",
+            "<figure><figcaption>{}</figcaption>{}</figure>",
+            esc(law),
             inline_svg(dir, id)?
         );
     }
-    let _ = writeln!(s, "</div>");
     s.push_str(&robust::report_html(robust, &inline_svg(dir, "robust")?));
     let _ = writeln!(s, "<h2>Errata</h2>");
     for e in all {
