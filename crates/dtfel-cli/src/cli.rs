@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 /// Discrete-time feedback error learning: exact analysis, simulation, reproduction.
 #[derive(Debug, Parser)]
-#[command(name = "dtfel", version, about, long_about = None)]
+#[command(name = "dtfel", version, about, long_about = None, after_help = crate::limits::help_text())]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
@@ -32,8 +32,8 @@ pub enum Command {
 /// `dtfel design`.
 #[derive(Debug, Args)]
 pub struct DesignArgs {
-    /// Number of error taps m.
-    #[arg(long, value_name = "M")]
+    /// Number of error taps m (1..8).
+    #[arg(long, value_name = "1..8")]
     pub taps: usize,
     /// Feedthrough d: "paper", "spr" (d* + 0.1) or a number.
     #[arg(
@@ -70,12 +70,21 @@ pub struct SweepArgs {
         allow_hyphen_values = true
     )]
     pub tol: f64,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; at most 4 x the cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// Allow more than 4 threads per core.
+    #[arg(long)]
+    pub threads_unchecked: bool,
+    /// Allow a grid of more points than the limit (see docs/limits.md).
+    #[arg(long)]
+    pub points_unchecked: bool,
     /// Output folder (default: a new folder under the current directory).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Write into an existing folder that is not empty, replacing its files of the same names.
+    #[arg(long)]
+    pub force: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -87,6 +96,9 @@ pub struct ReproduceArgs {
     /// Output folder (default: a new folder `dtfel-out-reproduce` under the current directory).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Write into an existing folder that is not empty, replacing its files of the same names.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `dtfel simulate`.
@@ -97,6 +109,9 @@ pub struct SimulateArgs {
     /// Output folder (default: a new folder under the current directory, named after the scenario).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Write into an existing folder that is not empty, replacing its files of the same names.
+    #[arg(long)]
+    pub force: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -149,6 +164,12 @@ pub struct GainsArgs {
     /// Output folder for the grid (default: a new folder under the current directory).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Write into an existing folder that is not empty, replacing its files of the same names.
+    #[arg(long)]
+    pub force: bool,
+    /// Allow a grid of more points than the limit (see docs/limits.md).
+    #[arg(long)]
+    pub points_unchecked: bool,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,

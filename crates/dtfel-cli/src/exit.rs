@@ -36,8 +36,84 @@ pub fn fail(e: anyhow::Error) -> ! {
     } else {
         1
     };
-    eprintln!("dtfel: error: {}", one_line(&e));
+    if crate::output::aborting() {
+        // A signal handler is removing the output and will exit; this error
+        // is most likely a consequence of that.
+        loop {
+            std::thread::park();
+        }
+    }
+    crate::output::abort_all();
+    eprintln!("dtfel: error: {}", tidy(&one_line(&e)));
     process::exit(code);
+}
+
+/// Longest user text echoed in a message, in characters.
+pub const MAX_ECHO: usize = 200;
+
+/// Longest error line, in characters (a safety net: every echo is cut to
+/// [`MAX_ECHO`] first).
+pub const MAX_LINE: usize = 1000;
+
+/// `s` with control characters escaped (`\n`, `\u{1b}`) and cut to `max`
+/// characters with an ellipsis, without reading more of `s` than needed.
+pub fn cut(s: &str, max: usize) -> String {
+    let mut out = String::new();
+    let mut n = 0;
+    for c in s.chars() {
+        if n >= max {
+            out.push('…');
+            return out;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+        n += 1;
+    }
+    out
+}
+
+/// The last guard on a message line: every word (run of non-blank
+/// characters, e.g. an echoed key) cut to [`MAX_ECHO`] characters, control
+/// characters escaped, the whole cut to [`MAX_LINE`].
+pub fn tidy(msg: &str) -> String {
+    let mut out = String::new();
+    let mut word = String::new();
+    let mut word_len = 0usize;
+    let mut total = 0usize;
+    let flush = |out: &mut String, word: &mut String, len: &mut usize| {
+        out.push_str(&cut(word, MAX_ECHO));
+        word.clear();
+        *len = 0;
+    };
+    for c in msg.chars() {
+        if total > MAX_LINE + MAX_ECHO {
+            break;
+        }
+        if c == ' ' {
+            flush(&mut out, &mut word, &mut word_len);
+            out.push(' ');
+        } else if word_len <= MAX_ECHO {
+            word.push(c);
+            word_len += 1;
+        }
+        total += 1;
+    }
+    flush(&mut out, &mut word, &mut word_len);
+    cut(&out, MAX_LINE)
+}
+
+/// User text as echoed in messages: control characters escaped, cut to
+/// [`MAX_ECHO`] characters.
+pub fn echo(s: &str) -> String {
+    cut(s, MAX_ECHO)
+}
+
+/// A path as echoed in messages (see [`echo`]).
+pub fn shown_path(p: &std::path::Path) -> String {
+    echo(&p.display().to_string())
 }
 
 /// The error and its causes on one line, `a: b: c`, skipping a cause whose
@@ -99,6 +175,12 @@ pub fn clap_error(e: clap::Error) -> ! {
 /// A panic is a bug: report it on one line, exit 1.
 pub fn install_panic_hook() {
     std::panic::set_hook(Box::new(|info| {
+        if crate::output::aborting() {
+            loop {
+                std::thread::park();
+            }
+        }
+        crate::output::abort_all();
         let msg = if let Some(s) = info.payload().downcast_ref::<&str>() {
             (*s).to_string()
         } else if let Some(s) = info.payload().downcast_ref::<String>() {
@@ -116,7 +198,10 @@ pub fn install_panic_hook() {
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
             .unwrap_or_default();
-        eprintln!("dtfel: internal error: {msg}{loc} (please report this)");
+        eprintln!(
+            "dtfel: internal error: {}{loc} (please report this)",
+            cut(&msg, MAX_LINE)
+        );
         process::exit(1);
     }));
 }
@@ -136,6 +221,19 @@ mod tests {
         fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
             Some(&self.0)
         }
+    }
+
+    #[test]
+    fn long_words_and_control_characters_are_tamed() {
+        let long = "k".repeat(200_000);
+        let t = tidy(&format!("unknown field `{long}`, expected `name`"));
+        assert!(t.chars().count() < 260, "{}", t.len());
+        assert!(t.contains('…') && t.ends_with("expected `name`"));
+        assert_eq!(tidy("a\u{1b}[31mred"), "a\\u{1b}[31mred");
+        assert_eq!(cut("abc", 2), "ab…");
+        assert_eq!(cut("ab", 2), "ab");
+        let many = "word ".repeat(1000);
+        assert!(tidy(&many).chars().count() <= MAX_LINE + 1);
     }
 
     #[test]

@@ -8,6 +8,7 @@ mod cli;
 mod cmd;
 mod exit;
 mod figures;
+mod limits;
 mod output;
 mod parse;
 mod progress;
@@ -17,6 +18,7 @@ use clap::Parser;
 
 fn main() {
     exit::install_panic_hook();
+    output::install_signal_handlers();
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => exit::clap_error(e),

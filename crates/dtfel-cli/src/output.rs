@@ -31,7 +31,8 @@ use std::fmt;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use anyhow::Result;
 use serde::Serialize;
@@ -301,8 +302,12 @@ fn sanitize(name: &str) -> String {
     if s.is_empty() { "run".to_string() } else { s }
 }
 
+/// Longest scenario-derived part of a default folder name (a file name may
+/// have at most 255 bytes).
+const MAX_NAME_PART: usize = 64;
+
 fn candidate(base_name: &str, n: u64) -> String {
-    let b = sanitize(base_name);
+    let b: String = sanitize(base_name).chars().take(MAX_NAME_PART).collect();
     if n <= 1 {
         format!("dtfel-out-{b}")
     } else {
@@ -365,6 +370,440 @@ pub fn create_fresh_out_dir(parent: &Path, base_name: &str) -> Result<PathBuf> {
             ));
         }
     }
+}
+
+
+// ---------------------------------------------------------------------------
+// The output transaction: one per command.
+
+/// Where a transaction's files go when it commits.
+#[derive(Debug)]
+enum Dest {
+    /// No `--out`: a new `dtfel-out-<base>[-N]` folder in `parent`, its name
+    /// chosen at commit time.
+    Fresh { parent: PathBuf, base: String },
+    /// `--out` naming a path that does not exist (yet).
+    New { target: PathBuf, force: bool },
+    /// `--out` naming an existing folder (empty, or not empty with `--force`):
+    /// its files are replaced as a set.
+    Existing { target: PathBuf },
+}
+
+/// The staging folders of the transactions in progress: what a signal, a panic
+/// or a fatal error removes before the process exits. The mutex is also held
+/// for the whole of a commit, so a signal waits until the files are in place.
+static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Set once the process has begun to exit because of a signal or a fatal
+/// error: other threads then stop reporting errors of their own.
+static ABORTING: AtomicBool = AtomicBool::new(false);
+
+/// Prefix of the staging folders (hidden, so a listing shows complete
+/// results only).
+pub const STAGING_PREFIX: &str = ".dtfel-tmp-";
+
+fn staging_lock() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    STAGING.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Removes a folder and everything in it, retrying while another thread of
+/// this process may still be creating files in it.
+fn remove_tree(p: &Path) {
+    for _ in 0..50 {
+        match fs::remove_dir_all(p) {
+            Ok(()) => return,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return,
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(2)),
+        }
+    }
+}
+
+/// Removes every staging folder of this process. Called on the way out by a
+/// signal, a panic or an error (`process::exit` runs no destructors).
+/// Returns holding the lock, so no commit can start afterwards.
+pub fn abort_all() {
+    ABORTING.store(true, Ordering::SeqCst);
+    let mut g = staging_lock();
+    for p in g.drain(..) {
+        remove_tree(&p);
+    }
+    // Keep the lock until the process exits.
+    std::mem::forget(g);
+}
+
+/// True once [`abort_all`] has begun: the caller should not report an error
+/// of its own (it is most likely a consequence of the removal).
+pub fn aborting() -> bool {
+    ABORTING.load(Ordering::SeqCst)
+}
+
+/// Installs handlers for SIGINT, SIGTERM and SIGHUP: the output in progress is
+/// removed and the process exits with 128 + the signal number (130, 143, 129).
+pub fn install_signal_handlers() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    let _ = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                let name = match sig {
+                    SIGINT => "SIGINT",
+                    SIGTERM => "SIGTERM",
+                    _ => "SIGHUP",
+                };
+                abort_all();
+                eprintln!("dtfel: interrupted by {name}; the unfinished output was removed");
+                std::process::exit(128 + sig);
+            }
+        });
+}
+
+/// The output of one command, written whole or not at all.
+///
+/// Files are written into a fresh hidden staging folder ([`dir`](Self::dir))
+/// beside the target (inside it when the target folder exists, so the
+/// final renames stay on one file system); [`commit`](Self::commit) moves
+/// them into place only when all are complete. Dropping the transaction, an
+/// error leaving `main`, a signal or a panic removes the staging folder.
+///
+/// * No `--out`: the staging folder is renamed to a new
+///   `dtfel-out-<name>[-N]` in the current directory; the name is taken
+///   without replacing anything (`renameat2(RENAME_NOREPLACE)`), so
+///   concurrent runs get distinct folders.
+/// * `--out DIR` that does not exist: the staging folder is renamed to it
+///   (missing parents are created at commit).
+/// * `--out DIR` that exists: refused unless it is empty or `--force` is
+///   given; then each new file replaces the file of that name, as a set: all
+///   new files are complete before the first rename, the renames run under
+///   an exclusive lock on `DIR` (concurrent runs into one folder commit one
+///   after the other), and a failed rename puts the old files back. Other
+///   files in `DIR` are left alone.
+#[derive(Debug)]
+pub struct OutputDir {
+    staging: PathBuf,
+    dest: Dest,
+    done: bool,
+}
+
+/// Entries of `dir` other than staging folders (of this or another run).
+fn real_entries(dir: &Path) -> io::Result<Vec<OsString>> {
+    let mut v = Vec::new();
+    for e in fs::read_dir(dir)? {
+        let name = e?.file_name();
+        if !name.to_string_lossy().starts_with(STAGING_PREFIX) {
+            v.push(name);
+        }
+    }
+    Ok(v)
+}
+
+fn not_dir_error(action: &'static str, p: &Path) -> anyhow::Error {
+    out_err(
+        action,
+        p,
+        io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            "it exists and is not a directory",
+        ),
+    )
+}
+
+fn make_staging(parent: &Path, shown: &Path) -> Result<PathBuf> {
+    let parent = if parent.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        parent
+    };
+    let t = tempfile::Builder::new()
+        .prefix(STAGING_PREFIX)
+        .tempdir_in(parent)
+        .map_err(|e| out_err("write to output directory", shown, e))?;
+    Ok(t.keep())
+}
+
+impl OutputDir {
+    /// Starts the transaction, checking the target before anything is
+    /// computed. `out` is the user's `--out` (None: a fresh folder named after
+    /// `base`), `force` the user's `--force`.
+    pub fn begin(out: Option<&Path>, force: bool, base: &str) -> Result<Self> {
+        let (parent_for_staging, dest) = match out {
+            None => (
+                PathBuf::from("."),
+                Dest::Fresh {
+                    parent: PathBuf::from("."),
+                    base: base.to_string(),
+                },
+            ),
+            Some(target) => match fs::metadata(target) {
+                Ok(m) if m.is_dir() => {
+                    let entries = real_entries(target)
+                        .map_err(|e| out_err("use output directory", target, e))?;
+                    if !entries.is_empty() && !force {
+                        return Err(crate::exit::usage(format!(
+                            "--out {}: the folder exists and is not empty ({} entries); give --force to replace its files, or choose another folder",
+                            crate::exit::shown_path(target),
+                            entries.len()
+                        )));
+                    }
+                    (
+                        target.to_path_buf(),
+                        Dest::Existing {
+                            target: target.to_path_buf(),
+                        },
+                    )
+                }
+                Ok(_) => return Err(not_dir_error("use output directory", target)),
+                Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                    // Stage in the nearest existing ancestor; it must be a folder.
+                    let mut anc = target.parent();
+                    let base_dir = loop {
+                        match anc {
+                            None => break PathBuf::from("."),
+                            Some(a) if a.as_os_str().is_empty() => break PathBuf::from("."),
+                            Some(a) => match fs::metadata(a) {
+                                Ok(m) if m.is_dir() => break a.to_path_buf(),
+                                Ok(_) => {
+                                    return Err(out_err(
+                                        "create directory",
+                                        target,
+                                        io::Error::new(
+                                            io::ErrorKind::NotADirectory,
+                                            format!("{} is not a directory", a.display()),
+                                        ),
+                                    ));
+                                }
+                                Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                                    anc = a.parent();
+                                }
+                                Err(e) => return Err(out_err("create directory", target, e)),
+                            },
+                        }
+                    };
+                    (
+                        base_dir,
+                        Dest::New {
+                            target: target.to_path_buf(),
+                            force,
+                        },
+                    )
+                }
+                Err(e) => return Err(out_err("use output directory", target, e)),
+            },
+        };
+        let shown = out.unwrap_or(Path::new("."));
+        // Register under the lock, so a signal arriving now removes it.
+        let mut g = staging_lock();
+        let staging = make_staging(&parent_for_staging, shown)?;
+        g.push(staging.clone());
+        drop(g);
+        Ok(Self {
+            staging,
+            dest,
+            done: false,
+        })
+    }
+
+    /// The folder to write this command's files into (the staging folder).
+    pub fn dir(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves the files into place; returns the folder that now holds them.
+    pub fn commit(mut self) -> Result<PathBuf> {
+        let mut g = staging_lock();
+        let result = self.commit_locked();
+        g.retain(|p| p != &self.staging);
+        drop(g);
+        if result.is_ok() {
+            self.done = true;
+        }
+        result
+    }
+
+    fn commit_locked(&self) -> Result<PathBuf> {
+        match &self.dest {
+            Dest::Fresh { parent, base } => {
+                let mut n = 1u64;
+                loop {
+                    let c = if parent == Path::new(".") {
+                        PathBuf::from(candidate(base, n))
+                    } else {
+                        parent.join(candidate(base, n))
+                    };
+                    match rename_noreplace(&self.staging, &c) {
+                        Ok(()) => {
+                            sync_parent(&c);
+                            return Ok(c);
+                        }
+                        Err(e) if exists(&c) || e.kind() == io::ErrorKind::AlreadyExists => {
+                            n += 1
+                        }
+                        Err(e) => return Err(out_err("create directory", &c, e)),
+                    }
+                    if n > 1_000_000 {
+                        return Err(out_err(
+                            "create directory",
+                            &c,
+                            io::Error::other("too many existing output directories"),
+                        ));
+                    }
+                }
+            }
+            Dest::New { target, force } => {
+                if let Some(p) = target.parent().filter(|p| !p.as_os_str().is_empty()) {
+                    fs::create_dir_all(p).map_err(|e| out_err("create directory", target, e))?;
+                }
+                match rename_noreplace(&self.staging, target) {
+                    Ok(()) => {
+                        sync_parent(target);
+                        Ok(target.clone())
+                    }
+                    Err(_) if target.is_dir() => {
+                        // Created meanwhile (by a concurrent run).
+                        let empty = real_entries(target).map(|v| v.is_empty()).unwrap_or(false);
+                        if *force || empty {
+                            replace_set(&self.staging, target)?;
+                            Ok(target.clone())
+                        } else {
+                            Err(out_err(
+                                "write to output directory",
+                                target,
+                                io::Error::new(
+                                    io::ErrorKind::AlreadyExists,
+                                    "another process created it meanwhile (give --force to replace its files)",
+                                ),
+                            ))
+                        }
+                    }
+                    Err(e) => Err(out_err("create directory", target, e)),
+                }
+            }
+            Dest::Existing { target } => {
+                replace_set(&self.staging, target)?;
+                Ok(target.clone())
+            }
+        }
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        if !self.done {
+            let mut g = staging_lock();
+            remove_tree(&self.staging);
+            g.retain(|p| p != &self.staging);
+        }
+    }
+}
+
+fn sync_parent(p: &Path) {
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// `rename(from, to)` that fails if `to` exists (even as an empty folder).
+fn rename_noreplace(from: &Path, to: &Path) -> io::Result<()> {
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    {
+        use rustix::fs::{CWD, RenameFlags, renameat_with};
+        match renameat_with(CWD, from, CWD, to, RenameFlags::NOREPLACE) {
+            Ok(()) => return Ok(()),
+            Err(e) if e == rustix::io::Errno::INVAL || e == rustix::io::Errno::NOSYS => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    // Without RENAME_NOREPLACE: take the name with an exclusive mkdir, then
+    // rename over that empty folder (which POSIX rename allows).
+    fs::create_dir(to)?;
+    fs::rename(from, to).inspect_err(|_| {
+        let _ = fs::remove_dir(to);
+    })
+}
+
+/// Moves every entry of `staging` into `target`, replacing same-named
+/// entries as a set: under an exclusive lock on `target`; on a failure the
+/// moved files are taken back and the old ones restored.
+fn replace_set(staging: &Path, target: &Path) -> Result<()> {
+    let lock = File::open(target).map_err(|e| out_err("use output directory", target, e))?;
+    rustix::fs::flock(&lock, rustix::fs::FlockOperation::LockExclusive)
+        .map_err(|e| out_err("lock output directory", target, io::Error::from(e)))?;
+    let backup = staging.join(format!("{STAGING_PREFIX}old"));
+    fs::create_dir(&backup).map_err(|e| out_err("write to output directory", target, e))?;
+    let names: Vec<OsString> = fs::read_dir(staging)
+        .and_then(|it| {
+            it.map(|e| e.map(|e| e.file_name()))
+                .collect::<io::Result<Vec<_>>>()
+        })
+        .map_err(|e| out_err("write to output directory", target, e))?
+        .into_iter()
+        .filter(|n| !n.to_string_lossy().starts_with(STAGING_PREFIX))
+        .collect();
+    // (name, had an old file)
+    let mut moved: Vec<(OsString, bool)> = Vec::new();
+    let mut failure = None;
+    for n in &names {
+        let dst = target.join(n);
+        let had_old = exists(&dst);
+        if had_old {
+            if let Err(e) = fs::rename(&dst, backup.join(n)) {
+                failure = Some((dst, e));
+                break;
+            }
+        }
+        if let Err(e) = fs::rename(staging.join(n), &dst) {
+            if had_old {
+                let _ = fs::rename(backup.join(n), &dst);
+            }
+            failure = Some((dst, e));
+            break;
+        }
+        moved.push((n.clone(), had_old));
+    }
+    if let Some((p, e)) = failure {
+        for (n, had_old) in moved.iter().rev() {
+            let dst = target.join(n);
+            let _ = fs::rename(&dst, staging.join(n));
+            if *had_old {
+                let _ = fs::rename(backup.join(n), &dst);
+            }
+        }
+        return Err(out_err("write", &p, e));
+    }
+    if let Ok(d) = File::open(target) {
+        let _ = d.sync_all();
+    }
+    remove_tree(staging);
+    drop(lock);
+    Ok(())
+}
+
+/// Bytes available to this user on the file system holding `dir` (None when
+/// it cannot be told).
+pub fn free_space(dir: &Path) -> Option<u64> {
+    let st = rustix::fs::statvfs(dir).ok()?;
+    Some(st.f_bavail.saturating_mul(st.f_frsize))
+}
+
+/// A size in bytes for messages: `512 B`, `3.2 MB`, `4.7 GB` (powers of 1000).
+pub fn bytes(n: u64) -> String {
+    const UNITS: [&str; 6] = ["kB", "MB", "GB", "TB", "PB", "EB"];
+    if n < 1000 {
+        return format!("{n} B");
+    }
+    let mut x = n as f64 / 1000.0;
+    let mut u = 0;
+    while x >= 1000.0 && u + 1 < UNITS.len() {
+        x /= 1000.0;
+        u += 1;
+    }
+    format!("{x:.1} {}", UNITS[u])
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use std::path::Path;
 pub fn load(path: &Path) -> Result<Scenario> {
     let spec = load_spec(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let shown = path.display().to_string();
+    let shown = crate::exit::shown_path(path);
     let loader = |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
         read_csv_column(&dir.join(file), column)
             .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
@@ -20,8 +20,9 @@ pub fn load(path: &Path) -> Result<Scenario> {
 
 /// Reads and parses a scenario file without validating the values.
 pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
-    let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| usage(format!("{shown}: cannot read: {e}")))?;
+    let shown = crate::exit::shown_path(path);
+    let bytes = crate::limits::read_regular(path, crate::limits::MAX_SCENARIO_BYTES)
+        .map_err(|e| usage(format!("{shown}: {e}")))?;
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(usage(format!("{shown}: the file is empty")));
     }

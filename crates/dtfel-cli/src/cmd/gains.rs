@@ -5,6 +5,7 @@ use super::{
 };
 use crate::cli::GainsArgs;
 use crate::exit::{from_lib, usage};
+use crate::limits;
 use crate::figures::{self, Marker, RegionFigure, RegionLayer};
 use crate::output;
 use crate::parse::number_list;
@@ -13,7 +14,7 @@ use anyhow::Result;
 use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, RegionMap, classify_grid};
 use dtfel::passivity::SprSettings;
 use serde_json::{Value, json};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Runs the command.
 pub fn run(args: &GainsArgs) -> Result<()> {
@@ -23,12 +24,15 @@ pub fn run(args: &GainsArgs) -> Result<()> {
             if args.out.is_some() {
                 return Err(usage("--out: only with the grid form (--kp, --kd)"));
             }
+            if args.force {
+                return Err(usage("--force: only with the grid form (--kp, --kd) and --out"));
+            }
             single(g, choice, args.json)
         }
         (None, Some(kp), Some(kd)) => {
             let kp = grid_axis("--kp", kp)?;
             let kd = grid_axis("--kd", kd)?;
-            grid(&kp, &kd, choice, args.out.as_deref(), args.json)
+            grid(&kp, &kd, choice, args)
         }
         _ => Err(usage(
             "give either --gains \"K1 .. Km\" or both --kp LO:HI:N and --kd LO:HI:N",
@@ -176,17 +180,10 @@ fn analysis_rows(a: &GainAnalysis) -> Vec<(String, String)> {
     rows
 }
 
-fn grid(
-    kp: &GridAxis,
-    kd: &GridAxis,
-    choice: Feedthrough,
-    out: Option<&Path>,
-    json_out: bool,
-) -> Result<()> {
-    let dir: PathBuf = match out {
-        Some(d) => d.to_path_buf(),
-        None => output::fresh_out_dir("regions"),
-    };
+fn grid(kp: &GridAxis, kd: &GridAxis, choice: Feedthrough, args: &GainsArgs) -> Result<()> {
+    let json_out = args.json;
+    limits::grid_points(kp.n, kd.n, limits::MAX_GRID_POINTS, args.points_unchecked)?;
+    let tx = output::OutputDir::begin(args.out.as_deref(), args.force, "regions")?;
     let settings = SprSettings {
         certificate: false,
         ..SprSettings::default()
@@ -194,14 +191,14 @@ fn grid(
     let pb = progress::bar(kd.n as u64, "classifying");
     let map = classify_grid(kp, kd, choice, &settings, &|n| pb.set_position(n as u64));
     pb.finish_and_clear();
-    output::prepare_out_dir(&dir)?;
-    write_regions_csv(&dir.join("regions.csv"), &map)?;
-    figures::region_figure(&dir.join("regions"), &region_figure(&map, &[]))?;
+    write_regions_csv(&tx.dir().join("regions.csv"), &map)?;
+    figures::region_figure(&tx.dir().join("regions"), &region_figure(&map, &[]))?;
     let c = map.counts();
     let summary = json!({
         "points": c.points, "schur": c.schur, "paper": c.paper, "pr": c.pr, "spr": c.spr,
     });
-    output::write_json(&dir.join("summary.json"), &summary)?;
+    output::write_json(&tx.dir().join("summary.json"), &summary)?;
+    let dir = tx.commit()?;
     if json_out {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
@@ -233,7 +230,10 @@ fn grid(
                 format!("{:<10}  {}", c.spr, area(c.spr)),
             ),
         ]);
-        println!("wrote {}", dir.join("regions.csv").display());
+        println!(
+            "wrote {}/{{regions.csv, regions.svg, regions.png, summary.json}}",
+            dir.display()
+        );
     }
     Ok(())
 }

@@ -126,11 +126,8 @@ impl LawRun {
 /// Runs the command.
 pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     let t0 = Instant::now();
-    let dir: PathBuf = match &args.out {
-        Some(d) => d.clone(),
-        None => output::fresh_out_dir("reproduce"),
-    };
-    output::prepare_out_dir(&dir)?;
+    let tx = output::OutputDir::begin(args.out.as_deref(), args.force, "reproduce")?;
+    let dir: PathBuf = tx.dir().to_path_buf();
     let total = FIGURES.len() * LAWS.len() + 3 + LAWS.len() + robust::CASES.len();
     let mut step = 0;
     let mut progress = |what: &str| {
@@ -240,6 +237,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     let html = report_html(&results, &map, &all, &sweeps, &robust, &dir)?;
     output::write_atomic(&dir.join("report.html"), html.as_bytes())?;
+    let dir = tx.commit()?;
     progress("report");
 
     print_table(&results, &all);

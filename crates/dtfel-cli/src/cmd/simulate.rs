@@ -2,27 +2,29 @@
 
 use super::fmt_num;
 use crate::cli::SimulateArgs;
-use crate::exit::from_lib;
+use crate::exit::{from_lib, usage};
 use crate::figures::{self, LineStyle, Panel, Series, TimeSeriesFigure, YScale};
 use crate::output;
+use crate::progress;
 use crate::scenario_file;
 use anyhow::Result;
 use dtfel::sim::{Run, Scenario, TraceRow, TraceSink, run};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 /// Runs the command.
 pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
     let scenario = scenario_file::load(&args.scenario)?;
-    let dir: PathBuf = match &args.out {
-        Some(d) => d.clone(),
-        None => output::fresh_out_dir(&scenario.name),
-    };
-    output::prepare_out_dir(&dir)?;
-    let (result, plot) = simulate_to(&scenario, &dir)?;
+    let tx = output::OutputDir::begin(args.out.as_deref(), args.force, &scenario.name)?;
+    check_trace_space(&scenario, tx.dir())?;
+    let pb = progress::Delayed::new(scenario.steps, "simulating", Duration::from_secs(1));
+    let (result, plot) = simulate_with_progress(&scenario, tx.dir(), &pb)?;
+    pb.finish_and_clear();
     let summary = &result.summary;
-    output::write_json(&dir.join("summary.json"), summary)?;
-    figures::time_series_figure(&dir.join("plot"), &plot.figure(&scenario, &result))?;
+    output::write_json(&tx.dir().join("summary.json"), summary)?;
+    figures::time_series_figure(&tx.dir().join("plot"), &plot.figure(&scenario, &result))?;
+    let dir = tx.commit()?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
@@ -31,21 +33,66 @@ pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs a scenario, streaming `trace.csv` into `dir`; returns the run and the plot data.
-pub fn simulate_to(scenario: &Scenario, dir: &Path) -> Result<(Run, PlotData)> {
+/// Widest trace cell in bytes: `-1.2345678901234567e-308` has 24 characters,
+/// plus the separator.
+const MAX_CELL: u64 = 25;
+
+/// The largest size `trace.csv` can reach: rows times the widest row.
+pub fn trace_bound(s: &Scenario) -> u64 {
+    let columns = 12 + s.controller.basis.len() as u64;
+    let rows = s.steps.div_ceil(s.every.max(1)) + 1;
+    rows.saturating_mul(columns * MAX_CELL)
+}
+
+/// Traces above this size are announced on stderr before the run.
+const ANNOUNCE_TRACE: u64 = 1 << 30;
+
+/// Refuses a run whose trace cannot fit in the free space of the output's
+/// file system (exit 2, before anything is computed); announces a large one.
+fn check_trace_space(s: &Scenario, dir: &Path) -> Result<()> {
+    let bound = trace_bound(s);
+    if let Some(free) = output::free_space(dir) {
+        if bound > free {
+            return Err(usage(format!(
+                "steps: trace.csv would take up to {} ({} rows; output.every = {}), more than the {} free where it is written; raise output.every or free some space",
+                output::bytes(bound),
+                s.steps.div_ceil(s.every.max(1)),
+                s.every,
+                output::bytes(free)
+            )));
+        }
+    }
+    if bound > ANNOUNCE_TRACE {
+        eprintln!(
+            "dtfel: note: trace.csv will take up to {} ({} steps)",
+            output::bytes(bound),
+            s.steps
+        );
+    }
+    Ok(())
+}
+
+/// Runs a scenario, streaming `trace.csv` into `dir` and advancing `pb` by
+/// the step; returns the run and the plot data.
+///
+/// A write error on `trace.csv` (a full disk) ends the process at once
+/// (exit 1, the output removed): the run would otherwise go on to its last step.
+fn simulate_with_progress(
+    scenario: &Scenario,
+    dir: &Path,
+    pb: &progress::Delayed,
+) -> Result<(Run, PlotData)> {
     let nb = scenario.controller.basis.len();
     let mut plot = PlotData::new(nb);
     let mut result = None;
-    output::write_atomic_with(&dir.join("trace.csv"), |w| {
-        let mut sink = CsvSink::new(w, nb)?;
+    let trace = dir.join("trace.csv");
+    output::write_atomic_with(&trace, |w| {
+        let mut sink = CsvSink::new(w, nb, &trace, pb)?;
         let mut both = Both {
             a: &mut sink,
             b: &mut plot,
         };
         result = Some(run(scenario, &mut both).map_err(from_lib)?);
-        if let Some(e) = sink.error.take() {
-            return Err(e.into());
-        }
         Ok(())
     })?;
     Ok((result.expect("run finished"), plot))
@@ -103,15 +150,18 @@ impl TraceSink for Both<'_> {
     }
 }
 
-/// Streams rows as CSV; keeps the first I/O error.
+/// Streams rows as CSV; the first write error ends the process (see
+/// [`simulate_with_progress`]).
 struct CsvSink<'w> {
     w: &'w mut dyn Write,
-    error: Option<std::io::Error>,
+    path: PathBuf,
     line: String,
+    pb: &'w progress::Delayed,
+    rows: u64,
 }
 
 impl<'w> CsvSink<'w> {
-    fn new(w: &'w mut dyn Write, nb: usize) -> Result<Self> {
+    fn new(w: &'w mut dyn Write, nb: usize, path: &Path, pb: &'w progress::Delayed) -> Result<Self> {
         let mut header = String::from("k,xd,y,e,u,u_ff,u_fb,u_ad,e1,v");
         for i in 1..=nb {
             header.push_str(&format!(",theta_hat_{i}"));
@@ -120,8 +170,10 @@ impl<'w> CsvSink<'w> {
         w.write_all(header.as_bytes())?;
         Ok(Self {
             w,
-            error: None,
+            path: path.to_path_buf(),
             line: String::with_capacity(256),
+            pb,
+            rows: 0,
         })
     }
 }
@@ -141,9 +193,6 @@ fn push_opt(s: &mut String, x: Option<f64>) {
 
 impl TraceSink for CsvSink<'_> {
     fn record(&mut self, r: &TraceRow<'_>) {
-        if self.error.is_some() {
-            return;
-        }
         use std::fmt::Write as _;
         let s = &mut self.line;
         s.clear();
@@ -166,7 +215,15 @@ impl TraceSink for CsvSink<'_> {
         push_opt(s, r.lyapunov_change);
         s.push('\n');
         if let Err(e) = self.w.write_all(s.as_bytes()) {
-            self.error = Some(e);
+            crate::exit::fail(anyhow::Error::new(output::OutputError::new(
+                "write",
+                &self.path,
+                e,
+            )));
+        }
+        self.rows += 1;
+        if self.rows % 1024 == 0 {
+            self.pb.set_position(r.k);
         }
     }
 }

@@ -4,6 +4,7 @@
 use super::fmt_num;
 use crate::cli::SweepArgs;
 use crate::exit::{from_lib, usage};
+use crate::limits;
 use crate::figures::{self, RegionFigure, RegionLayer};
 use crate::output;
 use crate::progress;
@@ -11,7 +12,7 @@ use crate::scenario_file;
 use anyhow::Result;
 use dtfel::gains::GridAxis;
 use dtfel::sim::{PointOutcome, SweepMap, sweep};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Runs the command.
 pub fn run_cmd(args: &SweepArgs) -> Result<()> {
@@ -29,23 +30,13 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
             scenario.controller.gains.len()
         )));
     }
-    let threads = match args.threads {
-        Some(0) => return Err(usage("--threads: must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    };
-    let points = kp.n as u64 * kd.n as u64;
-    if points > 4_000_000 {
-        return Err(usage(format!(
-            "--kp/--kd: {points} points is too many for a sweep (at most 4000000)"
-        )));
-    }
-    let dir: PathBuf = match &args.out {
-        Some(d) => d.clone(),
-        None => output::fresh_out_dir(&format!("{}-sweep", scenario.name)),
-    };
+    let threads = limits::threads(args.threads, args.threads_unchecked)?;
+    limits::grid_points(kp.n, kd.n, limits::MAX_SWEEP_POINTS, args.points_unchecked)?;
+    let tx = output::OutputDir::begin(
+        args.out.as_deref(),
+        args.force,
+        &format!("{}-sweep", scenario.name),
+    )?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -55,14 +46,14 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         .install(|| sweep(&scenario, &kp, &kd, tol, &|n| pb.set_position(n as u64)))
         .map_err(from_lib)?;
     pb.finish_and_clear();
-    output::prepare_out_dir(&dir)?;
-    write_map_csv(&dir.join("map.csv"), &map)?;
+    write_map_csv(&tx.dir().join("map.csv"), &map)?;
     figures::region_figure(
-        &dir.join("map"),
+        &tx.dir().join("map"),
         &map_figure(&map, &scenario.name, scenario.controller.law.name()),
     )?;
     let c = map.counts();
-    output::write_json(&dir.join("summary.json"), &c)?;
+    output::write_json(&tx.dir().join("summary.json"), &c)?;
+    let dir = tx.commit()?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {

@@ -1,0 +1,201 @@
+//! The limits the command line enforces, each with its reason: one table,
+//! printed by `dtfel --help` and kept in `docs/limits.md` (a test checks
+//! that the two agree).
+
+use crate::exit::usage;
+use anyhow::Result;
+
+/// Most points a `gains` grid may have without `--points-unchecked`.
+pub const MAX_GRID_POINTS: u64 = 10_000_000;
+
+/// Most points a `sweep` may have without `--points-unchecked` (each point
+/// is a whole simulation).
+pub const MAX_SWEEP_POINTS: u64 = 4_000_000;
+
+/// Worker threads per core allowed without `--threads-unchecked`.
+pub const THREADS_PER_CORE: usize = 4;
+
+/// Largest scenario file, in bytes.
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+
+/// Largest CSV reference file, in bytes.
+pub const MAX_CSV_BYTES: u64 = 256 << 20;
+
+/// One row of the limits table: what is limited, the limit, why, and what lifts it.
+pub struct Limit {
+    /// What is limited.
+    pub what: &'static str,
+    /// The limit.
+    pub limit: &'static str,
+    /// Why.
+    pub reason: &'static str,
+    /// The flag that lifts it, if any.
+    pub lifted_by: &'static str,
+}
+
+/// The table (`docs/limits.md` holds the same rows).
+pub const TABLE: &[Limit] = &[
+    Limit {
+        what: "gains grid points (Kp x Kd)",
+        limit: "10^7",
+        reason: "each axis alone is capped; 10^8 points take minutes, gigabytes of memory and a CSV of gigabytes",
+        lifted_by: "--points-unchecked",
+    },
+    Limit {
+        what: "sweep grid points",
+        limit: "4 x 10^6",
+        reason: "every point is a full simulation",
+        lifted_by: "--points-unchecked",
+    },
+    Limit {
+        what: "--threads",
+        limit: "4 x the cores",
+        reason: "more threads than that only add overhead (200000 threads ran for minutes)",
+        lifted_by: "--threads-unchecked",
+    },
+    Limit {
+        what: "trace.csv size",
+        limit: "the free space where it is written",
+        reason: "refused before the run when steps / output.every rows of the widest row would not fit; above 1 GB the bound is printed",
+        lifted_by: "",
+    },
+    Limit {
+        what: "scenario file",
+        limit: "4 MiB, a regular file",
+        reason: "a device (/dev/zero) would be read until memory runs out, a FIFO would block forever",
+        lifted_by: "",
+    },
+    Limit {
+        what: "CSV reference file",
+        limit: "256 MiB, a regular file",
+        reason: "as for the scenario file",
+        lifted_by: "",
+    },
+    Limit {
+        what: "coefficient and gain lists",
+        limit: "200 values",
+        reason: "higher degrees take minutes to analyse",
+        lifted_by: "",
+    },
+    Limit {
+        what: "design --taps",
+        limit: "1..8",
+        reason: "the search grows exponentially with the taps",
+        lifted_by: "",
+    },
+    Limit {
+        what: "user text echoed in messages",
+        limit: "200 characters, then an ellipsis; control characters escaped",
+        reason: "a message stays one readable line",
+        lifted_by: "",
+    },
+    Limit {
+        what: "scenario name in folder names and titles",
+        limit: "64 characters in a folder name (letters, digits, . _ - only), 200 in a plot title",
+        reason: "a file name has at most 255 bytes; rendering a 10^7-character title took 48 s",
+        lifted_by: "",
+    },
+];
+
+/// The table as text for `--help`.
+pub fn help_text() -> String {
+    let mut s = String::from("Limits (see docs/limits.md):\n");
+    for l in TABLE {
+        s.push_str(&format!("  {}: {}", l.what, l.limit));
+        if !l.lifted_by.is_empty() {
+            s.push_str(&format!(" (lifted by {})", l.lifted_by));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Refuses a grid of more than `max` points unless `unchecked`.
+pub fn grid_points(nkp: usize, nkd: usize, max: u64, unchecked: bool) -> Result<()> {
+    let points = nkp as u64 * nkd as u64;
+    if points > max && !unchecked {
+        return Err(usage(format!(
+            "--kp/--kd: {nkp} x {nkd} = {points} points, more than {max}; give --points-unchecked to run it anyway"
+        )));
+    }
+    Ok(())
+}
+
+/// The number of cores (1 when it cannot be told).
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// Checks `--threads`: at least 1, at most [`THREADS_PER_CORE`] x the cores
+/// unless `unchecked`; the default is the number of cores.
+pub fn threads(requested: Option<usize>, unchecked: bool) -> Result<usize> {
+    let cores = cores();
+    match requested {
+        None => Ok(cores),
+        Some(0) => Err(usage("--threads: must be at least 1")),
+        Some(n) if n > THREADS_PER_CORE * cores && !unchecked => Err(usage(format!(
+            "--threads: {n} is more than {THREADS_PER_CORE} x the {cores} cores; give --threads-unchecked to use them anyway"
+        ))),
+        Some(n) => Ok(n),
+    }
+}
+
+/// Reads a whole input file that must be a regular file of at most `max`
+/// bytes (a device or FIFO is refused before it is opened, so nothing
+/// blocks); the error says why, without the path.
+pub fn read_regular(path: &std::path::Path, max: u64) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let m = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if m.is_dir() {
+        return Err("cannot read: it is a directory".into());
+    }
+    if !m.is_file() {
+        return Err("cannot read: not a regular file (a device, FIFO or socket)".into());
+    }
+    if m.len() > max {
+        return Err(format!(
+            "the file has {} bytes, more than the {} allowed",
+            m.len(),
+            max
+        ));
+    }
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut buf = Vec::with_capacity(m.len() as usize);
+    // `take`: the file may have grown (or been swapped) since the check.
+    f.take(max + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if buf.len() as u64 > max {
+        return Err(format!("the file has more than the {max} bytes allowed"));
+    }
+    Ok(buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn docs_list_every_limit() {
+        let doc = include_str!("../../../docs/limits.md");
+        for l in TABLE {
+            assert!(doc.contains(l.what), "docs/limits.md lacks '{}'", l.what);
+            assert!(doc.contains(l.limit), "docs/limits.md lacks '{}'", l.limit);
+            assert!(doc.contains(l.reason), "docs/limits.md lacks '{}'", l.reason);
+        }
+    }
+
+    #[test]
+    fn thread_and_grid_limits() {
+        assert!(threads(Some(0), false).is_err());
+        let c = cores();
+        assert_eq!(threads(Some(4 * c), false).unwrap(), 4 * c);
+        assert!(threads(Some(4 * c + 1), false).is_err());
+        assert_eq!(threads(Some(4 * c + 1), true).unwrap(), 4 * c + 1);
+        assert!(grid_points(10_000, 1_000, MAX_GRID_POINTS, false).is_ok());
+        assert!(grid_points(10_000, 1_001, MAX_GRID_POINTS, false).is_err());
+        assert!(grid_points(10_000, 1_001, MAX_GRID_POINTS, true).is_ok());
+    }
+}
