@@ -84,7 +84,7 @@ pub fn tidy(msg: &str) -> String {
     let mut word_len = 0usize;
     let mut total = 0usize;
     let flush = |out: &mut String, word: &mut String, len: &mut usize| {
-        out.push_str(&cut(word, MAX_ECHO));
+        out.push_str(&cut(&short_numbers(word), MAX_ECHO));
         word.clear();
         *len = 0;
     };
@@ -95,14 +95,46 @@ pub fn tidy(msg: &str) -> String {
         if c == ' ' {
             flush(&mut out, &mut word, &mut word_len);
             out.push(' ');
+            total += 1;
         } else if word_len <= MAX_ECHO {
             word.push(c);
             word_len += 1;
+            total += 1;
         }
-        total += 1;
     }
     flush(&mut out, &mut word, &mut word_len);
     cut(&out, MAX_LINE)
+}
+
+/// The shortest text that reads back as `x` (`1e308`, `0.1`, `3`): Rust's
+/// `Display` writes 1e308 with 309 digits.
+pub fn shortest(x: f64) -> String {
+    let s = format!("{x:?}");
+    match s.strip_suffix(".0") {
+        Some(t) => t.to_string(),
+        None => s,
+    }
+}
+
+/// A word with long runs of digits (a number written out in full, e.g. 1e308
+/// by `Display`) rewritten in shortest round-trip form.
+fn short_numbers(word: &str) -> String {
+    let is_num = |c: char| c.is_ascii_digit() || c == '.' || c == '-';
+    let mut out = String::new();
+    let mut rest = word;
+    while let Some(start) = rest.find(is_num) {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let end = tail.find(|c: char| !is_num(c)).unwrap_or(tail.len());
+        let run = &tail[..end];
+        match run.parse::<f64>() {
+            Ok(x) if run.len() > 24 && x.is_finite() => out.push_str(&shortest(x)),
+            _ => out.push_str(run),
+        }
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// User text as echoed in messages: control characters escaped, cut to
@@ -166,9 +198,23 @@ pub fn clap_error(e: clap::Error) -> ! {
             } else {
                 parts.join(" ")
             };
-            eprintln!("dtfel: error: {line} (see 'dtfel --help')");
+            eprintln!("dtfel: error: {} (see '{}')", tidy(&line), help_hint());
             process::exit(2);
         }
+    }
+}
+
+/// `dtfel SUB --help` when the command line names a sub-command, else
+/// `dtfel --help`.
+fn help_hint() -> String {
+    use clap::CommandFactory;
+    let cmd = crate::cli::Cli::command();
+    let sub = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    match sub {
+        Some(s) if cmd.get_subcommands().any(|c| c.get_name() == s) => {
+            format!("dtfel {s} --help")
+        }
+        _ => "dtfel --help".into(),
     }
 }
 
@@ -226,11 +272,24 @@ mod tests {
     #[test]
     fn long_words_and_control_characters_are_tamed() {
         let long = "k".repeat(200_000);
-        let t = tidy(&format!("unknown field `{long}`, expected `name`"));
-        assert!(t.chars().count() < 260, "{}", t.len());
+        let t = tidy(&format!("x.{long}: unknown field `{long}`, expected `name`"));
+        assert!(t.chars().count() < 460, "{}", t.len());
+        assert!(t.contains("… unknown field `k"), "{t}");
         assert!(t.contains('…') && t.ends_with("expected `name`"));
         assert_eq!(tidy("a\u{1b}[31mred"), "a\\u{1b}[31mred");
         assert_eq!(cut("abc", 2), "ab…");
+        // Numbers in shortest round-trip form.
+        let full = format!("{}", 1e308);
+        assert_eq!(full.len(), 309);
+        assert_eq!(
+            tidy(&format!("x: {full} is too big")),
+            "x: 1e308 is too big"
+        );
+        assert_eq!(tidy(&format!("(-{full}),")), "(-1e308),");
+        assert_eq!(tidy("steps 20, 0.25 and 12345"), "steps 20, 0.25 and 12345");
+        assert_eq!(shortest(3.0), "3");
+        assert_eq!(shortest(0.1), "0.1");
+        assert_eq!(shortest(1e-300), "1e-300");
         assert_eq!(cut("ab", 2), "ab");
         let many = "word ".repeat(1000);
         assert!(tidy(&many).chars().count() <= MAX_LINE + 1);

@@ -168,6 +168,19 @@ fn derr(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("drawing failed: {e}")
 }
 
+/// An encoder's write error as the I/O error inside it ("No space left on
+/// device"), never the encoder's debug text.
+fn write_err(e: &(dyn std::error::Error + 'static)) -> anyhow::Error {
+    let mut cur = Some(e);
+    while let Some(c) = cur {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            return anyhow!("{io}");
+        }
+        cur = c.source();
+    }
+    anyhow!("the PNG encoder failed")
+}
+
 fn with_suffix(base: &Path, ext: &str) -> PathBuf {
     let mut s: OsString = base.as_os_str().to_owned();
     s.push(".");
@@ -223,7 +236,7 @@ fn render_both<F: Draw>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
         let mut be = BitMapBackend::new(png.temp_path(), (w, h));
         be.blit_bitmap((0, 0), (w, h), &buf).map_err(derr)?;
         be.present()
-            .map_err(|e| OutputError::wrap("write", &png_path, derr(e)))?;
+            .map_err(|e| OutputError::wrap("write", &png_path, write_err(&e)))?;
     }
     let svg_file = PendingFile::new(&svg_path)?;
     std::fs::write(svg_file.temp_path(), svg.as_bytes())

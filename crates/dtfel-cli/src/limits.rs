@@ -16,7 +16,7 @@ pub const MAX_SWEEP_POINTS: u64 = 4_000_000;
 pub const THREADS_PER_CORE: usize = 4;
 
 /// Largest scenario file, in bytes.
-pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
 
 /// Largest CSV reference file, in bytes.
 pub const MAX_CSV_BYTES: u64 = 256 << 20;
@@ -61,7 +61,7 @@ pub const TABLE: &[Limit] = &[
     },
     Limit {
         what: "scenario file",
-        limit: "4 MiB, a regular file",
+        limit: "16 MiB, a regular file",
         reason: "a device (/dev/zero) would be read until memory runs out, a FIFO would block forever",
         lifted_by: "",
     },
@@ -105,7 +105,7 @@ pub fn help_text() -> String {
         if !l.lifted_by.is_empty() {
             s.push_str(&format!(" (lifted by {})", l.lifted_by));
         }
-        s.push('\n');
+        s.push_str(&format!("\n      {}\n", l.reason));
     }
     s
 }
@@ -183,7 +183,11 @@ mod tests {
         for l in TABLE {
             assert!(doc.contains(l.what), "docs/limits.md lacks '{}'", l.what);
             assert!(doc.contains(l.limit), "docs/limits.md lacks '{}'", l.limit);
-            assert!(doc.contains(l.reason), "docs/limits.md lacks '{}'", l.reason);
+            assert!(
+                doc.contains(l.reason),
+                "docs/limits.md lacks '{}'",
+                l.reason
+            );
         }
     }
 

@@ -372,7 +372,6 @@ pub fn create_fresh_out_dir(parent: &Path, base_name: &str) -> Result<PathBuf> {
     }
 }
 
-
 // ---------------------------------------------------------------------------
 // The output transaction: one per command.
 
@@ -423,11 +422,25 @@ fn remove_tree(p: &Path) {
 /// Returns holding the lock, so no commit can start afterwards.
 pub fn abort_all() {
     ABORTING.store(true, Ordering::SeqCst);
-    let mut g = staging_lock();
+    // Wait for a commit in progress (it holds the lock briefly); a panic
+    // inside a commit holds it for good, so give up after a while.
+    let t0 = std::time::Instant::now();
+    let mut g = loop {
+        match STAGING.try_lock() {
+            Ok(g) => break g,
+            Err(std::sync::TryLockError::Poisoned(p)) => break p.into_inner(),
+            Err(std::sync::TryLockError::WouldBlock) => {
+                if t0.elapsed() > std::time::Duration::from_secs(5) {
+                    return;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        }
+    };
     for p in g.drain(..) {
         remove_tree(&p);
     }
-    // Keep the lock until the process exits.
+    // Keep the lock until the process exits: no commit may start now.
     std::mem::forget(g);
 }
 
@@ -637,9 +650,7 @@ impl OutputDir {
                             sync_parent(&c);
                             return Ok(c);
                         }
-                        Err(e) if exists(&c) || e.kind() == io::ErrorKind::AlreadyExists => {
-                            n += 1
-                        }
+                        Err(e) if exists(&c) || e.kind() == io::ErrorKind::AlreadyExists => n += 1,
                         Err(e) => return Err(out_err("create directory", &c, e)),
                     }
                     if n > 1_000_000 {

@@ -11,25 +11,37 @@ pub const MAX_LIST: usize = 200;
 /// Parses a list of numbers separated by spaces and/or commas (`"-0.5 1"`,
 /// `"-0.5,1"`), naming the argument in errors.
 pub fn number_list(arg: &str, s: &str) -> Result<Vec<f64>> {
-    let count = s
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .count();
-    if count > MAX_LIST {
-        return Err(usage(format!("{arg}: {count} values (at most {MAX_LIST})")));
+    // Commas separate values as spaces do, but an empty place between commas
+    // ("1,,2", ",1", "1,") is refused: dropping it would shift every later
+    // coefficient by one power of z.
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() > 1 {
+        if let Some(i) = parts.iter().position(|p| p.trim().is_empty()) {
+            return Err(usage(format!(
+                "{arg}: an empty value between commas (comma {}); write 0 for a zero coefficient",
+                i.max(1)
+            )));
+        }
     }
-    let mut out = Vec::new();
-    for (i, tok) in s
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .enumerate()
-    {
-        let v: f64 = tok
-            .parse()
-            .map_err(|_| usage(format!("{arg}: '{tok}' (value {}) is not a number", i + 1)))?;
+    let tokens: Vec<&str> = parts.iter().flat_map(|p| p.split_whitespace()).collect();
+    if tokens.len() > MAX_LIST {
+        return Err(usage(format!(
+            "{arg}: {} values (at most {MAX_LIST})",
+            tokens.len()
+        )));
+    }
+    let mut out = Vec::with_capacity(tokens.len());
+    for (i, tok) in tokens.iter().enumerate() {
+        let shown = crate::exit::echo(tok);
+        let v: f64 = tok.parse().map_err(|_| {
+            usage(format!(
+                "{arg}: '{shown}' (value {}) is not a number",
+                i + 1
+            ))
+        })?;
         if !v.is_finite() {
             return Err(usage(format!(
-                "{arg}: '{tok}' (value {}) is not finite",
+                "{arg}: '{shown}' (value {}) is not finite",
                 i + 1
             )));
         }
@@ -54,6 +66,11 @@ mod tests {
             vec![1.0, 2.0, 3.0]
         );
         assert!(number_list("--num", "").is_err());
+        for bad in ["1,0.5,,0.3", ",1", "1,", "1, ,2"] {
+            let e = number_list("--num", bad).unwrap_err().to_string();
+            assert!(e.contains("empty value"), "{bad}: {e}");
+        }
+        assert_eq!(number_list("--num", "1 2, 3").unwrap(), vec![1.0, 2.0, 3.0]);
         assert!(number_list("--num", "1 x").is_err());
         assert!(number_list("--num", "nan").is_err());
         assert!(number_list("--num", "1 inf").is_err());

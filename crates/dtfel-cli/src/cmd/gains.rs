@@ -5,8 +5,8 @@ use super::{
 };
 use crate::cli::GainsArgs;
 use crate::exit::{from_lib, usage};
-use crate::limits;
 use crate::figures::{self, Marker, RegionFigure, RegionLayer};
+use crate::limits;
 use crate::output;
 use crate::parse::number_list;
 use crate::progress;
@@ -25,7 +25,9 @@ pub fn run(args: &GainsArgs) -> Result<()> {
                 return Err(usage("--out: only with the grid form (--kp, --kd)"));
             }
             if args.force {
-                return Err(usage("--force: only with the grid form (--kp, --kd) and --out"));
+                return Err(usage(
+                    "--force: only with the grid form (--kp, --kd) and --out",
+                ));
             }
             single(g, choice, args.json)
         }
@@ -253,8 +255,13 @@ pub fn write_regions_csv(path: &Path, map: &RegionMap) -> Result<()> {
                 let c = map.cells[ikd * nkp + ikp];
                 let _ = writeln!(
                     s,
-                    "{kp},{kd},{},{},{},{}",
-                    c.schur as u8, c.paper as u8, c.pr as u8, c.spr as u8
+                    "{},{},{},{},{},{}",
+                    crate::exit::shortest(*kp),
+                    crate::exit::shortest(*kd),
+                    c.schur as u8,
+                    c.paper as u8,
+                    c.pr as u8,
+                    c.spr as u8
                 );
             }
             s

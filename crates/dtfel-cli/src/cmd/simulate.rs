@@ -17,7 +17,7 @@ use std::time::Duration;
 pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
     let scenario = scenario_file::load(&args.scenario)?;
     let tx = output::OutputDir::begin(args.out.as_deref(), args.force, &scenario.name)?;
-    check_trace_space(&scenario, tx.dir())?;
+    check_trace_space(&scenario, tx.dir(), &args.scenario)?;
     let pb = progress::Delayed::new(scenario.steps, "simulating", Duration::from_secs(1));
     let (result, plot) = simulate_with_progress(&scenario, tx.dir(), &pb)?;
     pb.finish_and_clear();
@@ -49,12 +49,13 @@ const ANNOUNCE_TRACE: u64 = 1 << 30;
 
 /// Refuses a run whose trace cannot fit in the free space of the output's
 /// file system (exit 2, before anything is computed); announces a large one.
-fn check_trace_space(s: &Scenario, dir: &Path) -> Result<()> {
+fn check_trace_space(s: &Scenario, dir: &Path, file: &Path) -> Result<()> {
     let bound = trace_bound(s);
     if let Some(free) = output::free_space(dir) {
         if bound > free {
             return Err(usage(format!(
-                "steps: trace.csv would take up to {} ({} rows; output.every = {}), more than the {} free where it is written; raise output.every or free some space",
+                "{}: steps: trace.csv would take up to {} ({} rows; output.every = {}), more than the {} free where it is written; raise output.every or free some space",
+                crate::exit::shown_path(file),
                 output::bytes(bound),
                 s.steps.div_ceil(s.every.max(1)),
                 s.every,
@@ -104,7 +105,7 @@ fn print_summary(s: &Scenario, r: &Run, dir: &Path) {
     let list = |v: &[f64]| v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ");
     println!(
         "{}: {} law, gains [{}], d = {}",
-        s.name,
+        crate::exit::echo(&s.name),
         c.law.name(),
         list(&c.gains),
         r.info.d.map(fmt_num).unwrap_or_else(|| "undefined".into())
@@ -113,8 +114,30 @@ fn print_summary(s: &Scenario, r: &Run, dir: &Path) {
         None => println!("outcome     completed {} steps", sm.steps),
         Some(k) => println!("outcome     diverged at k = {k} (after {} steps)", sm.steps),
     }
-    println!("rms error   {}", fmt_num(sm.rms_error));
-    println!("max |e|     {}", fmt_num(sm.max_abs_error));
+    match sm.diverged_at {
+        // A diverged run's error statistics cover the steps before the
+        // divergence only: say so (a bare "0" read as perfect tracking).
+        Some(_) if sm.steps == 0 => {
+            println!("rms error   undefined (no step before the divergence)");
+            println!("max |e|     undefined (no step before the divergence)");
+        }
+        Some(_) => {
+            println!(
+                "rms error   {} over the {} steps before the divergence",
+                fmt_num(sm.rms_error),
+                sm.steps
+            );
+            println!(
+                "max |e|     {} over the {} steps before the divergence",
+                fmt_num(sm.max_abs_error),
+                sm.steps
+            );
+        }
+        None => {
+            println!("rms error   {}", fmt_num(sm.rms_error));
+            println!("max |e|     {}", fmt_num(sm.max_abs_error));
+        }
+    }
     if s.matched() {
         println!(
             "theta^      [{}] (true [{}])",
@@ -161,7 +184,12 @@ struct CsvSink<'w> {
 }
 
 impl<'w> CsvSink<'w> {
-    fn new(w: &'w mut dyn Write, nb: usize, path: &Path, pb: &'w progress::Delayed) -> Result<Self> {
+    fn new(
+        w: &'w mut dyn Write,
+        nb: usize,
+        path: &Path,
+        pb: &'w progress::Delayed,
+    ) -> Result<Self> {
         let mut header = String::from("k,xd,y,e,u,u_ff,u_fb,u_ad,e1,v");
         for i in 1..=nb {
             header.push_str(&format!(",theta_hat_{i}"));
@@ -216,9 +244,7 @@ impl TraceSink for CsvSink<'_> {
         s.push('\n');
         if let Err(e) = self.w.write_all(s.as_bytes()) {
             crate::exit::fail(anyhow::Error::new(output::OutputError::new(
-                "write",
-                &self.path,
-                e,
+                "write", &self.path, e,
             )));
         }
         self.rows += 1;
@@ -372,7 +398,7 @@ impl PlotData {
         TimeSeriesFigure {
             title: format!(
                 "{}: {} law, gains [{}], {}",
-                s.name,
+                crate::exit::echo(&s.name),
                 s.controller.law.name(),
                 s.controller
                     .gains

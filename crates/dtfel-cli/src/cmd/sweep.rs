@@ -4,8 +4,8 @@
 use super::fmt_num;
 use crate::cli::SweepArgs;
 use crate::exit::{from_lib, usage};
-use crate::limits;
 use crate::figures::{self, RegionFigure, RegionLayer};
+use crate::limits;
 use crate::output;
 use crate::progress;
 use crate::scenario_file;
@@ -49,7 +49,11 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     write_map_csv(&tx.dir().join("map.csv"), &map)?;
     figures::region_figure(
         &tx.dir().join("map"),
-        &map_figure(&map, &scenario.name, scenario.controller.law.name()),
+        &map_figure(
+            &map,
+            &crate::exit::echo(&scenario.name),
+            scenario.controller.law.name(),
+        ),
     )?;
     let c = map.counts();
     output::write_json(&tx.dir().join("summary.json"), &c)?;
@@ -59,7 +63,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     } else {
         println!(
             "{}: {} law, {} x {} = {} points, tol {} on the RMS error of the last quarter",
-            scenario.name,
+            crate::exit::echo(&scenario.name),
             scenario.controller.law.name(),
             kp.n,
             kd.n,

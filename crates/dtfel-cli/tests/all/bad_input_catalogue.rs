@@ -55,8 +55,8 @@ enum Setup {
     Bytes(&'static str, Vec<u8>),
     /// An empty directory.
     Dir(&'static str),
-    /// A file with mode 000 (skipped where it stays readable, e.g. as root).
-    Unreadable(&'static str, String),
+    /// A FIFO (named pipe): reading it would block.
+    Fifo(&'static str),
 }
 
 struct Case {
@@ -303,12 +303,12 @@ fn catalogue() -> Vec<Case> {
         )
         .with(Setup::Dir("adir")),
         case(
-            "simulate: unreadable file (mode 000)",
-            &["simulate", "locked.toml"],
+            "simulate: the file's folder is a regular file",
+            &["simulate", "afile/s.toml"],
             2,
-            &["locked.toml"],
+            &["afile/s.toml", "Not a directory"],
         )
-        .with(Setup::Unreadable("locked.toml", BASE.to_string())),
+        .with(Setup::Text("afile", BASE.to_string())),
         case(
             "simulate: two files",
             &["simulate", "s.toml", "t.toml"],
@@ -328,6 +328,186 @@ fn catalogue() -> Vec<Case> {
             2,
             &["--gains", "'abc'"],
         ),
+        // ---------------------------------------------------------- issue 12: limits
+        case(
+            "gains grid: 10^8 points",
+            &[
+                "gains",
+                "--kp",
+                "0:1:10000",
+                "--kd",
+                "0:1:10000",
+                "--out",
+                "o",
+            ],
+            2,
+            &["--kp/--kd", "100000000", "--points-unchecked"],
+        ),
+        case(
+            "sweep: 200000 threads",
+            &[
+                "sweep",
+                "s.toml",
+                "--kp",
+                "0:1:2",
+                "--kd",
+                "0:1:2",
+                "--threads",
+                "200000",
+                "--out",
+                "o",
+            ],
+            2,
+            &["--threads", "200000", "--threads-unchecked"],
+        )
+        .with(base()),
+        case(
+            "sweep: more points than the limit",
+            &[
+                "sweep", "s.toml", "--kp", "0:1:3000", "--kd", "0:1:3000", "--out", "o",
+            ],
+            2,
+            &["--kp/--kd", "9000000"],
+        )
+        .with(base()),
+        case(
+            "simulate: a device as the scenario",
+            &["simulate", "/dev/zero", "--out", "o"],
+            2,
+            &["/dev/zero", "not a regular file"],
+        ),
+        case(
+            "simulate: a FIFO as the scenario",
+            &["simulate", "pipe.toml", "--out", "o"],
+            2,
+            &["pipe.toml", "not a regular file"],
+        )
+        .with(Setup::Fifo("pipe.toml")),
+        case(
+            "simulate: a scenario file over 16 MiB",
+            &["simulate", "big.toml", "--out", "o"],
+            2,
+            &["big.toml", "bytes"],
+        )
+        .with(Setup::Text(
+            "big.toml",
+            format!("{BASE}# {}\n", "x".repeat(17 << 20)),
+        )),
+        edited(
+            "CSV reference: a device",
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+            "kind = \"csv\"\nfile = \"/dev/zero\"",
+            &["reference.file", "not a regular file"],
+        ),
+        edited(
+            "CSV reference: a FIFO",
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+            "kind = \"csv\"\nfile = \"pipe.csv\"",
+            &["reference.file", "pipe.csv", "not a regular file"],
+        )
+        .with(Setup::Fifo("pipe.csv")),
+        edited(
+            "trace larger than the free space",
+            "steps = 20",
+            "steps = 10000000000\n[output]\nevery = 1",
+            &["steps", "free"],
+        ),
+        appended(
+            "a 200 KB unknown key",
+            &format!("{} = 1", "k".repeat(200_000)),
+            &["unknown field", "…"],
+        ),
+        case(
+            "simulate: --out not empty without --force",
+            &["simulate", "s.toml", "--out", "full"],
+            2,
+            &["--out full", "not empty", "--force"],
+        )
+        .with(base())
+        .with(Setup::Dir("full"))
+        .with(Setup::Text("full/keep.txt", "x".into())),
+        case(
+            "gains grid: --out not empty without --force",
+            &["gains", "--kp", "0:1:3", "--kd", "0:1:3", "--out", "full"],
+            2,
+            &["--out full", "--force"],
+        )
+        .with(Setup::Dir("full"))
+        .with(Setup::Text("full/keep.txt", "x".into())),
+        case(
+            "sweep: --out not empty without --force",
+            &[
+                "sweep", "s.toml", "--kp", "0:1:2", "--kd", "0:1:2", "--out", "full",
+            ],
+            2,
+            &["--out full", "--force"],
+        )
+        .with(base())
+        .with(Setup::Dir("full"))
+        .with(Setup::Text("full/keep.txt", "x".into())),
+        case(
+            "reproduce: --out not empty without --force",
+            &["reproduce", "--out", "full"],
+            2,
+            &["--out full", "--force"],
+        )
+        .with(Setup::Dir("full"))
+        .with(Setup::Text("full/keep.txt", "x".into())),
+        case(
+            "gains: --force without a grid",
+            &["gains", "--gains", "0.8 1", "--force"],
+            2,
+            &["--force"],
+        ),
+        case(
+            "spr: an empty coefficient",
+            &["spr", "--num", "1,0.5,,0.3", "--den", "1 0.5 0.1 0.2"],
+            2,
+            &["--num", "empty"],
+        ),
+        edited(
+            "runtime non-finite reference (sine of period 1e-320)",
+            "period = 100",
+            "period = 1e-320",
+            &["reference.period", "1e-320"],
+        ),
+        edited(
+            "CSV reference: too few values (steps + n needed)",
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+            "kind = \"csv\"\nfile = \"r.csv\"",
+            &[
+                "reference.file",
+                "has 20 values; 21 are needed (20 steps plus the preview of 1)",
+            ],
+        )
+        .with(Setup::Text("r.csv", "0.5\n".repeat(20))),
+        edited(
+            "CSV reference: a first row with a word is data, not a header",
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+            "kind = \"csv\"\nfile = \"r.csv\"",
+            &["reference.file", "r.csv", "line 1: 'x' is not a number"],
+        )
+        .with(Setup::Text(
+            "r.csv",
+            format!("x,1\n{}", "0.5,1\n".repeat(30)),
+        )),
+        edited(
+            "CSV reference: line numbers count blank lines",
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+            "kind = \"csv\"\nfile = \"r.csv\"",
+            &["reference.file", "line 4: 'oops' is not a number"],
+        )
+        .with(Setup::Text(
+            "r.csv",
+            format!("1\n\n2\noops\n{}", "0.5\n".repeat(30)),
+        )),
+        case(
+            "simulate: --threads does not belong to simulate (points to its --help)",
+            &["simulate", "s.toml", "--threads", "2"],
+            2,
+            &["--threads", "dtfel simulate --help"],
+        )
+        .with(base()),
         // ---------------------------------------------------------- output directories (I/O: 1)
         case(
             "simulate: --out is a file",
@@ -798,19 +978,6 @@ fn listing(dir: &Path) -> Vec<String> {
     out
 }
 
-#[cfg(unix)]
-fn make_unreadable(p: &Path) -> bool {
-    use std::os::unix::fs::PermissionsExt;
-    fs::set_permissions(p, fs::Permissions::from_mode(0o000)).unwrap();
-    // As root the file stays readable: then the case says nothing.
-    fs::read(p).is_err()
-}
-
-#[cfg(not(unix))]
-fn make_unreadable(_: &Path) -> bool {
-    false
-}
-
 /// Runs one case; `Err` describes what went wrong.
 fn run_case(c: &Case) -> Result<bool, String> {
     let dir = tempfile::tempdir().unwrap();
@@ -820,9 +987,11 @@ fn run_case(c: &Case) -> Result<bool, String> {
             Setup::Text(n, t) => fs::write(root.join(n), t).unwrap(),
             Setup::Bytes(n, b) => fs::write(root.join(n), b).unwrap(),
             Setup::Dir(n) => fs::create_dir(root.join(n)).unwrap(),
-            Setup::Unreadable(n, t) => {
-                fs::write(root.join(n), t).unwrap();
-                if !make_unreadable(&root.join(n)) {
+            Setup::Fifo(n) => {
+                let st = std::process::Command::new("mkfifo")
+                    .arg(root.join(n))
+                    .status();
+                if !matches!(st, Ok(s) if s.success()) {
                     return Ok(false);
                 }
             }

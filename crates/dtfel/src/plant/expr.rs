@@ -618,13 +618,16 @@ impl Compiler<'_> {
         Ok(())
     }
 
+    /// A sign is one level of nesting (a plain operand is none: a pair of
+    /// parentheses counts once, in [`atom`](Self::atom)).
     fn unary(&mut self) -> Result<()> {
-        self.enter()?;
         match self.peek_op() {
             Some('-') => {
                 self.i += 1;
+                self.enter()?;
                 let start = self.ops.len();
                 self.unary()?;
+                self.depth -= 1;
                 if let [Op::Const(a)] = self.ops[start..] {
                     self.ops[start] = Op::Const(-a);
                 } else {
@@ -633,21 +636,25 @@ impl Compiler<'_> {
             }
             Some('+') => {
                 self.i += 1;
+                self.enter()?;
                 self.unary()?;
+                self.depth -= 1;
             }
             _ => self.power()?,
         }
-        self.depth -= 1;
         Ok(())
     }
 
+    /// An exponent is one level of nesting (`a^b^c` nests to the right).
     fn power(&mut self) -> Result<()> {
         let start = self.ops.len();
         self.atom()?;
         if self.peek_op() == Some('^') {
             self.i += 1;
+            self.enter()?;
             let right = self.ops.len();
             self.unary()?;
+            self.depth -= 1;
             self.binary(Bin::Pow, start, right);
         }
         Ok(())
@@ -904,6 +911,32 @@ mod tests {
         assert!(e.contains("nested too deeply at position"), "{e}");
         let ok = format!("{}x1{}", "(".repeat(50), ")".repeat(50));
         assert_eq!(Expr::compile("f", &ok, 1).unwrap().eval(&S), 1.0);
+    }
+
+    /// Issue 12: 100 parentheses were refused as "more than 200 levels" (a
+    /// pair counted twice: once as a parenthesis, once as a unary operand).
+    #[test]
+    fn a_pair_of_parentheses_is_one_level() {
+        let at_limit = format!("{}x1{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH));
+        assert_eq!(Expr::compile("f", &at_limit, 1).unwrap().eval(&S), 1.0);
+        let over = format!(
+            "{}x1{}",
+            "(".repeat(MAX_DEPTH + 1),
+            ")".repeat(MAX_DEPTH + 1)
+        );
+        assert!(Expr::compile("f", &over, 1).is_err());
+        // Right-nested sums and signs at the limit still evaluate (the
+        // stack holds them).
+        let sums = format!("{}1{}", "1+(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH));
+        assert_eq!(
+            Expr::compile("f", &sums, 1).unwrap().eval(&S),
+            (MAX_DEPTH + 1) as f64
+        );
+        let signs = format!("{}x1", "-".repeat(MAX_DEPTH));
+        assert_eq!(Expr::compile("f", &signs, 1).unwrap().eval(&S), 1.0);
+        assert!(Expr::compile("f", &format!("{}x1", "-".repeat(MAX_DEPTH + 1)), 1).is_err());
+        let powers = format!("{}1", "1^".repeat(MAX_DEPTH));
+        assert_eq!(Expr::compile("f", &powers, 1).unwrap().eval(&S), 1.0);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Simulation (SPEC §3, §6): scenarios, runs, traces, the Lyapunov monitor.
 
+pub mod csv_ref;
 pub mod laws;
 mod run;
 pub mod scenario;

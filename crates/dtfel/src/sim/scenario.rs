@@ -1,6 +1,7 @@
 //! A validated scenario: plant, reference, disturbance and controller, every
 //! field checked with the field's name in the error.
 
+use super::csv_ref;
 use super::signal::{Disturbance, Reference};
 use super::spec::{
     ControllerSpec, DisturbanceSpec, FeedthroughSpec, GammaSpec, ReferenceSpec, ScenarioSpec,
@@ -158,6 +159,28 @@ impl Scenario {
     /// Validates a scenario file's data. `load_csv` reads a `csv` reference
     /// (the library itself never touches files).
     pub fn from_spec(spec: &ScenarioSpec, load_csv: &CsvLoader<'_>) -> Result<Self> {
+        Self::from_spec_impl(spec, load_csv)
+    }
+
+    /// As [`from_spec`](Self::from_spec), reading a `csv` reference's bytes
+    /// with `read(file)` and parsing them here ([`csv_ref::column`]: the
+    /// section's `column` and `header`).
+    pub fn from_spec_reading(
+        spec: &ScenarioSpec,
+        read: &dyn Fn(&str) -> Result<Vec<u8>>,
+    ) -> Result<Self> {
+        let header = match &spec.reference {
+            Some(ReferenceSpec::Csv { header, .. }) => *header,
+            _ => None,
+        };
+        let load = |file: &str, column: Option<&str>| -> Result<Vec<f64>> {
+            let bytes = read(file)?;
+            csv_ref::column(file, &bytes, column, header)
+        };
+        Self::from_spec_impl(spec, &load)
+    }
+
+    fn from_spec_impl(spec: &ScenarioSpec, load_csv: &CsvLoader<'_>) -> Result<Self> {
         let name = spec.name.clone().unwrap_or_else(|| "scenario".into());
         if spec.steps == 0 {
             return Err(Error::invalid("steps", "must be at least 1"));
@@ -204,7 +227,8 @@ impl Scenario {
         };
         reference.validate("reference")?;
         if let Reference::Samples(v) = &reference {
-            let need = spec.steps as usize + n + 1;
+            // x_d(k + n) is read for k = 0 .. steps - 1.
+            let need = spec.steps as usize + n;
             if v.len() < need {
                 return Err(Error::invalid(
                     "reference.file",
@@ -384,7 +408,7 @@ fn reference(r: &ReferenceSpec, load_csv: &CsvLoader<'_>) -> Result<Reference> {
         ReferenceSpec::Expr { expr } => {
             Reference::Expr(Box::new(Expr::compile_in_k("reference.expr", expr)?))
         }
-        ReferenceSpec::Csv { file, column } => {
+        ReferenceSpec::Csv { file, column, .. } => {
             Reference::Samples(load_csv(file, column.as_deref())?)
         }
     })

@@ -299,11 +299,22 @@ fn sine_at(k: f64, period: f64, phase: f64) -> f64 {
     libm::sin(2.0 * PI * frac + phase)
 }
 
+/// Shortest period a sine or square signal may have: below it `k / period`
+/// overflows to infinity for some step `k` of a scenario (a sine of period
+/// 1e-320 was NaN at every step after the first).
+pub const MIN_PERIOD: f64 = 1e-290;
+
 fn check_period(field: &str, period: f64) -> Result<()> {
     if !period.is_finite() || period <= 0.0 {
         return Err(Error::invalid(
             field,
             format!("must be a positive number, not {period}"),
+        ));
+    }
+    if period < MIN_PERIOD {
+        return Err(Error::invalid(
+            field,
+            format!("{period:e} is below {MIN_PERIOD:e} (k / period would overflow)"),
         ));
     }
     Ok(())

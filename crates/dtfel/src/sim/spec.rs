@@ -112,6 +112,10 @@ pub enum ReferenceSpec {
         /// Column name (default: the first column).
         #[serde(default)]
         column: Option<String>,
+        /// Whether the first row is a header (default: when every cell of
+        /// it is non-numeric).
+        #[serde(default)]
+        header: Option<bool>,
     },
 }
 
