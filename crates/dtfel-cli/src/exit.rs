@@ -272,7 +272,9 @@ mod tests {
     #[test]
     fn long_words_and_control_characters_are_tamed() {
         let long = "k".repeat(200_000);
-        let t = tidy(&format!("x.{long}: unknown field `{long}`, expected `name`"));
+        let t = tidy(&format!(
+            "x.{long}: unknown field `{long}`, expected `name`"
+        ));
         assert!(t.chars().count() < 460, "{}", t.len());
         assert!(t.contains("… unknown field `k"), "{t}");
         assert!(t.contains('…') && t.ends_with("expected `name`"));
