@@ -59,8 +59,7 @@ pub const MAX_LINE: usize = 1000;
 /// characters with an ellipsis, without reading more of `s` than needed.
 pub fn cut(s: &str, max: usize) -> String {
     let mut out = String::new();
-    let mut n = 0;
-    for c in s.chars() {
+    for (n, c) in s.chars().enumerate() {
         if n >= max {
             out.push('…');
             return out;
@@ -70,10 +69,13 @@ pub fn cut(s: &str, max: usize) -> String {
         } else {
             out.push(c);
         }
-        n += 1;
     }
     out
 }
+
+/// Characters of a word kept before it is cut: enough for any `f64` written
+/// out in full (309 digits), so it can be shortened first.
+const MAX_WORD: usize = 400;
 
 /// The last guard on a message line: every word (run of non-blank
 /// characters, e.g. an echoed key) cut to [`MAX_ECHO`] characters, control
@@ -96,7 +98,7 @@ pub fn tidy(msg: &str) -> String {
             flush(&mut out, &mut word, &mut word_len);
             out.push(' ');
             total += 1;
-        } else if word_len <= MAX_ECHO {
+        } else if word_len <= MAX_WORD {
             word.push(c);
             word_len += 1;
             total += 1;

@@ -966,4 +966,59 @@ mod tests {
         assert!(r.is_relative() && !r.exists());
         assert!(r.to_string_lossy().starts_with("dtfel-out-zz-unlikely"));
     }
+
+    fn all_names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_transaction_is_all_or_nothing() {
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("a").join("b");
+        // Dropped before the commit: nothing at all is left.
+        {
+            let tx = OutputDir::begin(Some(&target), false, "x").unwrap();
+            fs::write(tx.dir().join("one.txt"), "1").unwrap();
+            assert!(!target.exists());
+        }
+        assert!(all_names(d.path()).is_empty());
+        // Committed: the folder and its parents appear with every file.
+        let tx = OutputDir::begin(Some(&target), false, "x").unwrap();
+        fs::write(tx.dir().join("one.txt"), "1").unwrap();
+        fs::write(tx.dir().join("two.txt"), "2").unwrap();
+        assert_eq!(tx.commit().unwrap(), target);
+        assert_eq!(all_names(&target), ["one.txt", "two.txt"]);
+        // Not empty: refused without --force, before anything is written.
+        let e = OutputDir::begin(Some(&target), false, "x").unwrap_err();
+        assert!(e.downcast_ref::<crate::exit::UsageError>().is_some());
+        assert!(e.to_string().contains("--force"), "{e}");
+        // With --force: same-named files replaced as a set, others kept.
+        fs::write(target.join("mine.txt"), "keep").unwrap();
+        let tx = OutputDir::begin(Some(&target), true, "x").unwrap();
+        fs::write(tx.dir().join("one.txt"), "new 1").unwrap();
+        fs::write(tx.dir().join("three.txt"), "3").unwrap();
+        tx.commit().unwrap();
+        assert_eq!(
+            all_names(&target),
+            ["mine.txt", "one.txt", "three.txt", "two.txt"]
+        );
+        assert_eq!(fs::read_to_string(target.join("one.txt")).unwrap(), "new 1");
+        assert_eq!(fs::read_to_string(target.join("mine.txt")).unwrap(), "keep");
+        // An output path under a regular file is an I/O error at once.
+        let e = OutputDir::begin(Some(&target.join("one.txt").join("c")), false, "x").unwrap_err();
+        assert!(is_output_error(&e), "{e}");
+        assert!(STAGING.lock().unwrap().is_empty());
+    }
+
+    #[test]
+    fn sizes_for_messages() {
+        assert_eq!(bytes(999), "999 B");
+        assert_eq!(bytes(4_700_000_000), "4.7 GB");
+        assert!(free_space(Path::new(".")).is_some());
+    }
 }

@@ -29,6 +29,11 @@ pub fn run(args: &GainsArgs) -> Result<()> {
                     "--force: only with the grid form (--kp, --kd) and --out",
                 ));
             }
+            if args.points_unchecked {
+                return Err(usage(
+                    "--points-unchecked: only with the grid form (--kp, --kd)",
+                ));
+            }
             single(g, choice, args.json)
         }
         (None, Some(kp), Some(kd)) => {

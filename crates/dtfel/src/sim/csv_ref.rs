@@ -39,6 +39,13 @@ pub fn column(
             + 1;
         return Err(err(source, format!("line {line}: not UTF-8 text")));
     }
+    let newlines: Vec<usize> = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b == b'\n')
+        .map(|(i, _)| i)
+        .collect();
+    let line_of = |r: &csv::StringRecord| line_at(bytes, &newlines, r);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
@@ -47,7 +54,7 @@ pub fn column(
     let mut records = rdr.records();
     let mut first = None;
     for r in records.by_ref() {
-        let r = r.map_err(|e| csv_error(source, &e))?;
+        let r = r.map_err(|e| csv_error(source, &e, &newlines))?;
         if !blank(&r) {
             first = Some(r);
             break;
@@ -100,7 +107,7 @@ pub fn column(
         take(&first)?;
     }
     for r in records {
-        let r = r.map_err(|e| csv_error(source, &e))?;
+        let r = r.map_err(|e| csv_error(source, &e, &newlines))?;
         if !blank(&r) {
             take(&r)?;
         }
@@ -115,14 +122,25 @@ fn blank(r: &csv::StringRecord) -> bool {
     r.iter().all(str::is_empty)
 }
 
-/// The line of the file a record starts on, counted from 1.
-fn line_of(r: &csv::StringRecord) -> u64 {
-    r.position().map_or(0, csv::Position::line)
+/// The line of the file a record starts on, counted from 1, from the
+/// record's byte offset (`newlines`: the offsets of every `\n`; the csv
+/// crate's own line count misses some blank lines).
+fn line_at(bytes: &[u8], newlines: &[usize], r: &csv::StringRecord) -> u64 {
+    // The reported offset is where the reader resumed, before any blank
+    // lines it skipped: step over them to the record's first character.
+    let mut byte = r.position().map_or(0, |p| p.byte() as usize);
+    while bytes.get(byte).is_some_and(|b| b.is_ascii_whitespace()) {
+        byte += 1;
+    }
+    newlines.partition_point(|&n| n < byte) as u64 + 1
 }
 
-fn csv_error(source: &str, e: &csv::Error) -> Error {
+fn csv_error(source: &str, e: &csv::Error, newlines: &[usize]) -> Error {
     match e.position() {
-        Some(p) => err(source, format!("line {}: malformed CSV", p.line())),
+        Some(p) => {
+            let line = newlines.partition_point(|&n| n < p.byte() as usize) + 1;
+            err(source, format!("line {line}: malformed CSV"))
+        }
         None => err(source, "malformed CSV"),
     }
 }
