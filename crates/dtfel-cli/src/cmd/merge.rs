@@ -203,13 +203,14 @@ fn merge_sweep(
     let (kp, kd) = meta.axes()?;
     let mut points = Vec::with_capacity(kp.n * kd.n);
     for (_, c, shown) in rows_by_index(shards, (kp.n * kd.n) as u64)? {
-        if c.len() != 5 {
+        if c.len() != 6 {
             return Err(bad(shown, "row length"));
         }
         points.push(SweepPoint {
             outcome: outcome_of(c[2]).ok_or_else(|| bad(shown, "outcome"))?,
             rms_tail: opt_f64(c[3], shown, "rms_tail")?,
             diverged_at: opt_u64(c[4], shown, "diverged_at")?,
+            growth_rate: opt_f64(c[5], shown, "growth_rate")?,
         });
     }
     let map = sweep::finish(tx.dir(), &meta, points)?;

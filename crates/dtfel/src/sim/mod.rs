@@ -1,7 +1,9 @@
-//! Simulation (SPEC §3, §6): scenarios, runs, traces, the Lyapunov monitor.
+//! Simulation: scenarios, runs, traces, the Lyapunov monitor and the outcome
+//! rules (docs/scenario-format.md, docs/theory.md).
 
 pub mod csv_ref;
 pub mod laws;
+pub mod outcome;
 mod run;
 pub mod scenario;
 pub mod signal;
@@ -9,6 +11,7 @@ pub mod spec;
 mod spec_toml;
 pub mod sweep;
 
+pub use outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 pub use run::{
     NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
 };

@@ -5,11 +5,11 @@
 
 mod vary;
 
-pub use vary::{Vary, VaryKind};
+pub use vary::{Vary, VaryKind, set_number};
 
 use crate::error::{Error, Result};
 use crate::sim::scenario::CsvLoader;
-use crate::sim::{Outcome, PointOutcome, Scenario, ScenarioSpec, TraceRow, TraceSink, run};
+use crate::sim::{NoTrace, OutcomeRules, PointOutcome, Scenario, ScenarioSpec, assess, run};
 use rayon::prelude::*;
 
 /// A CSV loader shared by the threads of a study.
@@ -260,20 +260,17 @@ impl Study {
             return undefined(values);
         };
         s.every = 1;
-        let mut tail = Tail {
-            from: s.steps - s.steps / 4,
-            sum: 0.0,
-            n: 0,
-        };
-        let Ok(r) = run(&s, &mut tail) else {
+        let Ok(r) = run(&s, &mut NoTrace) else {
             return undefined(values);
         };
-        let rms = (tail.n > 0).then(|| (tail.sum / tail.n as f64).sqrt());
-        let outcome = match r.summary.outcome {
-            Outcome::Diverged => PointOutcome::Diverged,
-            Outcome::Completed if rms.is_some_and(|x| x < self.tol) => PointOutcome::Converged,
-            Outcome::Completed => PointOutcome::Bounded,
+        // The shared outcome rules, with `tol` as the converged tolerance.
+        let rules = OutcomeRules {
+            converged_tol: self.tol,
+            ..OutcomeRules::default()
         };
+        let judged = assess(&r.summary.windows, r.summary.diverged_at, &rules);
+        let outcome = judged.behaviour;
+        let rms = judged.tail_rms_error;
         let finite = |x: f64| Some(x).filter(|x| x.is_finite());
         StudyPoint {
             index: i,
@@ -313,22 +310,6 @@ impl Study {
         out.into_iter()
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| Error::Infeasible("the study was interrupted".into()))
-    }
-}
-
-/// The tail RMS of `e` over the last quarter of the scenario's steps.
-struct Tail {
-    from: u64,
-    sum: f64,
-    n: u64,
-}
-
-impl TraceSink for Tail {
-    fn record(&mut self, r: &TraceRow<'_>) {
-        if r.k >= self.from {
-            self.sum += r.e * r.e;
-            self.n += 1;
-        }
     }
 }
 
@@ -393,12 +374,7 @@ impl<K: serde::Serialize, V: serde::Serialize> serde::Serialize for Pairs<K, V> 
 }
 
 /// Every outcome label, in the order counts are written.
-pub const OUTCOMES: [PointOutcome; 4] = [
-    PointOutcome::Converged,
-    PointOutcome::Bounded,
-    PointOutcome::Diverged,
-    PointOutcome::Undefined,
-];
+pub const OUTCOMES: [PointOutcome; 5] = crate::sim::Behaviour::ALL;
 
 /// The nearest-rank `q`-quantile of sorted values: the smallest value with at
 /// least a fraction `q` of the values at or below it.
