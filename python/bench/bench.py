@@ -56,9 +56,9 @@ def main():
     # 1. simulate: the full trace (Python: numpy arrays; CLI: trace.csv written)
     # and a thinned trace (one row in 10^6: the simulation alone).
     py_full = best(lambda: dtfel.simulate(long))
-    cli_full = best(lambda: cli("simulate", tmp / "long.toml", "--out", tmp / "o1", "--json"))
+    cli_full = best(lambda: cli("simulate", tmp / "long.toml", "--out", tmp / "o1", "--force", "--json"))
     py_thin = best(lambda: dtfel.simulate(thin))
-    cli_thin = best(lambda: cli("simulate", tmp / "thin.toml", "--out", tmp / "o2", "--json"))
+    cli_thin = best(lambda: cli("simulate", tmp / "thin.toml", "--out", tmp / "o2", "--force", "--json"))
     ns = lambda t: t / steps * 1e9
     print(f"simulate S1 10^6 steps, full trace:  python {py_full:.3f} s ({ns(py_full):.1f} ns/step), "
           f"CLI {cli_full:.3f} s ({ns(cli_full):.1f} ns/step): ratio {py_full / cli_full:.2f}")
@@ -69,7 +69,7 @@ def main():
     kp = np.linspace(-1.5, 1.5, 1000)
     kd = np.linspace(-2.5, 2.5, 1000)
     py_reg = best(lambda: dtfel.regions(kp, kd))
-    cli_reg = best(lambda: cli("gains", "--kp", "-1.5:1.5:1000", "--kd", "-2.5:2.5:1000", "--out", tmp / "g", "--json"))
+    cli_reg = best(lambda: cli("gains", "--kp", "-1.5:1.5:1000", "--kd", "-2.5:2.5:1000", "--out", tmp / "g", "--force", "--json"))
     print(f"regions 1000 x 1000: python {py_reg:.3f} s, CLI {cli_reg:.3f} s (files included): ratio {py_reg / cli_reg:.2f}")
 
     # 3. A 10^4-point random study: one process against 2 Dask worker processes.

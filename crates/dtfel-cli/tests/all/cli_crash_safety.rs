@@ -31,7 +31,6 @@ period = 100
 law = "composite"
 gains = [{gains}]
 d = "paper"
-alpha = -1.0
 gamma = 0.1
 
 [output]
