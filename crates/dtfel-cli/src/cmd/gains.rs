@@ -233,7 +233,10 @@ fn grid(
                 format!("{:<10}  {}", c.spr, area(c.spr)),
             ),
         ]);
-        println!("wrote {}", dir.join("regions.csv").display());
+        println!(
+            "wrote {}/{{regions.csv, regions.svg, regions.png, summary.json}}",
+            dir.display()
+        );
     }
     Ok(())
 }

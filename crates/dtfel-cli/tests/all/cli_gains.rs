@@ -812,3 +812,21 @@ fn bad_argument_combinations() {
         "--frobnicate",
     );
 }
+
+/// Issue 11: the grid listed only regions.csv of the four files it writes.
+#[test]
+fn grid_lists_every_file_it_wrote() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = assert_cmd::Command::cargo_bin("dtfel")
+        .unwrap()
+        .current_dir(tmp.path())
+        .args(["gains", "--kp=-1:1:5", "--kd=-1:1:5", "--out", "g"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for f in ["regions.csv", "regions.svg", "regions.png", "summary.json"] {
+        assert!(stdout.contains(f), "{f}: {stdout}");
+        assert!(tmp.path().join("g").join(f).exists(), "{f}");
+    }
+}
