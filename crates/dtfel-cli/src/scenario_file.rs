@@ -10,24 +10,24 @@ use std::path::Path;
 pub fn load(path: &Path) -> Result<Scenario> {
     let spec = load_spec(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let shown = path.display().to_string();
-    let loader = |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
-        read_csv_column(&dir.join(file), column)
-            .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
-    };
-    Scenario::from_spec(&spec, &loader).map_err(|e| usage(format!("{shown}: {e}")))
+    let shown = crate::exit::shown_path(path);
+    // The file is read here; the library parses it (the Python package shares that).
+    let read = |file: &str| read_csv_bytes(&dir, file);
+    Scenario::from_spec_reading(&spec, &read).map_err(|e| usage(format!("{shown}: {e}")))
 }
 
 /// Reads and parses a scenario file without validating the values.
 pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
     let text = read_text(path)?;
-    parse_spec(&path.display().to_string(), &text)
+    parse_spec(&crate::exit::shown_path(path), &text)
 }
 
-/// Reads a scenario file's text (refusing empty, binary and non-UTF-8 files).
+/// Reads a scenario file's text (refusing devices, FIFOs, oversized, empty,
+/// binary and non-UTF-8 files).
 pub fn read_text(path: &Path) -> Result<String> {
-    let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| usage(format!("{shown}: cannot read: {e}")))?;
+    let shown = crate::exit::shown_path(path);
+    let bytes = crate::limits::read_regular(path, crate::limits::MAX_SCENARIO_BYTES)
+        .map_err(|e| usage(format!("{shown}: {e}")))?;
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(usage(format!("{shown}: the file is empty")));
     }
@@ -42,65 +42,34 @@ pub fn read_text(path: &Path) -> Result<String> {
     })
 }
 
-/// The CSV reference loader of a scenario file (files relative to its folder).
+/// The CSV reference loader of a scenario file (files relative to its
+/// folder; regular files of bounded size; parsed by the library with the
+/// section's `header`).
 pub fn csv_loader(
     path: &Path,
+    spec: &ScenarioSpec,
 ) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let header = match &spec.reference {
+        Some(dtfel::sim::spec::ReferenceSpec::Csv { header, .. }) => *header,
+        _ => None,
+    };
     move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
-        read_csv_column(&dir.join(file), column)
-            .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
+        let bytes = read_csv_bytes(&dir, file)?;
+        dtfel::sim::csv_ref::column(file, &bytes, column, header)
     }
+}
+
+fn read_csv_bytes(dir: &Path, file: &str) -> dtfel::Result<Vec<u8>> {
+    crate::limits::read_regular(&dir.join(file), crate::limits::MAX_CSV_BYTES).map_err(|msg| {
+        dtfel::Error::invalid(
+            "reference.file",
+            format!("{}: {msg}", crate::exit::echo(file)),
+        )
+    })
 }
 
 /// Parses scenario TOML text; `shown` names the source in errors.
 pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
     ScenarioSpec::from_toml_str(text).map_err(|e| usage(format!("{shown}: {e}")))
-}
-
-/// One column of numbers from a CSV file (a header row is skipped if it is not numeric).
-fn read_csv_column(path: &Path, column: Option<&str>) -> std::result::Result<Vec<f64>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut rows = text.lines().filter(|l| !l.trim().is_empty());
-    let first = rows.next().ok_or("no rows")?;
-    let cells = |l: &str| {
-        l.split(',')
-            .map(|c| c.trim().to_string())
-            .collect::<Vec<_>>()
-    };
-    let head = cells(first);
-    let numeric = head.iter().all(|c| c.parse::<f64>().is_ok());
-    let col = match column {
-        Some(name) => {
-            if numeric {
-                return Err(format!("no header row to find column '{name}' in"));
-            }
-            head.iter()
-                .position(|c| c == name)
-                .ok_or_else(|| format!("no column '{name}' (columns: {})", head.join(", ")))?
-        }
-        None => 0,
-    };
-    let mut out = Vec::new();
-    let mut parse_row = |l: &str, lineno: usize| -> std::result::Result<(), String> {
-        let c = cells(l);
-        let cell = c
-            .get(col)
-            .ok_or_else(|| format!("line {lineno}: no column {}", col + 1))?;
-        let v: f64 = cell
-            .parse()
-            .map_err(|_| format!("line {lineno}: '{cell}' is not a number"))?;
-        if !v.is_finite() {
-            return Err(format!("line {lineno}: '{cell}' is not finite"));
-        }
-        out.push(v);
-        Ok(())
-    };
-    if numeric {
-        parse_row(first, 1)?;
-    }
-    for (i, l) in rows.enumerate() {
-        parse_row(l, i + 2)?;
-    }
-    Ok(out)
 }

@@ -94,10 +94,10 @@ pub fn run_cmd(args: &MergeArgs) -> Result<()> {
     if let Some(i) = seen.iter().position(Option::is_none) {
         return Err(usage(format!("shard {i}/{of} is missing")));
     }
-    output::prepare_out_dir(&args.out)?;
+    let tx = output::OutputDir::begin(Some(&args.out), args.force, "merge")?;
     match first.kind.as_str() {
-        "study" => merge_study(args, &shards),
-        "sweep" => merge_sweep(args, &shards),
+        "study" => merge_study(args, &shards, tx),
+        "sweep" => merge_sweep(args, &shards, tx),
         other => Err(usage(format!(
             "{first_dir}/shard.json: unknown kind '{other}'"
         ))),
@@ -150,7 +150,11 @@ fn opt_u64(s: &str, shown: &str, what: &str) -> Result<Option<u64>> {
     }
 }
 
-fn merge_study(args: &MergeArgs, shards: &[(Manifest, String, String)]) -> Result<()> {
+fn merge_study(
+    args: &MergeArgs,
+    shards: &[(Manifest, String, String)],
+    tx: output::OutputDir,
+) -> Result<()> {
     let meta: StudyMeta = serde_json::from_value(shards[0].0.run.clone())
         .map_err(|e| usage(format!("{}/shard.json: {e}", shards[0].2)))?;
     let vary = study::parse_vary(&meta.vary)?;
@@ -184,11 +188,16 @@ fn merge_study(args: &MergeArgs, shards: &[(Manifest, String, String)]) -> Resul
             },
         });
     }
-    let summary = study::write_outputs(&args.out, &meta, &vary, &points)?;
-    study::print_summary(args.json, &meta, &summary, &args.out)
+    let summary = study::write_outputs(tx.dir(), &meta, &vary, &points)?;
+    let dir = tx.commit()?;
+    study::print_summary(args.json, &meta, &summary, &dir)
 }
 
-fn merge_sweep(args: &MergeArgs, shards: &[(Manifest, String, String)]) -> Result<()> {
+fn merge_sweep(
+    args: &MergeArgs,
+    shards: &[(Manifest, String, String)],
+    tx: output::OutputDir,
+) -> Result<()> {
     let meta: SweepMeta = serde_json::from_value(shards[0].0.run.clone())
         .map_err(|e| usage(format!("{}/shard.json: {e}", shards[0].2)))?;
     let (kp, kd) = meta.axes()?;
@@ -204,5 +213,7 @@ fn merge_sweep(args: &MergeArgs, shards: &[(Manifest, String, String)]) -> Resul
             growth_rate: opt_f64(c[5], shown, "growth_rate")?,
         });
     }
-    sweep::finish(&args.out, &meta, points, args.json)
+    let map = sweep::finish(tx.dir(), &meta, points)?;
+    let dir = tx.commit()?;
+    sweep::print_outputs(&dir, &meta, &map, args.json)
 }

@@ -5,6 +5,7 @@ use super::fmt_num;
 use crate::cli::SweepArgs;
 use crate::exit::{from_lib, usage};
 use crate::figures::{self, RegionFigure, RegionLayer};
+use crate::limits;
 use crate::output;
 use crate::progress;
 use crate::scenario_file;
@@ -36,23 +37,14 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
             scenario.controller.gains.len()
         )));
     }
-    let threads = match args.threads {
-        Some(0) => return Err(usage("--threads: must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    };
-    let points = kp.n as u64 * kd.n as u64;
-    if points > 4_000_000 {
-        return Err(usage(format!(
-            "--kp/--kd: {points} points is too many for a sweep (at most 4000000)"
-        )));
-    }
-    let dir: PathBuf = match &args.out {
-        Some(d) => d.clone(),
-        None => output::fresh_out_dir(&format!("{}-sweep", scenario.name)),
-    };
+    let threads = limits::threads(args.threads, args.threads_unchecked)?;
+    limits::grid_points(kp.n, kd.n, limits::MAX_SWEEP_POINTS, args.points_unchecked)?;
+    let tx = output::OutputDir::begin(
+        args.out.as_deref(),
+        args.force,
+        &format!("{}-sweep", scenario.name),
+    )?;
+    let dir: PathBuf = tx.dir().to_path_buf();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -67,15 +59,16 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     };
     if let Some(s) = &args.shard {
         let sh = Shard::parse("--shard", s).map_err(from_lib)?;
-        return run_shard(&scenario, &meta, sh, &pool, &dir, args.json);
+        return run_shard(&scenario, &meta, sh, &pool, tx, args.json);
     }
     let pb = progress::bar(kd.n as u64, "sweeping");
     let map = pool
         .install(|| sweep(&scenario, &kp, &kd, &rules, &|n| pb.set_position(n as u64)))
         .map_err(from_lib)?;
     pb.finish_and_clear();
-    output::prepare_out_dir(&dir)?;
-    write_outputs(&dir, &meta, &map, args.json)
+    write_outputs(&dir, &meta, &map)?;
+    let dir = tx.commit()?;
+    print_outputs(&dir, &meta, &map, args.json)
 }
 
 /// What a sweep's outputs are made from (kept in a shard folder).
@@ -142,9 +135,10 @@ fn run_shard(
     meta: &SweepMeta,
     sh: Shard,
     pool: &rayon::ThreadPool,
-    dir: &Path,
+    tx: output::OutputDir,
     json: bool,
 ) -> Result<()> {
+    let dir = tx.dir().to_path_buf();
     use rayon::prelude::*;
     let (kp, kd) = meta.axes()?;
     let total = (kp.n * kd.n) as u64;
@@ -162,8 +156,7 @@ fn run_shard(
             .collect()
     });
     pb.finish_and_clear();
-    output::prepare_out_dir(dir)?;
-    crate::cmd::merge::write_shard(dir, "sweep", sh, meta, |w| {
+    crate::cmd::merge::write_shard(&dir, "sweep", sh, meta, |w| {
         writeln!(w, "index,kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
         for (i, p) in &points {
             let i = *i as usize;
@@ -175,6 +168,7 @@ fn run_shard(
         }
         Ok(())
     })?;
+    let dir = tx.commit()?;
     if json {
         println!(
             "{}",
@@ -183,7 +177,7 @@ fn run_shard(
     } else {
         println!(
             "{}: shard {}/{} of the sweep, {} of {total} points; wrote {}/{{shard.json, shard.csv}}",
-            meta.name,
+            crate::exit::echo(&meta.name),
             sh.index,
             sh.count,
             points.len(),
@@ -193,8 +187,9 @@ fn run_shard(
     Ok(())
 }
 
-/// The outputs of a sweep from its merged points (`dtfel merge`).
-pub fn finish(dir: &Path, meta: &SweepMeta, points: Vec<SweepPoint>, json: bool) -> Result<()> {
+/// The outputs of a sweep from its merged points (`dtfel merge`), written
+/// into `dir`; print them with [`print_outputs`] once they are in place.
+pub fn finish(dir: &Path, meta: &SweepMeta, points: Vec<SweepPoint>) -> Result<SweepMap> {
     let (kp, kd) = meta.axes()?;
     let settings = SprSettings {
         certificate: false,
@@ -207,21 +202,29 @@ pub fn finish(dir: &Path, meta: &SweepMeta, points: Vec<SweepPoint>, json: bool)
         points,
         regions,
     };
-    write_outputs(dir, meta, &map, json)
+    write_outputs(dir, meta, &map)?;
+    Ok(map)
 }
 
-/// Writes `map.csv`, the map figure and `summary.json`, and prints the summary.
-fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Result<()> {
+/// Writes `map.csv`, the map figure and `summary.json`.
+fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap) -> Result<()> {
     write_map_csv(&dir.join("map.csv"), map)?;
-    figures::region_figure(&dir.join("map"), &map_figure(map, &meta.name, &meta.law))?;
+    figures::region_figure(
+        &dir.join("map"),
+        &map_figure(map, &crate::exit::echo(&meta.name), &meta.law),
+    )?;
+    output::write_json(&dir.join("summary.json"), &map.counts())
+}
+
+/// Prints a sweep's summary (text or `--json`); `dir` is where its files are.
+pub fn print_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Result<()> {
     let c = map.counts();
-    output::write_json(&dir.join("summary.json"), &c)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {
         println!(
             "{}: {} law, {} x {} = {} points; converged: RMS error of the last quarter <= {} x the reference's (rules: dtfel sweep --help)",
-            meta.name,
+            crate::exit::echo(&meta.name),
             meta.law,
             map.kp.len(),
             map.kd.len(),

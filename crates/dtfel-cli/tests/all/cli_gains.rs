@@ -1,4 +1,4 @@
-//! Command-line tests of `dtfel gains` (SPEC §6): one gain vector (JSON fields,
+//! Command-line tests of `dtfel gains` (docs/scenario-format.md): one gain vector (JSON fields,
 //! d choices, verdicts checked against independent computations, the KYP
 //! certificate), the grid form (files, counts, inclusive ranges, fresh output
 //! folders), values with a leading minus sign, readable output, and bad input
@@ -817,4 +817,22 @@ fn bad_argument_combinations() {
         &["gains", "--gains", "0.8 1.0", "--frobnicate"],
         "--frobnicate",
     );
+}
+
+/// Issue 11: the grid listed only regions.csv of the four files it writes.
+#[test]
+fn grid_lists_every_file_it_wrote() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = assert_cmd::Command::cargo_bin("dtfel")
+        .unwrap()
+        .current_dir(tmp.path())
+        .args(["gains", "--kp=-1:1:5", "--kd=-1:1:5", "--out", "g"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for f in ["regions.csv", "regions.svg", "regions.png", "summary.json"] {
+        assert!(stdout.contains(f), "{f}: {stdout}");
+        assert!(tmp.path().join("g").join(f).exists(), "{f}");
+    }
 }

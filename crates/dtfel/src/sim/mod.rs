@@ -1,6 +1,7 @@
 //! Simulation: scenarios, runs, traces, the Lyapunov monitor and the outcome
 //! rules (docs/scenario-format.md, docs/theory.md).
 
+pub mod csv_ref;
 pub mod laws;
 pub mod outcome;
 mod run;

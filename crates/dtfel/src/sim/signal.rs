@@ -1,4 +1,4 @@
-//! Reference trajectories `x_d(k)` and disturbances `w(k)` (SPEC §5, §6).
+//! Reference trajectories `x_d(k)` and disturbances `w(k)` (docs/scenario-format.md).
 
 use crate::error::{Error, Result, check_finite};
 use crate::plant::Expr;
@@ -158,7 +158,7 @@ impl Reference {
     }
 }
 
-/// A disturbance `w(k)` entering the plant (SPEC §2).
+/// A disturbance `w(k)` entering the plant (docs/theory.md).
 #[derive(Debug, Clone)]
 pub enum Disturbance {
     /// `w = 0`.
@@ -299,11 +299,22 @@ fn sine_at(k: f64, period: f64, phase: f64) -> f64 {
     libm::sin(2.0 * PI * frac + phase)
 }
 
+/// Shortest period a sine or square signal may have: below it `k / period`
+/// overflows to infinity for some step `k` of a scenario (a sine of period
+/// 1e-320 was NaN at every step after the first).
+pub const MIN_PERIOD: f64 = 1e-290;
+
 fn check_period(field: &str, period: f64) -> Result<()> {
     if !period.is_finite() || period <= 0.0 {
         return Err(Error::invalid(
             field,
             format!("must be a positive number, not {period}"),
+        ));
+    }
+    if period < MIN_PERIOD {
+        return Err(Error::invalid(
+            field,
+            format!("{period:e} is below {MIN_PERIOD:e} (k / period would overflow)"),
         ));
     }
     Ok(())
