@@ -12,14 +12,17 @@ use std::io::Write;
 use std::path::Path;
 
 /// Runs the command's general-plant half.
-pub fn run_cmd(s: &GeneralScenario, dir: &Path, json: bool) -> Result<()> {
-    let (result, plot) = simulate_to(s, dir)?;
-    output::write_json(&dir.join("summary.json"), &result.summary)?;
-    figures::time_series_figure(&dir.join("plot"), &plot.figure(s, &result))?;
+/// Everything is written into the output transaction `tx` and appears
+/// only when it commits (all or nothing).
+pub fn run_cmd(s: &GeneralScenario, tx: output::OutputDir, json: bool) -> Result<()> {
+    let (result, plot) = simulate_to(s, tx.dir())?;
+    output::write_json(&tx.dir().join("summary.json"), &result.summary)?;
+    figures::time_series_figure(&tx.dir().join("plot"), &plot.figure(s, &result))?;
+    let dir = tx.commit()?;
     if json {
         println!("{}", serde_json::to_string_pretty(&result.summary)?);
     } else {
-        print_summary(s, &result, dir);
+        print_summary(s, &result, &dir);
     }
     Ok(())
 }

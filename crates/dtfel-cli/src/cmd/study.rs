@@ -70,7 +70,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     let shown = args.scenario.display().to_string();
     let text = scenario_file::read_text(&args.scenario)?;
     let spec = scenario_file::parse_spec(&shown, &text)?;
-    let loader = scenario_file::csv_loader(&args.scenario);
+    let loader = scenario_file::csv_loader(&args.scenario, &spec);
     let scenario =
         Scenario::from_spec(&spec, &loader).map_err(|e| usage(format!("{shown}: {e}")))?;
     let table = parse_toml_table(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
@@ -81,13 +81,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     };
     let study = Study::new(table, vary, args.samples, args.seed, args.tol)
         .map_err(|e| flag_error(&shown, e))?;
-    let threads = match args.threads {
-        Some(0) => return Err(usage("--threads: must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    };
+    let threads = crate::limits::threads(args.threads, args.threads_unchecked)?;
     let meta = StudyMeta {
         name: scenario.name.clone(),
         law: scenario.controller.law.name().to_string(),
@@ -98,10 +92,12 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
         n_theta: study.n_theta,
         points: study.points(),
     };
-    let dir: PathBuf = match &args.out {
-        Some(d) => d.clone(),
-        None => output::fresh_out_dir(&format!("{}-study", scenario.name)),
-    };
+    let tx = output::OutputDir::begin(
+        args.out.as_deref(),
+        args.force,
+        &format!("{}-study", scenario.name),
+    )?;
+    let dir: PathBuf = tx.dir().to_path_buf();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -113,11 +109,11 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
         .install(|| study.run(sh, &loader, &|n| pb.set_position(n), &|| false))
         .map_err(from_lib)?;
     pb.finish_and_clear();
-    output::prepare_out_dir(&dir)?;
     if let Some(sh) = shard {
         crate::cmd::merge::write_shard(&dir, "study", sh, &meta, |w| {
             write_rows(w, &study.vary, meta.n_theta, &points, true)
         })?;
+        let dir = tx.commit()?;
         if args.json {
             println!(
                 "{}",
@@ -137,6 +133,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
         return Ok(());
     }
     let summary = write_outputs(&dir, &meta, &study.vary, &points)?;
+    let dir = tx.commit()?;
     print_summary(args.json, &meta, &summary, &dir)
 }
 

@@ -55,6 +55,7 @@ fn check_single_shape(v: &Value) {
         "theta_at_min",
         "paper_conditions",
         "certificate",
+        "certified",
     ] {
         assert!(obj.contains_key(k), "missing {k}: {v}");
     }
@@ -490,7 +491,12 @@ fn summary_eq(summary: &Value, csv: &Csv) {
     let obj = summary.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["paper", "points", "pr", "schur", "spr"], "{summary}");
+    assert_eq!(
+        keys,
+        ["paper", "points", "pr", "schur", "spr", "undecided"],
+        "{summary}"
+    );
+    assert!(summary["undecided"].as_u64().unwrap() <= summary["points"].as_u64().unwrap());
     let n = counts(csv);
     assert_eq!(summary["points"], csv.rows.len() as u64);
     assert_eq!(summary["schur"], n[0]);
@@ -811,4 +817,22 @@ fn bad_argument_combinations() {
         &["gains", "--gains", "0.8 1.0", "--frobnicate"],
         "--frobnicate",
     );
+}
+
+/// Issue 11: the grid listed only regions.csv of the four files it writes.
+#[test]
+fn grid_lists_every_file_it_wrote() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = assert_cmd::Command::cargo_bin("dtfel")
+        .unwrap()
+        .current_dir(tmp.path())
+        .args(["gains", "--kp=-1:1:5", "--kd=-1:1:5", "--out", "g"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    for f in ["regions.csv", "regions.svg", "regions.png", "summary.json"] {
+        assert!(stdout.contains(f), "{f}: {stdout}");
+        assert!(tmp.path().join("g").join(f).exists(), "{f}");
+    }
 }

@@ -6,6 +6,8 @@
 mod augmented_fel;
 mod basis_families;
 mod common;
+mod exact_check;
+mod exact_property;
 mod expr_crosscheck;
 mod fuzz_regressions;
 mod gain_regions;
@@ -23,3 +25,4 @@ mod sim_paper;
 mod spec_facts;
 mod spr_exact;
 mod study;
+mod trust;
