@@ -2,6 +2,18 @@
 
 use std::process;
 
+/// `eprintln!` that never panics: when the reader of stderr has gone, the line
+/// is dropped. The exit paths (errors, signals, the panic hook) write with it,
+/// because a panic there, with the output already being removed, would leave
+/// the process waiting for an exit that never comes.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+pub(crate) use say;
+
 /// An error in what the user gave (usage, configuration, input): exit status 2.
 #[derive(Debug)]
 pub struct UsageError(pub String);
@@ -44,7 +56,7 @@ pub fn fail(e: anyhow::Error) -> ! {
         }
     }
     crate::output::abort_all();
-    eprintln!("dtfel: error: {}", tidy(&one_line(&e)));
+    crate::exit::say!("dtfel: error: {}", tidy(&one_line(&e)));
     process::exit(code);
 }
 
@@ -178,7 +190,7 @@ pub fn clap_error(e: clap::Error) -> ! {
             process::exit(0);
         }
         ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            eprintln!(
+            crate::exit::say!(
                 "dtfel: error: a command is required (spr, gains, simulate, reproduce, ...; see 'dtfel --help')"
             );
             process::exit(2);
@@ -200,7 +212,7 @@ pub fn clap_error(e: clap::Error) -> ! {
             } else {
                 parts.join(" ")
             };
-            eprintln!("dtfel: error: {} (see '{}')", tidy(&line), help_hint());
+            crate::exit::say!("dtfel: error: {} (see '{}')", tidy(&line), help_hint());
             process::exit(2);
         }
     }
@@ -239,14 +251,14 @@ pub fn install_panic_hook() {
         // `println!` panics when the reader of stdout has gone (`dtfel ... |
         // head -1`): an I/O failure (exit 1), not a bug to report.
         if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
-            eprintln!("dtfel: error: standard output closed early (broken pipe)");
+            crate::exit::say!("dtfel: error: standard output closed early (broken pipe)");
             process::exit(1);
         }
         let loc = info
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
             .unwrap_or_default();
-        eprintln!(
+        crate::exit::say!(
             "dtfel: internal error: {}{loc} (please report this)",
             cut(&msg, MAX_LINE)
         );

@@ -467,7 +467,9 @@ pub fn install_signal_handlers() {
                     _ => "SIGHUP",
                 };
                 abort_all();
-                eprintln!("dtfel: interrupted by {name}; the unfinished output was removed");
+                crate::exit::say!(
+                    "dtfel: interrupted by {name}; the unfinished output was removed"
+                );
                 std::process::exit(128 + sig);
             }
         });

@@ -417,3 +417,60 @@ fn a_long_or_odd_name_is_cut_and_escaped() {
     let svg = fs::read_to_string(d.path().join("h/plot.svg")).unwrap();
     assert!(!svg.contains(&"h".repeat(300)), "the title is not cut");
 }
+
+/// Waits for `child` at most `limit`; kills it and fails if it is still running.
+fn exits_within(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            return st;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("dtfel still running after {limit:?}: it hangs");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The exit paths once hung for good when stderr's reader had gone
+/// (`dtfel ... 2>&1 | true`): the error line's `eprintln!` panicked, and the
+/// panic hook, seeing the abort already under way, parked the only thread
+/// that would have exited. An error, and a signal, must still end the process.
+#[test]
+fn an_exit_with_stderr_closed_does_not_hang() {
+    let d = tempfile::tempdir().unwrap();
+    fs::write(d.path().join("bad.toml"), "steps = \"many\"\n").unwrap();
+    let mut child = Command::new(bin())
+        .current_dir(d.path())
+        .args(["simulate", "bad.toml", "--out", "o"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let st = exits_within(&mut child, Duration::from_secs(20));
+    assert_eq!(st.code(), Some(2));
+
+    fs::write(
+        d.path().join("long.toml"),
+        scenario("long", 1_000_000_000, 10_000, "0.8, 1.0"),
+    )
+    .unwrap();
+    let work = d.path().join("work");
+    fs::create_dir(&work).unwrap();
+    let mut child = Command::new(bin())
+        .current_dir(&work)
+        .args(["simulate", "../long.toml", "--out", "run"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    wait_for_staging(&work, &mut child);
+    kill(child.id(), "TERM");
+    let st = exits_within(&mut child, Duration::from_secs(20));
+    assert_eq!(st.code(), Some(143));
+    assert_eq!(listing(&work), Vec::<String>::new());
+}
