@@ -6,6 +6,7 @@
 //! calling thread watches for Ctrl-C (`KeyboardInterrupt`); a study stops at
 //! its next point when interrupted.
 
+mod text;
 use dtfel::gains::design::{DesignSettings, Requirement, design as lib_design};
 use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, classify_point};
 use dtfel::lti::{Complex64, TransferFunction};
@@ -40,12 +41,12 @@ fn to_py(prefix: Option<&str>, e: dtfel::Error) -> PyErr {
     };
     match e {
         E::NotConverged(_) | E::IllConditioned(_) => PyRuntimeError::new_err(msg),
-        _ => ConfigError::new_err(msg),
+        _ => ConfigError::new_err(text::tidy(&msg)),
     }
 }
 
 fn config(msg: impl Into<String>) -> PyErr {
-    ConfigError::new_err(msg.into())
+    ConfigError::new_err(text::tidy(&msg.into()))
 }
 
 /// Most numbers a coefficient list or gain vector may hold: the command
@@ -115,7 +116,8 @@ struct Source {
 /// The command line's checks on a scenario file's bytes, with its messages.
 fn read_text(path: &Path) -> PyResult<String> {
     let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| config(format!("{shown}: cannot read: {e}")))?;
+    let bytes =
+        read_regular(path, MAX_SCENARIO_BYTES).map_err(|e| config(format!("{shown}: {e}")))?;
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(config(format!("{shown}: the file is empty")));
     }
@@ -233,66 +235,73 @@ fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     )))
 }
 
-/// CSV references: one column of numbers (a header row is skipped if it is
-/// not numeric), as the command line reads them.
-fn read_csv_column(path: &Path, column: Option<&str>) -> Result<Vec<f64>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut rows = text.lines().filter(|l| !l.trim().is_empty());
-    let first = rows.next().ok_or("no rows")?;
-    let cells = |l: &str| {
-        l.split(',')
-            .map(|c| c.trim().to_string())
-            .collect::<Vec<_>>()
-    };
-    let head = cells(first);
-    let numeric = head.iter().all(|c| c.parse::<f64>().is_ok());
-    let col = match column {
-        Some(name) => {
-            if numeric {
-                return Err(format!("no header row to find column '{name}' in"));
-            }
-            head.iter()
-                .position(|c| c == name)
-                .ok_or_else(|| format!("no column '{name}' (columns: {})", head.join(", ")))?
-        }
-        None => 0,
-    };
-    let mut out = Vec::new();
-    let mut parse_row = |l: &str, lineno: usize| -> Result<(), String> {
-        let c = cells(l);
-        let cell = c
-            .get(col)
-            .ok_or_else(|| format!("line {lineno}: no column {}", col + 1))?;
-        let v: f64 = cell
-            .parse()
-            .map_err(|_| format!("line {lineno}: '{cell}' is not a number"))?;
-        if !v.is_finite() {
-            return Err(format!("line {lineno}: '{cell}' is not finite"));
-        }
-        out.push(v);
-        Ok(())
-    };
-    if numeric {
-        parse_row(first, 1)?;
+/// The command line's size limits on input files (docs/limits.md).
+const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+const MAX_CSV_BYTES: u64 = 256 << 20;
+/// Largest trace `simulate` keeps in memory (8 GiB).
+const MAX_TRACE_MEMORY_BYTES: u64 = 8 << 30;
+
+/// Reads a whole input file that must be a regular file of at most `max`
+/// bytes, with the command line's messages: a device or FIFO is refused before
+/// it is opened (nothing blocks, `/dev/zero` is not read into memory).
+fn read_regular(path: &Path, max: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let m = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if m.is_dir() {
+        return Err("cannot read: it is a directory".into());
     }
-    for (i, l) in rows.enumerate() {
-        parse_row(l, i + 2)?;
+    if !m.is_file() {
+        return Err("cannot read: not a regular file (a device, FIFO or socket)".into());
     }
-    Ok(out)
+    if m.len() > max {
+        return Err(format!(
+            "the file has {} bytes, more than the {} allowed",
+            m.len(),
+            max
+        ));
+    }
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut buf = Vec::with_capacity(m.len() as usize);
+    f.take(max + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if buf.len() as u64 > max {
+        return Err(format!("the file has more than the {max} bytes allowed"));
+    }
+    Ok(buf)
 }
 
 impl Source {
-    fn loader(&self) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + '_ {
-        move |file: &str, column: Option<&str>| {
-            read_csv_column(&self.dir.join(file), column)
-                .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
-        }
+    /// CSV references are read as the command line reads them (regular files
+    /// within the size limit) and parsed by the library's CSV reader.
+    fn read_csv(&self, file: &str) -> dtfel::Result<Vec<u8>> {
+        read_regular(&self.dir.join(file), MAX_CSV_BYTES)
+            .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
+    }
+
+    /// The CSV loader a study's points share (the section's `header` rule).
+    fn loader(
+        &self,
+    ) -> PyResult<impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + '_> {
+        let spec = ScenarioSpec::from_toml_table(self.table.clone())
+            .map_err(|e| to_py(Some(&self.shown), e))?;
+        let header = match &spec.reference {
+            Some(dtfel::sim::spec::ReferenceSpec::Csv { header, .. }) => *header,
+            _ => None,
+        };
+        Ok(
+            move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
+                let bytes = self.read_csv(file)?;
+                dtfel::sim::csv_ref::column(file, &bytes, column, header)
+            },
+        )
     }
 
     fn scenario(&self) -> PyResult<Scenario> {
         let spec = ScenarioSpec::from_toml_table(self.table.clone())
             .map_err(|e| to_py(Some(&self.shown), e))?;
-        Scenario::from_spec(&spec, &self.loader()).map_err(|e| to_py(Some(&self.shown), e))
+        let read = |file: &str| self.read_csv(file);
+        Scenario::from_spec_reading(&spec, &read).map_err(|e| to_py(Some(&self.shown), e))
     }
 }
 
@@ -313,7 +322,7 @@ fn complex_list_json(zs: &[Complex64]) -> Value {
 /// `dtfel gains --json`'s object (the same fields in the same order).
 fn analysis_json(a: &GainAnalysis) -> Value {
     let v = &a.verdict;
-    json!({
+    let mut obj = json!({
         "gains": a.gains,
         "schur": a.schur,
         "poles": complex_list_json(&a.poles),
@@ -336,7 +345,9 @@ fn analysis_json(a: &GainAnalysis) -> Value {
             "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
         })),
         "certificate": v.certificate.as_ref().map(certificate_json),
-    })
+    });
+    add_certified_json(&mut obj, v);
+    obj
 }
 
 /// The exact PR/SPR test of `num/den` (descending powers of z): `spr --json`'s object as JSON text.
@@ -353,7 +364,7 @@ fn spr_json(py: Python<'_>, num: Vec<f64>, den: Vec<f64>) -> PyResult<String> {
     let v = interruptible(py, |_| {
         analyse(&h, &SprSettings::default()).map_err(|e| to_py(None, e))
     })?;
-    Ok(json!({
+    let mut obj = json!({
         "stable": v.stable,
         "spectral_radius": v.spectral_radius,
         "positive_real": v.positive_real,
@@ -361,8 +372,37 @@ fn spr_json(py: Python<'_>, num: Vec<f64>, den: Vec<f64>) -> PyResult<String> {
         "min_re": v.min_re,
         "theta_at_min": v.theta_at_min,
         "certificate": v.certificate.as_ref().map(certificate_json),
-    })
-    .to_string())
+    });
+    add_certified_json(&mut obj, &v);
+    Ok(obj.to_string())
+}
+
+/// How the verdict is certified, as `spr --json` and `gains --json` say it
+/// (docs/analysis.md); PR/SPR are null when undecided.
+fn add_certified_json(obj: &mut serde_json::Value, v: &dtfel::passivity::Verdict) {
+    use dtfel::passivity::Certified;
+    let Some(o) = obj.as_object_mut() else {
+        return;
+    };
+    o.insert("certified".into(), v.certified.label().into());
+    o.insert(
+        "tolerance".into(),
+        match v.certified {
+            Certified::Tolerance(t) => t.into(),
+            _ => serde_json::Value::Null,
+        },
+    );
+    o.insert(
+        "undecided_reason".into(),
+        match &v.certified {
+            Certified::Undecided(r) => r.clone().into(),
+            _ => serde_json::Value::Null,
+        },
+    );
+    if !v.certified.is_proven() {
+        o.insert("positive_real".into(), serde_json::Value::Null);
+        o.insert("strictly_positive_real".into(), serde_json::Value::Null);
+    }
 }
 
 fn list_text(k: &[f64]) -> String {
@@ -530,7 +570,21 @@ fn simulate<'py>(
     names.extend((1..=nb).map(|i| format!("theta_hat_{i}")));
     names.push("V".into());
     names.push("dV".into());
-    let rows = (scenario.steps / scenario.every.max(1)) as usize + 2;
+    let rows = (scenario.steps / scenario.every.max(1)).saturating_add(2);
+    // The trace is kept in memory (the command line streams it to disk and
+    // checks the free space instead): refuse up front what could not fit,
+    // rather than abort the interpreter on a failed allocation.
+    let bytes = rows
+        .saturating_mul(names.len() as u64 + 1)
+        .saturating_mul(8);
+    if bytes > MAX_TRACE_MEMORY_BYTES {
+        return Err(config(format!(
+            "{}: steps: the trace would need {bytes} bytes of memory ({rows} rows x {} columns), more than the {MAX_TRACE_MEMORY_BYTES} allowed; keep fewer rows with [output] every",
+            src.shown,
+            names.len() + 1
+        )));
+    }
+    let rows = rows as usize;
     let (summary, cols) = interruptible(py, |_| {
         let mut sink = Columns {
             k: Vec::with_capacity(rows),
@@ -661,7 +715,7 @@ fn study<'py>(
         },
         other => config(format!("{}: vary: {other}", src.shown)),
     })?;
-    let loader = src.loader();
+    let loader = src.loader()?;
     let points = interruptible(py, |cancel| {
         st.run(shard, &loader, &|_| {}, &|| cancel.load(Ordering::Relaxed))
             .map_err(|e| to_py(None, e))

@@ -9,7 +9,20 @@ import subprocess
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
+ALL_SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
+
+
+def _general(path):
+    """A `discrete` or `continuous` plant (docs/plants.md)."""
+    import re
+
+    return re.search(r'^kind\s*=\s*"(discrete|continuous)"', path.read_text(), re.M) is not None
+
+
+# The Python package simulates normal-form plants; discrete and continuous
+# plants are the command line's only, for now (test_general_plants_are_refused).
+SCENARIOS = [p for p in ALL_SCENARIOS if not _general(p)]
+GENERAL_SCENARIOS = [p for p in ALL_SCENARIOS if _general(p)]
 
 
 def _binary():

@@ -125,6 +125,9 @@ def catalogue_scenarios():
 
 CASES = catalogue_scenarios()
 
+# Cases whose limit is about the output file: the Python API writes none.
+IN_MEMORY_INSTEAD_OF_DISK = {"trace larger than the free space"}
+
 
 def test_the_catalogue_was_read():
     assert len(CASES) >= 30, len(CASES)
@@ -138,7 +141,12 @@ def test_catalogue_case_raises_the_clis_message(name, text, cli, tmp_path):
     assert r.returncode == 2, (name, r.stderr)
     with pytest.raises(dtfel.ConfigError) as e:
         dtfel.simulate(f)
-    assert r.stderr.strip() == f"dtfel: error: {e.value}", name
+    if name in IN_MEMORY_INSTEAD_OF_DISK:
+        # The CLI checks the disk it streams to; Python keeps the trace in
+        # memory and checks that instead, naming the same field.
+        assert "steps" in str(e.value) and "memory" in str(e.value), str(e.value)
+    else:
+        assert r.stderr.strip() == f"dtfel: error: {e.value}", name
     # As text and (where TOML reads it) as a dict: refused, never a crash.
     with pytest.raises(dtfel.ConfigError):
         dtfel.simulate(text)

@@ -12,7 +12,7 @@ import pytest
 
 import dtfel
 
-from conftest import SCENARIOS
+from conftest import GENERAL_SCENARIOS, SCENARIOS
 
 
 def bits(x):
@@ -193,3 +193,11 @@ def test_a_csv_reference_is_read_as_the_cli_reads_it(cli, tmp_path, monkeypatch)
     monkeypatch.chdir(tmp_path / "o")
     with pytest.raises(dtfel.ConfigError, match="reference.file"):
         dtfel.simulate(text)
+
+
+@pytest.mark.parametrize("path", GENERAL_SCENARIOS, ids=lambda p: p.stem)
+def test_general_plants_are_refused_not_crashed(path):
+    # Not supported by the Python package yet: a clear ConfigError, never a
+    # crash. When support lands, move these to the parity test above.
+    with pytest.raises(dtfel.ConfigError):
+        dtfel.simulate(path)
