@@ -6,20 +6,24 @@
 //! calling thread watches for Ctrl-C (`KeyboardInterrupt`); a study stops at
 //! its next point when interrupted.
 
-mod text;
 use dtfel::gains::design::{DesignSettings, Requirement, design as lib_design};
-use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, classify_point};
-use dtfel::lti::{Complex64, TransferFunction};
-use dtfel::passivity::{Certificate, SprSettings, analyse};
-use dtfel::sim::{Scenario, ScenarioSpec, TraceRow, TraceSink, parse_toml_table, run};
+use dtfel::gains::{ErrorModel, Feedthrough, GridAxis, classify_point};
+use dtfel::lti::TransferFunction;
+use dtfel::passivity::{SprSettings, analyse};
+use dtfel::report;
+use dtfel::sim::spec::{GeneralScenarioSpec, PlantKindSpec};
+use dtfel::sim::{
+    GeneralRow, GeneralScenario, GeneralSink, Scenario, ScenarioSpec, TraceRow, TraceSink,
+    parse_toml_table, plant_kind_of, plant_kind_of_table, run, run_general,
+};
 use dtfel::study::{Shard, Study, Vary};
+use dtfel::text::tidy;
 use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
-use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -41,12 +45,12 @@ fn to_py(prefix: Option<&str>, e: dtfel::Error) -> PyErr {
     };
     match e {
         E::NotConverged(_) | E::IllConditioned(_) => PyRuntimeError::new_err(msg),
-        _ => ConfigError::new_err(text::tidy(&msg)),
+        _ => ConfigError::new_err(tidy(&msg)),
     }
 }
 
 fn config(msg: impl Into<String>) -> PyErr {
-    ConfigError::new_err(text::tidy(&msg.into()))
+    ConfigError::new_err(tidy(&msg.into()))
 }
 
 /// Most numbers a coefficient list or gain vector may hold: the command
@@ -111,24 +115,37 @@ struct Source {
     table: toml::Table,
     shown: String,
     dir: PathBuf,
+    /// The spec of a `discrete` or `continuous` plant (docs/plants.md); None
+    /// for the normal form.
+    general: Option<GeneralScenarioSpec>,
 }
 
-/// The command line's checks on a scenario file's bytes, with its messages.
+/// A validated scenario of either plant family.
+enum Built {
+    Normal(Box<Scenario>),
+    General(Box<GeneralScenario>),
+}
+
+/// A scenario file's text, read and checked as the command line reads it.
 fn read_text(path: &Path) -> PyResult<String> {
-    let shown = path.display().to_string();
-    let bytes =
-        read_regular(path, MAX_SCENARIO_BYTES).map_err(|e| config(format!("{shown}: {e}")))?;
-    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(config(format!("{shown}: the file is empty")));
-    }
-    if bytes.contains(&0) {
-        return Err(config(format!("{shown}: not a text file (binary data)")));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        config(format!(
-            "{shown}: not UTF-8 text (byte {})",
-            e.utf8_error().valid_up_to() + 1
-        ))
+    dtfel_files::read_scenario_text(path).map_err(|e| config(format!("{}: {e}", path.display())))
+}
+
+/// Parses scenario text as the command line does (the messages carry line
+/// numbers), by the plant family it declares.
+fn from_text(text: &str, shown: String, dir: PathBuf) -> PyResult<Source> {
+    let general = if plant_kind_of(text) == PlantKindSpec::NormalForm {
+        ScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?;
+        None
+    } else {
+        Some(GeneralScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?)
+    };
+    let table = parse_toml_table(text).map_err(|e| to_py(Some(&shown), e))?;
+    Ok(Source {
+        table,
+        shown,
+        dir,
+        general,
     })
 }
 
@@ -137,24 +154,13 @@ fn source(kind: &str, obj: &Bound<'_, PyAny>) -> PyResult<Source> {
     match kind {
         "path" => {
             let p: PathBuf = obj.extract()?;
-            let shown = p.display().to_string();
             let text = read_text(&p)?;
-            // Parsed as the command line does (the messages carry line numbers).
-            ScenarioSpec::from_toml_str(&text).map_err(|e| to_py(Some(&shown), e))?;
-            let table = parse_toml_table(&text).map_err(|e| to_py(Some(&shown), e))?;
             let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
-            Ok(Source { table, shown, dir })
+            from_text(&text, p.display().to_string(), dir)
         }
         "text" => {
             let text: String = obj.extract()?;
-            let shown = "scenario".to_string();
-            ScenarioSpec::from_toml_str(&text).map_err(|e| to_py(Some(&shown), e))?;
-            let table = parse_toml_table(&text).map_err(|e| to_py(Some(&shown), e))?;
-            Ok(Source {
-                table,
-                shown,
-                dir: PathBuf::new(),
-            })
+            from_text(&text, "scenario".into(), PathBuf::new())
         }
         "dict" => {
             let shown = "scenario".to_string();
@@ -162,10 +168,19 @@ fn source(kind: &str, obj: &Bound<'_, PyAny>) -> PyResult<Source> {
             let toml::Value::Table(table) = v else {
                 return Err(config("scenario: a dict is needed"));
             };
+            let general = if plant_kind_of_table(&table) == PlantKindSpec::NormalForm {
+                None
+            } else {
+                Some(
+                    GeneralScenarioSpec::from_toml_table(table.clone())
+                        .map_err(|e| to_py(Some(&shown), e))?,
+                )
+            };
             Ok(Source {
                 table,
                 shown,
                 dir: PathBuf::new(),
+                general,
             })
         }
         other => Err(PyValueError::new_err(format!(
@@ -235,120 +250,43 @@ fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     )))
 }
 
-/// The command line's size limits on input files (docs/limits.md).
-const MAX_SCENARIO_BYTES: u64 = 16 << 20;
-const MAX_CSV_BYTES: u64 = 256 << 20;
 /// Largest trace `simulate` keeps in memory (8 GiB).
 const MAX_TRACE_MEMORY_BYTES: u64 = 8 << 30;
 
-/// Reads a whole input file that must be a regular file of at most `max`
-/// bytes, with the command line's messages: a device or FIFO is refused before
-/// it is opened (nothing blocks, `/dev/zero` is not read into memory).
-fn read_regular(path: &Path, max: u64) -> Result<Vec<u8>, String> {
-    use std::io::Read;
-    let m = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
-    if m.is_dir() {
-        return Err("cannot read: it is a directory".into());
-    }
-    if !m.is_file() {
-        return Err("cannot read: not a regular file (a device, FIFO or socket)".into());
-    }
-    if m.len() > max {
-        return Err(format!(
-            "the file has {} bytes, more than the {} allowed",
-            m.len(),
-            max
-        ));
-    }
-    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut buf = Vec::with_capacity(m.len() as usize);
-    f.take(max + 1)
-        .read_to_end(&mut buf)
-        .map_err(|e| format!("cannot read: {e}"))?;
-    if buf.len() as u64 > max {
-        return Err(format!("the file has more than the {max} bytes allowed"));
-    }
-    Ok(buf)
-}
-
 impl Source {
-    /// CSV references are read as the command line reads them (regular files
-    /// within the size limit) and parsed by the library's CSV reader.
-    fn read_csv(&self, file: &str) -> dtfel::Result<Vec<u8>> {
-        read_regular(&self.dir.join(file), MAX_CSV_BYTES)
-            .map_err(|msg| dtfel::Error::invalid("reference.file", format!("{file}: {msg}")))
-    }
-
-    /// The CSV loader a study's points share (the section's `header` rule).
+    /// The CSV loader a study's points share (files read as the command line
+    /// reads them, the section's `header` rule).
     fn loader(
         &self,
-    ) -> PyResult<impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + '_> {
+    ) -> PyResult<impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<>> {
         let spec = ScenarioSpec::from_toml_table(self.table.clone())
             .map_err(|e| to_py(Some(&self.shown), e))?;
-        let header = match &spec.reference {
-            Some(dtfel::sim::spec::ReferenceSpec::Csv { header, .. }) => *header,
-            _ => None,
-        };
-        Ok(
-            move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
-                let bytes = self.read_csv(file)?;
-                dtfel::sim::csv_ref::column(file, &bytes, column, header)
-            },
-        )
+        Ok(dtfel_files::scenario_csv_loader(self.dir.clone(), &spec))
     }
 
     fn scenario(&self) -> PyResult<Scenario> {
         let spec = ScenarioSpec::from_toml_table(self.table.clone())
             .map_err(|e| to_py(Some(&self.shown), e))?;
-        let read = |file: &str| self.read_csv(file);
+        let read = |file: &str| dtfel_files::read_csv_bytes(&self.dir, file);
         Scenario::from_spec_reading(&spec, &read).map_err(|e| to_py(Some(&self.shown), e))
+    }
+
+    /// The scenario validated as the command line validates it, of either family.
+    fn build(&self) -> PyResult<Built> {
+        match &self.general {
+            None => Ok(Built::Normal(Box::new(self.scenario()?))),
+            Some(spec) => {
+                let loader = dtfel_files::csv_loader(self.dir.clone(), None);
+                GeneralScenario::from_spec(spec, &loader)
+                    .map(|s| Built::General(Box::new(s)))
+                    .map_err(|e| to_py(Some(&self.shown), e))
+            }
+        }
     }
 }
 
 // ---------------------------------------------------------------------------
 // Analysis
-
-fn certificate_json(c: &Certificate) -> Value {
-    let rows: Vec<Vec<f64>> = (0..c.p.nrows())
-        .map(|i| (0..c.p.ncols()).map(|j| c.p[(i, j)]).collect())
-        .collect();
-    json!({ "p": rows, "residual": c.residual })
-}
-
-fn complex_list_json(zs: &[Complex64]) -> Value {
-    json!(zs.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>())
-}
-
-/// `dtfel gains --json`'s object (the same fields in the same order).
-fn analysis_json(a: &GainAnalysis) -> Value {
-    let v = &a.verdict;
-    let mut obj = json!({
-        "gains": a.gains,
-        "schur": a.schur,
-        "poles": complex_list_json(&a.poles),
-        "spectral_radius": v.spectral_radius,
-        "d_choice": a.choice.label(),
-        "d": a.d,
-        "d_star": a.d_star,
-        "positive_real": v.positive_real,
-        "strictly_positive_real": v.strictly_positive_real,
-        "min_re": v.min_re,
-        "theta_at_min": v.theta_at_min,
-        "paper_conditions": a.paper.map(|p| json!({
-            "kp": p.kp, "kd": p.kd,
-            "c21": p.c21, "c22": p.c22, "c23": p.c23, "c24": p.c24,
-            "value_23": p.v23, "value_24": p.v24,
-            "all": p.all(),
-        })),
-        "theorem2": a.theorem2.map(|t| json!({
-            "d": t.d, "i": t.i_schur, "ii": t.ii, "iii": t.iii,
-            "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
-        })),
-        "certificate": v.certificate.as_ref().map(certificate_json),
-    });
-    add_certified_json(&mut obj, v);
-    obj
-}
 
 /// The exact PR/SPR test of `num/den` (descending powers of z): `spr --json`'s object as JSON text.
 #[pyfunction]
@@ -364,45 +302,7 @@ fn spr_json(py: Python<'_>, num: Vec<f64>, den: Vec<f64>) -> PyResult<String> {
     let v = interruptible(py, |_| {
         analyse(&h, &SprSettings::default()).map_err(|e| to_py(None, e))
     })?;
-    let mut obj = json!({
-        "stable": v.stable,
-        "spectral_radius": v.spectral_radius,
-        "positive_real": v.positive_real,
-        "strictly_positive_real": v.strictly_positive_real,
-        "min_re": v.min_re,
-        "theta_at_min": v.theta_at_min,
-        "certificate": v.certificate.as_ref().map(certificate_json),
-    });
-    add_certified_json(&mut obj, &v);
-    Ok(obj.to_string())
-}
-
-/// How the verdict is certified, as `spr --json` and `gains --json` say it
-/// (docs/analysis.md); PR/SPR are null when undecided.
-fn add_certified_json(obj: &mut serde_json::Value, v: &dtfel::passivity::Verdict) {
-    use dtfel::passivity::Certified;
-    let Some(o) = obj.as_object_mut() else {
-        return;
-    };
-    o.insert("certified".into(), v.certified.label().into());
-    o.insert(
-        "tolerance".into(),
-        match v.certified {
-            Certified::Tolerance(t) => t.into(),
-            _ => serde_json::Value::Null,
-        },
-    );
-    o.insert(
-        "undecided_reason".into(),
-        match &v.certified {
-            Certified::Undecided(r) => r.clone().into(),
-            _ => serde_json::Value::Null,
-        },
-    );
-    if !v.certified.is_proven() {
-        o.insert("positive_real".into(), serde_json::Value::Null);
-        o.insert("strictly_positive_real".into(), serde_json::Value::Null);
-    }
+    Ok(report::verdict_json(&v).to_string())
 }
 
 fn list_text(k: &[f64]) -> String {
@@ -431,7 +331,7 @@ fn gains_json(py: Python<'_>, gains: Vec<f64>, d: &str) -> PyResult<String> {
             other => to_py(None, other),
         })
     })?;
-    Ok(analysis_json(&a).to_string())
+    Ok(report::analysis_json(&a).to_string())
 }
 
 /// Gains designed for a requirement: `design --json`'s object as JSON text.
@@ -445,31 +345,14 @@ fn design_json(py: Python<'_>, taps: usize, d: &str, require: &str) -> PyResult<
     interruptible(py, |_| {
         let settings = DesignSettings::new(taps, choice, require);
         let found = lib_design(&settings).map_err(|e| to_py(None, e))?;
-        let analysis = ErrorModel::new(&found.gains)
-            .and_then(|m| m.analyse(choice, &SprSettings::default()))
-            .map_err(|e| to_py(None, e))?;
-        let holds = match require {
-            Requirement::Schur => analysis.schur,
-            Requirement::Pr => analysis.verdict.positive_real,
-            Requirement::Spr => analysis.verdict.strictly_positive_real,
-        };
+        let (analysis, holds) =
+            report::verify_design(&found, choice, require).map_err(|e| to_py(None, e))?;
         if !holds {
             return Err(PyRuntimeError::new_err(
                 "internal: the designed gains fail the verification",
             ));
         }
-        Ok(json!({
-            "gains": found.gains,
-            "require": require.name(),
-            "d_choice": choice.label(),
-            "d": found.d,
-            "margin": found.margin,
-            "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement (estimated along rays)",
-            "verified": holds,
-            "evaluations": found.evaluations,
-            "analysis": analysis_json(&analysis),
-        })
-        .to_string())
+        Ok(report::design_json(&found, choice, require, &analysis, holds).to_string())
     })
 }
 
@@ -547,62 +430,99 @@ impl TraceSink for Columns {
     }
 }
 
-/// Simulates a scenario: `(summary JSON text, column names, k, columns)`.
-#[pyfunction]
-#[allow(clippy::type_complexity)]
-fn simulate<'py>(
-    py: Python<'py>,
-    kind: &str,
-    obj: &Bound<'py, PyAny>,
-) -> PyResult<(
+/// A general plant's trace columns, as `trace.csv` has them (an empty cell
+/// is NaN).
+struct GeneralColumns {
+    k: Vec<u64>,
+    cols: Vec<Vec<f64>>,
+}
+
+impl GeneralSink for GeneralColumns {
+    fn record(&mut self, r: &GeneralRow<'_>) {
+        self.k.push(r.k);
+        let mut c = self.cols.iter_mut();
+        r.for_each_value(|v| {
+            if let Some(col) = c.next() {
+                col.push(v.filter(|x| x.is_finite()).unwrap_or(f64::NAN));
+            }
+        });
+    }
+}
+
+/// Refuses up front a trace that could not be kept in memory (the command
+/// line streams it to disk and checks the free space instead), rather than
+/// abort the interpreter on a failed allocation; returns the rows to reserve.
+fn trace_rows(shown: &str, steps: u64, every: u64, columns: usize) -> PyResult<usize> {
+    let rows = (steps / every.max(1)).saturating_add(2);
+    let bytes = rows.saturating_mul(columns as u64).saturating_mul(8);
+    if bytes > MAX_TRACE_MEMORY_BYTES {
+        return Err(config(format!(
+            "{shown}: steps: the trace would need {bytes} bytes of memory ({rows} rows x {columns} columns), more than the {MAX_TRACE_MEMORY_BYTES} allowed; keep fewer rows with [output] every"
+        )));
+    }
+    Ok(rows as usize)
+}
+
+/// What `simulate` hands the Python layer: `(summary JSON text, column
+/// names with "k" first, k, the other columns)`.
+type Simulated<'py> = (
     String,
     Vec<String>,
     Bound<'py, PyArray1<u64>>,
     Vec<Bound<'py, PyArray1<f64>>>,
-)> {
+);
+
+fn summary_text<T: serde::Serialize>(summary: &T) -> PyResult<String> {
+    serde_json::to_string(summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// Simulates a scenario of either plant family: `(summary JSON text, column
+/// names, k, columns)` with `trace.csv`'s columns and `summary.json`'s object.
+#[pyfunction]
+fn simulate<'py>(py: Python<'py>, kind: &str, obj: &Bound<'py, PyAny>) -> PyResult<Simulated<'py>> {
     let src = source(kind, obj)?;
-    let scenario = src.scenario()?;
-    let nb = scenario.controller.basis.len();
-    let mut names: Vec<String> = ["xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    names.extend((1..=nb).map(|i| format!("theta_hat_{i}")));
-    names.push("V".into());
-    names.push("dV".into());
-    let rows = (scenario.steps / scenario.every.max(1)).saturating_add(2);
-    // The trace is kept in memory (the command line streams it to disk and
-    // checks the free space instead): refuse up front what could not fit,
-    // rather than abort the interpreter on a failed allocation.
-    let bytes = rows
-        .saturating_mul(names.len() as u64 + 1)
-        .saturating_mul(8);
-    if bytes > MAX_TRACE_MEMORY_BYTES {
-        return Err(config(format!(
-            "{}: steps: the trace would need {bytes} bytes of memory ({rows} rows x {} columns), more than the {MAX_TRACE_MEMORY_BYTES} allowed; keep fewer rows with [output] every",
-            src.shown,
-            names.len() + 1
-        )));
-    }
-    let rows = rows as usize;
-    let (summary, cols) = interruptible(py, |_| {
-        let mut sink = Columns {
-            k: Vec::with_capacity(rows),
-            cols: (0..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
-        };
-        let r = run(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
-        let summary = serde_json::to_string(&r.summary)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        Ok((summary, sink))
-    })?;
-    let mut all = vec!["k".to_string()];
-    all.extend(names);
+    let (summary, names, k, cols) = match src.build()? {
+        Built::Normal(scenario) => {
+            let nb = scenario.controller.basis.len();
+            let mut names: Vec<String> =
+                ["k", "xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect();
+            names.extend((1..=nb).map(|i| format!("theta_hat_{i}")));
+            names.push("V".into());
+            names.push("dV".into());
+            let rows = trace_rows(&src.shown, scenario.steps, scenario.every, names.len())?;
+            let (summary, cols) = interruptible(py, |_| {
+                let mut sink = Columns {
+                    k: Vec::with_capacity(rows),
+                    cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
+                };
+                let r = run(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
+                Ok((summary_text(&r.summary)?, sink))
+            })?;
+            (summary, names, cols.k, cols.cols)
+        }
+        Built::General(scenario) => {
+            let names = scenario.columns();
+            let rows = trace_rows(&src.shown, scenario.steps, scenario.every, names.len())?;
+            let (summary, cols) = interruptible(py, |_| {
+                let mut sink = GeneralColumns {
+                    k: Vec::with_capacity(rows),
+                    cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
+                };
+                let r =
+                    run_general(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
+                Ok((summary_text(&r.summary)?, sink))
+            })?;
+            (summary, names, cols.k, cols.cols)
+        }
+    };
     Ok((
         summary,
-        all,
-        PyArray1::from_vec(py, cols.k),
-        cols.cols
-            .into_iter()
+        names,
+        PyArray1::from_vec(py, k),
+        cols.into_iter()
             .map(|c| PyArray1::from_vec(py, c))
             .collect(),
     ))

@@ -19,8 +19,8 @@ def _general(path):
     return re.search(r'^kind\s*=\s*"(discrete|continuous)"', path.read_text(), re.M) is not None
 
 
-# The Python package simulates normal-form plants; discrete and continuous
-# plants are the command line's only, for now (test_general_plants_are_refused).
+# Every shipped scenario is simulated by the package (the parity test);
+# sweeps and studies take normal-form plants only, as the command line does.
 SCENARIOS = [p for p in ALL_SCENARIOS if not _general(p)]
 GENERAL_SCENARIOS = [p for p in ALL_SCENARIOS if _general(p)]
 

@@ -12,7 +12,7 @@ import pytest
 
 import dtfel
 
-from conftest import GENERAL_SCENARIOS, SCENARIOS
+from conftest import ALL_SCENARIOS, GENERAL_SCENARIOS, SCENARIOS
 
 
 def bits(x):
@@ -36,7 +36,7 @@ def read_csv(path):
     return {h: [r[j] for r in body] for j, h in enumerate(head)}, head
 
 
-@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", ALL_SCENARIOS, ids=lambda p: p.stem)
 def test_simulate_equals_the_cli_on_every_shipped_scenario(path, cli, tmp_path):
     cli("simulate", path, "--out", tmp_path / "o", "--json")
     theirs = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -54,18 +54,44 @@ def test_simulate_equals_the_cli_on_every_shipped_scenario(path, cli, tmp_path):
     assert run.outcome == theirs["outcome"]
 
 
-def test_simulate_takes_text_dicts_and_paths_alike(tmp_path):
+def test_the_parity_test_covers_both_plant_families():
+    # Guards the parametrisation above: a glob or filter that lost the
+    # general plants (arm, cart-pole, MIMO) would make the parity vacuous for them.
+    assert len(GENERAL_SCENARIOS) >= 3 and len(SCENARIOS) >= 3
+    assert set(GENERAL_SCENARIOS) | set(SCENARIOS) == set(ALL_SCENARIOS)
+
+
+@pytest.mark.parametrize(
+    "path",
+    [p for p in ALL_SCENARIOS if p.stem in ("augmented-fel", "two-link-arm", "mimo-discrete", "cart-pole-open-loop")],
+    ids=lambda p: p.stem,
+)
+def test_simulate_takes_text_dicts_and_paths_alike(path):
     import tomllib
 
-    path = SCENARIOS[0]
     text = path.read_text()
     a = dtfel.simulate(path)
     b = dtfel.simulate(text)
     c = dtfel.simulate(tomllib.loads(text)) if "file" not in text else b
     for r in (b, c):
         assert r.summary == a.summary
+        assert list(r.trace) == list(a.trace)
         for k in a.trace:
             assert np.array_equal(r.trace[k], a.trace[k], equal_nan=True)
+
+
+@pytest.mark.parametrize("path", GENERAL_SCENARIOS, ids=lambda p: p.stem)
+def test_a_bad_general_scenario_dict_names_the_field(path):
+    import tomllib
+
+    d = tomllib.loads(path.read_text())
+    d["plant"]["no_such_field"] = 1
+    with pytest.raises(dtfel.ConfigError, match="no_such_field"):
+        dtfel.simulate(d)
+    d = tomllib.loads(path.read_text())
+    d["steps"] = 0
+    with pytest.raises(dtfel.ConfigError, match="steps"):
+        dtfel.simulate(d)
 
 
 def random_system(rng):
@@ -195,9 +221,21 @@ def test_a_csv_reference_is_read_as_the_cli_reads_it(cli, tmp_path, monkeypatch)
         dtfel.simulate(text)
 
 
-@pytest.mark.parametrize("path", GENERAL_SCENARIOS, ids=lambda p: p.stem)
-def test_general_plants_are_refused_not_crashed(path):
-    # Not supported by the Python package yet: a clear ConfigError, never a
-    # crash. When support lands, move these to the parity test above.
-    with pytest.raises(dtfel.ConfigError):
-        dtfel.simulate(path)
+@pytest.mark.parametrize(
+    "args,call",
+    [
+        (("gains", "--gains", "0.8 1.0", "--d", "paper"), lambda: dtfel.gains([0.8, 1.0], d="paper")),
+        (("gains", "--gains", "-0.3 0.2 1.1", "--d", "spr"), lambda: dtfel.gains([-0.3, 0.2, 1.1], d="spr")),
+        (("design", "--taps", "2", "--d", "spr", "--require", "spr"), lambda: dtfel.design(2, d="spr", require="spr")),
+        (("design", "--taps", "2", "--d", "0.5", "--require", "pr"), lambda: dtfel.design(2, d=0.5, require="pr")),
+    ],
+    ids=["gains-paper", "gains-spr-3", "design-spr", "design-pr-fixed-d"],
+)
+def test_gains_and_design_equal_the_cli(args, call, cli):
+    theirs = json.loads(cli(*args, "--json").stdout)
+    ours = call()
+    if ours.get("certificate"):
+        ours["certificate"]["p"] = ours["certificate"]["p"].tolist()
+    # Every field, in the CLI's order (design's margin_kind and margin_covers too).
+    assert list(ours) == list(theirs)
+    assert ours == theirs

@@ -15,11 +15,8 @@ pub const MAX_SWEEP_POINTS: u64 = 4_000_000;
 /// Worker threads per core allowed without `--threads-unchecked`.
 pub const THREADS_PER_CORE: usize = 4;
 
-/// Largest scenario file, in bytes.
-pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
-
-/// Largest CSV reference file, in bytes.
-pub const MAX_CSV_BYTES: u64 = 256 << 20;
+// The input-file limits (scenario 16 MiB, CSV 256 MiB) live with the reading
+// they bound, in dtfel-files (shared with the Python package).
 
 /// One row of the limits table: what is limited, the limit, why, and what lifts it.
 pub struct Limit {
@@ -140,37 +137,6 @@ pub fn threads(requested: Option<usize>, unchecked: bool) -> Result<usize> {
         ))),
         Some(n) => Ok(n),
     }
-}
-
-/// Reads a whole input file that must be a regular file of at most `max`
-/// bytes (a device or FIFO is refused before it is opened, so nothing
-/// blocks); the error says why, without the path.
-pub fn read_regular(path: &std::path::Path, max: u64) -> std::result::Result<Vec<u8>, String> {
-    use std::io::Read;
-    let m = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
-    if m.is_dir() {
-        return Err("cannot read: it is a directory".into());
-    }
-    if !m.is_file() {
-        return Err("cannot read: not a regular file (a device, FIFO or socket)".into());
-    }
-    if m.len() > max {
-        return Err(format!(
-            "the file has {} bytes, more than the {} allowed",
-            m.len(),
-            max
-        ));
-    }
-    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut buf = Vec::with_capacity(m.len() as usize);
-    // `take`: the file may have grown (or been swapped) since the check.
-    f.take(max + 1)
-        .read_to_end(&mut buf)
-        .map_err(|e| format!("cannot read: {e}"))?;
-    if buf.len() as u64 > max {
-        return Err(format!("the file has more than the {max} bytes allowed"));
-    }
-    Ok(buf)
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ pub fn load(path: &Path) -> Result<Scenario> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let shown = crate::exit::shown_path(path);
     // The file is read here; the library parses it (the Python package shares that).
-    let read = |file: &str| read_csv_bytes(&dir, file);
+    let read = |file: &str| dtfel_files::read_csv_bytes(&dir, file);
     Scenario::from_spec_reading(&spec, &read).map_err(|e| usage(format!("{shown}: {e}")))
 }
 
@@ -35,10 +35,7 @@ pub fn load_any(path: &Path) -> Result<Loaded> {
     let spec =
         GeneralScenarioSpec::from_toml_str(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let loader = move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
-        let bytes = read_csv_bytes(&dir, file)?;
-        dtfel::sim::csv_ref::column(file, &bytes, column, None)
-    };
+    let loader = dtfel_files::csv_loader(dir, None);
     GeneralScenario::from_spec(&spec, &loader)
         .map(|s| Loaded::General(Box::new(s)))
         .map_err(|e| usage(format!("{shown}: {e}")))
@@ -53,21 +50,8 @@ pub fn load_spec(path: &Path) -> Result<ScenarioSpec> {
 /// Reads a scenario file's text (refusing devices, FIFOs, oversized, empty,
 /// binary and non-UTF-8 files).
 pub fn read_text(path: &Path) -> Result<String> {
-    let shown = crate::exit::shown_path(path);
-    let bytes = crate::limits::read_regular(path, crate::limits::MAX_SCENARIO_BYTES)
-        .map_err(|e| usage(format!("{shown}: {e}")))?;
-    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(usage(format!("{shown}: the file is empty")));
-    }
-    if bytes.contains(&0) {
-        return Err(usage(format!("{shown}: not a text file (binary data)")));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        usage(format!(
-            "{shown}: not UTF-8 text (byte {})",
-            e.utf8_error().valid_up_to() + 1
-        ))
-    })
+    dtfel_files::read_scenario_text(path)
+        .map_err(|e| usage(format!("{}: {e}", crate::exit::shown_path(path))))
 }
 
 /// The CSV reference loader of a scenario file (files relative to its
@@ -78,23 +62,7 @@ pub fn csv_loader(
     spec: &ScenarioSpec,
 ) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let header = match &spec.reference {
-        Some(dtfel::sim::spec::ReferenceSpec::Csv { header, .. }) => *header,
-        _ => None,
-    };
-    move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
-        let bytes = read_csv_bytes(&dir, file)?;
-        dtfel::sim::csv_ref::column(file, &bytes, column, header)
-    }
-}
-
-fn read_csv_bytes(dir: &Path, file: &str) -> dtfel::Result<Vec<u8>> {
-    crate::limits::read_regular(&dir.join(file), crate::limits::MAX_CSV_BYTES).map_err(|msg| {
-        dtfel::Error::invalid(
-            "reference.file",
-            format!("{}: {msg}", crate::exit::echo(file)),
-        )
-    })
+    dtfel_files::scenario_csv_loader(dir, spec)
 }
 
 /// Parses scenario TOML text; `shown` names the source in errors.

@@ -5,7 +5,9 @@
 //!
 //! - [`lti`]: polynomials, transfer functions, state space, Jury's test;
 //! - [`passivity`]: exact PR/SPR decisions, KYP certificates, Theorem 2;
-//! - [`gains`]: the error model of a gain vector, feedthrough choices, gain regions.
+//! - [`gains`]: the error model of a gain vector, feedthrough choices, gain regions;
+//! - [`report`]: the JSON objects of the analysis interfaces;
+//! - [`text`]: the guard every front end puts on a message line.
 //!
 //! Pure computation: this crate never prints and never touches files.
 #![warn(missing_docs)]
@@ -18,7 +20,9 @@ pub mod lti;
 pub mod paper;
 pub mod passivity;
 pub mod plant;
+pub mod report;
 pub mod sim;
 pub mod study;
+pub mod text;
 
 pub use error::{Error, Result, check_finite};

@@ -2,13 +2,11 @@
 
 use super::{fmt_num, print_table};
 use crate::cli::DesignArgs;
-use crate::cmd::gains::analysis_json;
 use crate::exit::{from_lib, usage};
 use anyhow::Result;
-use dtfel::gains::design::{DesignSettings, MarginKind, Requirement, design};
-use dtfel::gains::{ErrorModel, Feedthrough};
-use dtfel::passivity::SprSettings;
-use serde_json::json;
+use dtfel::gains::Feedthrough;
+use dtfel::gains::design::{DesignSettings, Requirement, design};
+use dtfel::report::{design_json, verify_design};
 
 /// Runs the command.
 pub fn run_cmd(args: &DesignArgs) -> Result<()> {
@@ -20,37 +18,14 @@ pub fn run_cmd(args: &DesignArgs) -> Result<()> {
     let settings = DesignSettings::new(args.taps, choice, require);
     let found = design(&settings).map_err(from_lib)?;
     // Verified by the same code as `dtfel gains`.
-    let analysis = ErrorModel::new(&found.gains)
-        .and_then(|m| m.analyse(choice, &SprSettings::default()))
-        .map_err(from_lib)?;
-    let holds = match require {
-        Requirement::Schur => analysis.schur,
-        Requirement::Pr => analysis.verdict.positive_real,
-        Requirement::Spr => analysis.verdict.strictly_positive_real,
-    };
+    let (analysis, holds) = verify_design(&found, choice, require).map_err(from_lib)?;
     if !holds {
         return Err(anyhow::anyhow!(
             "internal: the designed gains fail the verification"
         ));
     }
     if args.json {
-        let obj = json!({
-            "gains": found.gains,
-            "require": require.name(),
-            "d_choice": choice.label(),
-            "d": found.d,
-            "margin": found.margin,
-            "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement; the reported margin is never larger unless margin_kind is ray_estimate",
-            "margin_kind": match found.margin_kind {
-                MarginKind::SchurDistance => "schur_distance",
-                MarginKind::ProvenLowerBound => "proven_lower_bound",
-                MarginKind::RayEstimate => "ray_estimate",
-            },
-            "margin_covers": found.margin_kind.describe(choice, require),
-            "verified": holds,
-            "evaluations": found.evaluations,
-            "analysis": analysis_json(&analysis),
-        });
+        let obj = design_json(&found, choice, require, &analysis, holds);
         println!("{}", serde_json::to_string_pretty(&obj)?);
     } else {
         let list = found

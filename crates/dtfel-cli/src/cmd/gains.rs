@@ -1,8 +1,6 @@
 //! `dtfel gains`: one gain vector (`--gains`), or a `(Kp, Kd)` grid (`--kp --kd`).
 
-use super::{
-    certificate_json, complex_list_json, fmt_complex, fmt_num, print_table, verdict_lines, yn,
-};
+use super::{fmt_complex, fmt_num, print_table, verdict_lines, yn};
 use crate::cli::GainsArgs;
 use crate::exit::{from_lib, usage};
 use crate::figures::{self, Marker, RegionFigure, RegionLayer};
@@ -13,7 +11,8 @@ use crate::progress;
 use anyhow::Result;
 use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, RegionMap, classify_grid};
 use dtfel::passivity::SprSettings;
-use serde_json::{Value, json};
+use dtfel::report::analysis_json;
+use serde_json::json;
 use std::path::Path;
 
 /// Runs the command.
@@ -89,37 +88,6 @@ fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {
         print_table(&analysis_rows(&a));
     }
     Ok(())
-}
-
-/// JSON of one gain analysis.
-pub fn analysis_json(a: &GainAnalysis) -> Value {
-    let v = &a.verdict;
-    let mut obj = json!({
-        "gains": a.gains,
-        "schur": a.schur,
-        "poles": complex_list_json(&a.poles),
-        "spectral_radius": v.spectral_radius,
-        "d_choice": a.choice.label(),
-        "d": a.d,
-        "d_star": a.d_star,
-        "positive_real": v.positive_real,
-        "strictly_positive_real": v.strictly_positive_real,
-        "min_re": v.min_re,
-        "theta_at_min": v.theta_at_min,
-        "paper_conditions": a.paper.map(|p| json!({
-            "kp": p.kp, "kd": p.kd,
-            "c21": p.c21, "c22": p.c22, "c23": p.c23, "c24": p.c24,
-            "value_23": p.v23, "value_24": p.v24,
-            "all": p.all(),
-        })),
-        "theorem2": a.theorem2.map(|t| json!({
-            "d": t.d, "i": t.i_schur, "ii": t.ii, "iii": t.iii,
-            "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
-        })),
-        "certificate": v.certificate.as_ref().map(certificate_json),
-    });
-    super::add_certified_json(&mut obj, v);
-    obj
 }
 
 fn analysis_rows(a: &GainAnalysis) -> Vec<(String, String)> {

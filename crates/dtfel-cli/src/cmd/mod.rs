@@ -11,21 +11,7 @@ pub mod study;
 pub mod sweep;
 
 use dtfel::lti::Complex64;
-use dtfel::passivity::{Certificate, Verdict};
-use serde_json::{Value, json};
-
-/// `{"p": [[..]], "residual": x}` (docs/scenario-format.md).
-pub fn certificate_json(c: &Certificate) -> Value {
-    let rows: Vec<Vec<f64>> = (0..c.p.nrows())
-        .map(|i| (0..c.p.ncols()).map(|j| c.p[(i, j)]).collect())
-        .collect();
-    json!({ "p": rows, "residual": c.residual })
-}
-
-/// Poles as `[[re, im], ..]`.
-pub fn complex_list_json(zs: &[Complex64]) -> Value {
-    json!(zs.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>())
-}
+use dtfel::passivity::Verdict;
 
 /// Formats a complex number compactly.
 pub fn fmt_complex(z: &Complex64) -> String {
@@ -79,34 +65,6 @@ pub fn certified_text(c: &dtfel::passivity::Certified) -> String {
             format!("up to tolerance {} (see docs/analysis.md)", fmt_num(*t))
         }
         Certified::Undecided(r) => format!("undecided: {r}"),
-    }
-}
-
-/// The JSON fields of a verdict's certification: `certified` (`exact`,
-/// `tolerance`, `undecided`), `tolerance` (with `tolerance`) and
-/// `undecided_reason` (with `undecided`); `positive_real` and
-/// `strictly_positive_real` are null when undecided.
-pub fn add_certified_json(obj: &mut serde_json::Value, v: &Verdict) {
-    use dtfel::passivity::Certified;
-    let o = obj.as_object_mut().expect("an object");
-    o.insert("certified".into(), v.certified.label().into());
-    o.insert(
-        "tolerance".into(),
-        match v.certified {
-            Certified::Tolerance(t) => t.into(),
-            _ => serde_json::Value::Null,
-        },
-    );
-    o.insert(
-        "undecided_reason".into(),
-        match &v.certified {
-            Certified::Undecided(r) => r.clone().into(),
-            _ => serde_json::Value::Null,
-        },
-    );
-    if !v.certified.is_proven() {
-        o.insert("positive_real".into(), serde_json::Value::Null);
-        o.insert("strictly_positive_real".into(), serde_json::Value::Null);
     }
 }
 

@@ -1,12 +1,13 @@
 //! `dtfel spr --num .. --den .. [--json]`: the exact PR/SPR test of `H = N/D`.
 
-use super::{add_certified_json, certificate_json, print_table, verdict_lines};
+use super::{print_table, verdict_lines};
 use crate::cli::SprArgs;
 use crate::exit::from_lib;
 use crate::parse::number_list;
 use anyhow::Result;
 use dtfel::lti::TransferFunction;
-use dtfel::passivity::{SprSettings, Verdict, analyse};
+use dtfel::passivity::{SprSettings, analyse};
+use dtfel::report::verdict_json;
 use serde_json::{Value, json};
 
 /// Runs the command.
@@ -38,21 +39,6 @@ pub fn run(args: &SprArgs) -> Result<()> {
         print_table(&rows);
     }
     Ok(())
-}
-
-/// The object `spr --json` prints.
-fn verdict_json(v: &Verdict) -> Value {
-    let mut obj = json!({
-        "stable": v.stable,
-        "spectral_radius": v.spectral_radius,
-        "positive_real": v.positive_real,
-        "strictly_positive_real": v.strictly_positive_real,
-        "min_re": v.min_re,
-        "theta_at_min": v.theta_at_min,
-        "certificate": v.certificate.as_ref().map(certificate_json),
-    });
-    add_certified_json(&mut obj, v);
-    obj
 }
 
 /// `s` cut to 200 characters, with an ellipsis when cut.

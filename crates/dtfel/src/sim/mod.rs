@@ -23,5 +23,5 @@ pub use run::{
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;
-pub use spec_toml::{parse_toml_table, plant_kind_of};
+pub use spec_toml::{parse_toml_table, plant_kind_of, plant_kind_of_table};
 pub use sweep::{PointOutcome, SweepCounts, SweepMap, SweepPoint, sweep};

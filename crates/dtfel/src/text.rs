@@ -1,17 +1,18 @@
-//! The command line's last guard on a message line (crates/dtfel-cli/src/exit.rs),
-//! so a `ConfigError` reads exactly as the CLI prints it: long words cut,
-//! control characters escaped, numbers written out in full shortened (1e308).
+//! The last guard on a message line, shared by every front end (the command
+//! line prints it, the Python package raises it), so an error reads the same
+//! everywhere: long words cut, control characters escaped, numbers written
+//! out in full shortened (`1e308`). Pure text; nothing is printed here.
 
 /// Longest user text echoed in a message, in characters.
-pub(crate) const MAX_ECHO: usize = 200;
+pub const MAX_ECHO: usize = 200;
 
 /// Longest error line, in characters (a safety net: every echo is cut to
 /// [`MAX_ECHO`] first).
-pub(crate) const MAX_LINE: usize = 1000;
+pub const MAX_LINE: usize = 1000;
 
 /// `s` with control characters escaped (`\n`, `\u{1b}`) and cut to `max`
 /// characters with an ellipsis, without reading more of `s` than needed.
-pub(crate) fn cut(s: &str, max: usize) -> String {
+pub fn cut(s: &str, max: usize) -> String {
     let mut out = String::new();
     for (n, c) in s.chars().enumerate() {
         if n >= max {
@@ -27,6 +28,12 @@ pub(crate) fn cut(s: &str, max: usize) -> String {
     out
 }
 
+/// User text as echoed in messages: control characters escaped, cut to
+/// [`MAX_ECHO`] characters.
+pub fn echo(s: &str) -> String {
+    cut(s, MAX_ECHO)
+}
+
 /// Characters of a word kept before it is cut: enough for any `f64` written
 /// out in full (309 digits), so it can be shortened first.
 const MAX_WORD: usize = 400;
@@ -34,7 +41,7 @@ const MAX_WORD: usize = 400;
 /// The last guard on a message line: every word (run of non-blank
 /// characters, e.g. an echoed key) cut to [`MAX_ECHO`] characters, control
 /// characters escaped, the whole cut to [`MAX_LINE`].
-pub(crate) fn tidy(msg: &str) -> String {
+pub fn tidy(msg: &str) -> String {
     let mut out = String::new();
     let mut word = String::new();
     let mut word_len = 0usize;
@@ -64,7 +71,7 @@ pub(crate) fn tidy(msg: &str) -> String {
 
 /// The shortest text that reads back as `x` (`1e308`, `0.1`, `3`): Rust's
 /// `Display` writes 1e308 with 309 digits.
-pub(crate) fn shortest(x: f64) -> String {
+pub fn shortest(x: f64) -> String {
     let s = format!("{x:?}");
     match s.strip_suffix(".0") {
         Some(t) => t.to_string(),
