@@ -183,7 +183,7 @@ pub(crate) fn analyse_with(
 
 /// Stability as [`analyse`] decides it.
 pub(crate) struct Stability {
-    /// Jury's test on the denominator holds, and no pole is on (or within
+    /// The denominator is Schur (exactly), and no pole is on (or within
     /// `unit_circle_tol` of) the circle.
     pub(crate) stable: bool,
     /// Poles taken as on the unit circle: within `unit_circle_tol` of it,
@@ -196,10 +196,11 @@ pub(crate) struct Stability {
     pub(crate) inside_band: Option<Complex64>,
 }
 
-/// Stability as [`analyse`] decides it: Jury's test on `den` (which in
-/// double-double still cannot tell a root exactly on the circle, like
-/// `z = -1` of `3z^8 + 2z^5 + 2z^3 + 1`, from one just inside), and the
-/// poles within `unit_circle_tol` of the circle sorted by [`side_of_circle`]:
+/// Stability as [`analyse`] decides it: exact Schur stability of `den`
+/// (root-inclusion discs around `poles`, its computed roots, where they
+/// settle it, else the Schur–Cohn recursion in big integers, which tells a
+/// root exactly on the circle, like `z = -1` of `3z^8 + 2z^5 + 2z^3 + 1`,
+/// from one just inside), and the poles within `unit_circle_tol` of the circle sorted by [`side_of_circle`]:
 /// provably outside (`1 + 6e-10` is not on the circle), provably inside, or
 /// undecided, which is taken as on the circle (Definition 1).
 pub(crate) fn stability(den: &Poly, poles: &[Complex64], settings: &SprSettings) -> Stability {
@@ -222,8 +223,13 @@ pub(crate) fn stability(den: &Poly, poles: &[Complex64], settings: &SprSettings)
         st.outside |= r > 1.0 + settings.unit_circle_tol;
     }
     st.outside |= band_outside;
-    st.stable =
-        st.unit_circle.is_empty() && st.inside_band.is_none() && !band_outside && is_schur(den);
+    // The discs are a proof where they settle it (far cheaper than the exact
+    // recursion, which the 10^6-point gain grid would otherwise run per point);
+    // the big-integer Schur–Cohn recursion decides the rest.
+    st.stable = st.unit_circle.is_empty()
+        && st.inside_band.is_none()
+        && !band_outside
+        && schur_by_discs(den, poles).unwrap_or_else(|| is_schur(den));
     st
 }
 
@@ -326,7 +332,6 @@ pub(crate) fn decide(
             own.get_or_init(|| exact::ExactTf::from_f64(h.num().coeffs(), input.den.coeffs()))
         })
     };
-    let st = stability(h.den(), poles, settings);
     let stable = match schur_by_discs(input.den, poles) {
         Some(b) => b,
         None => exact::schur(&ex().den),
@@ -369,6 +374,7 @@ pub(crate) fn decide(
     // Not Schur (exactly). PR is still possible with simple poles on the
     // circle (Definition 1); those are exactly the common roots of D and
     // its reverse (or pairs r, 1/r, one of them outside).
+    let st = stability(h.den(), poles, settings);
     let candidates = !st.unit_circle.is_empty() || st.inside_band.is_some();
     if candidates && !st.outside && exact::has_reciprocal_roots(&ex().den) {
         d.unit_circle_poles = st.unit_circle.clone();
@@ -785,4 +791,105 @@ pub fn min_real_part(h: &TransferFunction) -> Result<RealPartExtrema> {
         });
     }
     real_part_extrema(h.num(), h.den(), &pole_seeds(&poles))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64 (test data only).
+    struct Rng(u64);
+    impl Rng {
+        fn unit(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The root-inclusion discs are a proof, so [`stability`] (which trusts
+    /// them before the exact recursion) is never confidently wrong: on random
+    /// polynomials with roots exactly on the circle (factors `z +- 1`,
+    /// `z^2 +- z + 1`, exact in `f64`), within `10^-s` of it on either side,
+    /// or anywhere, and with the computed roots also perturbed (poor
+    /// approximations must widen the discs, not fool them), every settled
+    /// disc verdict equals the exact Schur–Cohn verdict in big integers.
+    #[test]
+    fn schur_discs_never_contradict_the_exact_recursion() {
+        let mut rng = Rng(7);
+        let (mut settled, mut open) = (0, 0);
+        for case in 0..3000 {
+            let n = 1 + case % 12;
+            let mut p = Poly::constant(1.0);
+            let mut deg = 0;
+            while deg < n {
+                let u = rng.unit();
+                let f: Vec<f64> = if u < 0.15 {
+                    // Exactly on the circle.
+                    match (rng.unit() * 4.0) as usize {
+                        0 => vec![1.0, -1.0],
+                        1 => vec![1.0, 1.0],
+                        2 => vec![1.0, -1.0, 1.0],
+                        _ => vec![1.0, 1.0, 1.0],
+                    }
+                } else {
+                    let s = 1 + (rng.unit() * 15.0) as i32;
+                    let r = match (rng.unit() * 3.0) as usize {
+                        0 => 1.0 - 10f64.powi(-s),
+                        1 => 1.0 + 10f64.powi(-s),
+                        _ => 1.4 * rng.unit(),
+                    };
+                    if rng.unit() < 0.5 {
+                        let a = std::f64::consts::PI * rng.unit();
+                        vec![1.0, -2.0 * r * a.cos(), r * r]
+                    } else {
+                        vec![1.0, if rng.unit() < 0.5 { -r } else { r }]
+                    }
+                };
+                deg += f.len() - 1;
+                p = p.mul(&Poly::new(f).unwrap());
+            }
+            let Ok(mut roots) = p.roots() else { continue };
+            if case % 3 == 0 {
+                let e = 10f64.powi(-(4 + (rng.unit() * 10.0) as i32));
+                for z in &mut roots {
+                    *z += Complex64::new(e * (rng.unit() - 0.5), e * (rng.unit() - 0.5));
+                }
+            }
+            let truth = is_schur(&p);
+            match schur_by_discs(&p, &roots) {
+                Some(b) => {
+                    settled += 1;
+                    assert_eq!(b, truth, "{:?} roots {roots:?}", p.coeffs());
+                }
+                None => open += 1,
+            }
+            let st = stability(&p, &roots, &SprSettings::default());
+            assert!(!st.stable || truth, "{:?} called stable", p.coeffs());
+            // A stable verdict is missed only for roots within the band.
+            if truth && !st.stable {
+                assert!(
+                    roots.iter().any(|z| (z.norm() - 1.0).abs() <= 1e-9),
+                    "{:?}",
+                    p.coeffs()
+                );
+            }
+        }
+        assert!(
+            settled > 1000 && open > 50,
+            "settled {settled}, open {open}"
+        );
+    }
+
+    /// The issue's `(z - 1)(z + 0.875)(z + 0.625)`: never Schur, by the discs
+    /// or the fallback.
+    #[test]
+    fn root_exactly_on_the_circle_is_not_schur() {
+        let p = Poly::new(vec![1.0, 0.5, -0.953125, -0.546875]).unwrap();
+        let roots = p.roots().unwrap();
+        assert_ne!(schur_by_discs(&p, &roots), Some(true));
+        assert!(!stability(&p, &roots, &SprSettings::default()).stable);
+    }
 }
