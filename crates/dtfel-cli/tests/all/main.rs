@@ -14,4 +14,5 @@ mod cli_study;
 mod cli_sweep;
 mod fuzz_regressions;
 mod robust_scenarios;
+mod sweep_fixtures;
 mod trace_fixtures;
