@@ -224,6 +224,11 @@ class Run:
 def simulate(scenario: Scenario) -> Run:
     """Simulates a scenario: a path, TOML text, or a dict of the scenario schema.
 
+    Every plant family the command line runs: the normal form, and
+    ``discrete`` or ``continuous`` plants (docs/plants.md), whose trace has
+    the columns of their ``trace.csv`` (per-channel names for several
+    channels, ``state_NAME`` per state; an empty cell is NaN).
+
     >>> run = simulate({"steps": 200, "plant": {"order": 1, "known": "-0.5*x1",
     ...     "basis": ["sin(u1)"], "theta": [0.1]},
     ...     "reference": {"kind": "sine", "amplitude": 1.0, "period": 100},
@@ -232,6 +237,15 @@ def simulate(scenario: Scenario) -> Run:
     'completed'
     >>> sorted(run.trace)[:3]
     ['V', 'dV', 'e']
+    >>> disc = simulate({"steps": 100, "plant": {"kind": "discrete", "states": ["x1"],
+    ...     "inputs": ["u1"], "outputs": ["x1"], "params": {"a": 0.5},
+    ...     "next": ["a*sin(x1) + u1"]},
+    ...     "reference": [{"kind": "sine", "amplitude": 1.0, "period": 50}],
+    ...     "controller": {"law": "fel", "alpha": -0.5, "relative_degree": [1],
+    ...         "gains": [[0.5]], "gamma": 0.05, "feedforward": ["r1[k+1]"],
+    ...         "regressor": [["-sin(y1[k])"]]}})
+    >>> disc.outcome, list(disc.trace)[-2:]
+    ('completed', ['dV', 'state_x1'])
     """
     kind, value = _source(scenario)
     summary, names, k, cols = _dtfel.simulate(kind, value)

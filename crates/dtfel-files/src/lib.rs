@@ -100,3 +100,86 @@ pub fn scenario_csv_loader(
     };
     csv_loader(dir, header)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh file in the temporary folder with `bytes` (removed on drop).
+    struct Temp(PathBuf);
+    impl Temp {
+        fn new(name: &str, bytes: &[u8]) -> Self {
+            let p = std::env::temp_dir().join(format!("dtfel-files-{}-{name}", std::process::id()));
+            std::fs::write(&p, bytes).unwrap();
+            Temp(p)
+        }
+    }
+    impl Drop for Temp {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_file(&self.0);
+        }
+    }
+
+    #[test]
+    fn only_regular_files_within_the_limit_are_read() {
+        let dir = std::env::temp_dir();
+        assert_eq!(
+            read_regular(&dir, 10).unwrap_err(),
+            "cannot read: it is a directory"
+        );
+        #[cfg(unix)]
+        assert_eq!(
+            read_regular(Path::new("/dev/zero"), 10).unwrap_err(),
+            "cannot read: not a regular file (a device, FIFO or socket)"
+        );
+        let f = Temp::new("eleven", b"0123456789\n");
+        assert_eq!(read_regular(&f.0, 11).unwrap(), b"0123456789\n");
+        assert_eq!(
+            read_regular(&f.0, 10).unwrap_err(),
+            "the file has 11 bytes, more than the 10 allowed"
+        );
+        let missing = dir.join("dtfel-files-no-such-file");
+        assert!(
+            read_regular(&missing, 10)
+                .unwrap_err()
+                .starts_with("cannot read: ")
+        );
+    }
+
+    #[test]
+    fn scenario_text_must_be_non_blank_utf8_without_nul() {
+        let blank = Temp::new("blank", b" \n\t\n");
+        assert_eq!(
+            read_scenario_text(&blank.0).unwrap_err(),
+            "the file is empty"
+        );
+        let nul = Temp::new("nul", b"steps = 1\0");
+        assert_eq!(
+            read_scenario_text(&nul.0).unwrap_err(),
+            "not a text file (binary data)"
+        );
+        let latin1 = Temp::new("latin1", b"name = \"caf\xe9\"");
+        assert_eq!(
+            read_scenario_text(&latin1.0).unwrap_err(),
+            "not UTF-8 text (byte 12)"
+        );
+        let ok = Temp::new("ok", "name = \"café\"".as_bytes());
+        assert_eq!(read_scenario_text(&ok.0).unwrap(), "name = \"café\"");
+    }
+
+    #[test]
+    fn a_csv_reference_error_is_the_reference_file_field() {
+        let dir = std::env::temp_dir();
+        let e = read_csv_bytes(&dir, "dtfel-files-no-such.csv").unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("reference.file"), "{text}");
+        assert!(
+            text.contains("dtfel-files-no-such.csv: cannot read"),
+            "{text}"
+        );
+        let f = Temp::new("ref.csv", b"k,xd\n0,1.5\n1,2.5\n");
+        let name = f.0.file_name().unwrap().to_str().unwrap().to_string();
+        let load = csv_loader(dir, None);
+        assert_eq!(load(&name, Some("xd")).unwrap(), vec![1.5, 2.5]);
+    }
+}

@@ -44,31 +44,20 @@ impl super::spec::GeneralScenarioSpec {
             .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))?;
         finish(serde_path_to_error::deserialize::<_, Self>(de), Some(text))
     }
-
-    /// Builds a `discrete` or `continuous` plant's spec from an already parsed
-    /// TOML table (e.g. a Python dict); errors as [`Self::from_toml_str`]
-    /// without line numbers.
-    pub fn from_toml_table(table: toml::Table) -> Result<Self> {
-        finish(serde_path_to_error::deserialize::<_, Self>(table), None)
-    }
 }
 
 /// The plant kind a scenario text declares (`[plant] kind`; the normal form
 /// when absent or unreadable, so the normal-form parser reports the problem).
 pub fn plant_kind_of(text: &str) -> super::spec::PlantKindSpec {
-    match text.parse::<toml::Table>() {
-        Ok(t) => plant_kind_of_table(&t),
-        Err(_) => super::spec::PlantKindSpec::NormalForm,
-    }
-}
-
-/// [`plant_kind_of`] for an already parsed table.
-pub fn plant_kind_of_table(table: &toml::Table) -> super::spec::PlantKindSpec {
     use super::spec::PlantKindSpec;
-    let kind = table
-        .get("plant")
-        .and_then(|p| p.as_table()?.get("kind")?.as_str());
-    match kind {
+    let kind = text.parse::<toml::Table>().ok().and_then(|t| {
+        t.get("plant")?
+            .as_table()?
+            .get("kind")?
+            .as_str()
+            .map(str::to_string)
+    });
+    match kind.as_deref() {
         Some("discrete") => PlantKindSpec::Discrete,
         Some("continuous") => PlantKindSpec::Continuous,
         _ => PlantKindSpec::NormalForm,
@@ -126,5 +115,27 @@ fn toml_message(e: &toml::de::Error, text: Option<&str>) -> String {
             format!("{msg} (line {line})")
         }
         _ => msg,
+    }
+}
+
+impl super::spec::GeneralScenarioSpec {
+    /// Builds a `discrete` or `continuous` plant's spec from an already parsed
+    /// TOML table (e.g. a Python dict); errors as [`Self::from_toml_str`]
+    /// without line numbers.
+    pub fn from_toml_table(table: toml::Table) -> Result<Self> {
+        finish(serde_path_to_error::deserialize::<_, Self>(table), None)
+    }
+}
+
+/// [`plant_kind_of`] for an already parsed table (e.g. a Python dict).
+pub fn plant_kind_of_table(table: &toml::Table) -> super::spec::PlantKindSpec {
+    use super::spec::PlantKindSpec;
+    let kind = table
+        .get("plant")
+        .and_then(|p| p.as_table()?.get("kind")?.as_str());
+    match kind {
+        Some("discrete") => PlantKindSpec::Discrete,
+        Some("continuous") => PlantKindSpec::Continuous,
+        _ => PlantKindSpec::NormalForm,
     }
 }
