@@ -4,7 +4,7 @@ a 10^4-point study on 2 Dask worker processes against one process.
 
     python python/bench/bench.py PATH/TO/dtfel [REPEATS]
 
-Each figure is the best of REPEATS runs (default 3) of wall-clock time.
+Each figure is the best of REPEATS runs (default 3) of wall-clock time, the\ntwo sides of a comparison alternated; the load average is printed before and after.
 """
 
 import os
@@ -23,13 +23,18 @@ BIN = sys.argv[1] if len(sys.argv) > 1 else "dtfel"
 REPEATS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
 
 
-def best(f):
-    ts = []
+def pair(f, g):
+    """Best of REPEATS runs of each of f and g, alternated so that both see
+    the same load (the machine is shared)."""
+    fs, gs = [], []
     for _ in range(REPEATS):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return min(ts)
+        fs.append(best1(f))
+        gs.append(best1(g))
+    return min(fs), min(gs)
+
+
+def load():
+    return "/".join(f"{x:.1f}" for x in os.getloadavg())
 
 
 def best1(f):
@@ -52,13 +57,17 @@ def main():
     thin = long + "\n[output]\nevery = 1000000\n"
     (tmp / "thin.toml").write_text(thin)
 
-    print(f"dtfel {dtfel.__file__}; cores {os.cpu_count()}")
+    print(f"dtfel {dtfel.__file__}; cores {os.cpu_count()}; load (1/5/15 min) {load()}")
     # 1. simulate: the full trace (Python: numpy arrays; CLI: trace.csv written)
     # and a thinned trace (one row in 10^6: the simulation alone).
-    py_full = best(lambda: dtfel.simulate(long))
-    cli_full = best(lambda: cli("simulate", tmp / "long.toml", "--out", tmp / "o1", "--force", "--json"))
-    py_thin = best(lambda: dtfel.simulate(thin))
-    cli_thin = best(lambda: cli("simulate", tmp / "thin.toml", "--out", tmp / "o2", "--force", "--json"))
+    py_full, cli_full = pair(
+        lambda: dtfel.simulate(long),
+        lambda: cli("simulate", tmp / "long.toml", "--out", tmp / "o1", "--force", "--json"),
+    )
+    py_thin, cli_thin = pair(
+        lambda: dtfel.simulate(thin),
+        lambda: cli("simulate", tmp / "thin.toml", "--out", tmp / "o2", "--force", "--json"),
+    )
     ns = lambda t: t / steps * 1e9
     print(f"simulate S1 10^6 steps, full trace:  python {py_full:.3f} s ({ns(py_full):.1f} ns/step), "
           f"CLI {cli_full:.3f} s ({ns(cli_full):.1f} ns/step): ratio {py_full / cli_full:.2f}")
@@ -68,8 +77,10 @@ def main():
     # 2. regions, 1000 x 1000 (the CLI also writes regions.csv and the figure).
     kp = np.linspace(-1.5, 1.5, 1000)
     kd = np.linspace(-2.5, 2.5, 1000)
-    py_reg = best(lambda: dtfel.regions(kp, kd))
-    cli_reg = best(lambda: cli("gains", "--kp", "-1.5:1.5:1000", "--kd", "-2.5:2.5:1000", "--out", tmp / "g", "--force", "--json"))
+    py_reg, cli_reg = pair(
+        lambda: dtfel.regions(kp, kd),
+        lambda: cli("gains", "--kp", "-1.5:1.5:1000", "--kd", "-2.5:2.5:1000", "--out", tmp / "g", "--force", "--json"),
+    )
     print(f"regions 1000 x 1000: python {py_reg:.3f} s, CLI {cli_reg:.3f} s (files included): ratio {py_reg / cli_reg:.2f}")
 
     # 3. A 10^4-point random study: one process against 2 Dask worker processes.
@@ -91,6 +102,7 @@ def main():
             twos.append(best1(lambda: dtfel_dask.study(s1, vary, samples=10**4, seed=1, client=c, shards=4)))
         one, two = min(ones), min(twos)
     print(f"study 10^4 points: one process (all cores) {one:.3f} s, 2 Dask workers x 1 thread {two:.3f} s: ratio {two / one:.2f}")
+    print(f"load at the end (1/5/15 min) {load()}")
 
 
 if __name__ == "__main__":  # Dask's worker processes import this module
