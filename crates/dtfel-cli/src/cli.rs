@@ -212,7 +212,8 @@ pub struct SimulateArgs {
 /// `dtfel spr`.
 #[derive(Debug, Args)]
 pub struct SprArgs {
-    /// Numerator coefficients, descending powers of z (spaces or commas): "B0 B1 ..".
+    /// Numerator coefficients, descending powers of z (spaces or commas): "B0 B1 ..";
+    /// at most 200, finite.
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -220,7 +221,7 @@ pub struct SprArgs {
         required_unless_present = "batch"
     )]
     pub num: Option<String>,
-    /// Denominator coefficients, descending powers of z: "A0 A1 ..".
+    /// Denominator coefficients, descending powers of z: "A0 A1 .."; at most 200, finite.
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -247,10 +248,12 @@ pub struct SprArgs {
 /// `dtfel gains`.
 #[derive(Debug, Args)]
 pub struct GainsArgs {
-    /// One gain vector "K1 .. Km" (K1 multiplies the oldest error sample).
+    /// One gain vector "K1 .. Km" (K1 multiplies the oldest error sample); at most 200 gains.
     #[arg(long, allow_hyphen_values = true, value_name = "GAINS", conflicts_with_all = ["kp", "kd"])]
     pub gains: Option<String>,
-    /// Grid over Kp = K1: LO:HI:N (N points, ends included).
+    /// Grid over Kp = K1: LO:HI:N (N points, ends included; N at most 100000;
+    /// LO, HI within -1e300..1e300). At most 10^7 points in all (Kp x Kd)
+    /// unless --points-unchecked.
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -258,7 +261,7 @@ pub struct GainsArgs {
         requires = "kd"
     )]
     pub kp: Option<String>,
-    /// Grid over Kd = K2: LO:HI:N.
+    /// Grid over Kd = K2: LO:HI:N (as --kp).
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -280,7 +283,7 @@ pub struct GainsArgs {
     /// Write into an existing folder that is not empty, replacing its files of the same names.
     #[arg(long)]
     pub force: bool,
-    /// Allow a grid of more points than the limit (see docs/limits.md).
+    /// Allow a grid of more than 10^7 points (see docs/limits.md).
     #[arg(long)]
     pub points_unchecked: bool,
     /// Print JSON instead of a table.

@@ -56,8 +56,27 @@ pub fn fail(e: anyhow::Error) -> ! {
         }
     }
     crate::output::abort_all();
-    crate::exit::say!("dtfel: error: {}", tidy(&one_line(&e)));
+    let mut line = tidy(&one_line(&e));
+    // An argument's error points to the help of its command, where the
+    // argument and its limits are described.
+    if code == 2 && line.starts_with("--") && !line.contains("--help") {
+        line.push_str(&format!(" (see '{}')", help_hint()));
+    }
+    crate::exit::say!("dtfel: error: {line}");
     process::exit(code);
+}
+
+/// Internal, for the crash-safety tests only: panics here when the
+/// environment variable `DTFEL_INTERNAL_PANIC_AT` names `point` (read once).
+/// A test sets it to check that a panic in the middle of a command leaves no
+/// file and no folder; nobody else has a reason to set it.
+#[track_caller]
+pub fn panic_point(point: &str) {
+    static AT: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
+    let at = AT.get_or_init(|| std::env::var("DTFEL_INTERNAL_PANIC_AT").ok());
+    if at.as_deref() == Some(point) {
+        panic!("deliberate panic at '{point}' (DTFEL_INTERNAL_PANIC_AT is set)");
+    }
 }
 
 /// Longest user text echoed in a message, in characters.

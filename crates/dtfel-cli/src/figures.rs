@@ -77,6 +77,9 @@ pub struct TimeSeriesFigure {
     pub panels: Vec<Panel>,
     /// x windows `(from, to)` shaded in every panel (e.g. a disturbance window).
     pub shaded: Vec<(f64, f64)>,
+    /// The legend entry of the shaded windows (in the first panel's legend,
+    /// when a window is drawn); empty: "shaded".
+    pub shaded_label: String,
     /// Pixels; 0 means the default (1200 x 800).
     pub width: u32,
     pub height: u32,
@@ -88,6 +91,7 @@ impl Default for TimeSeriesFigure {
             title: String::new(),
             panels: Vec::new(),
             shaded: Vec::new(),
+            shaded_label: String::new(),
             width: DEFAULT_SIZE.0,
             height: DEFAULT_SIZE.1,
         }
@@ -133,6 +137,29 @@ pub enum LineStyle {
     Solid,
     Dashed,
 }
+
+/// The `i`-th colour of the palette a series without a colour of its own
+/// gets (Tableau 10, cycled).
+pub fn palette(i: usize) -> Rgb {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// The y-axis title of a panel: its label, with the scale named when it is
+/// not linear, so a reader does not take a symlog axis (`sign(y) log10(1 +
+/// |y|)`, ticks in the original units) for a linear one.
+pub fn axis_title(p: &Panel) -> String {
+    match p.y_scale {
+        YScale::Linear => p.y_label.clone(),
+        YScale::Log if p.y_label.contains("log") => p.y_label.clone(),
+        YScale::Log => format!("{} (log scale)", p.y_label),
+        YScale::SymLog if p.y_label.contains("symlog") => p.y_label.clone(),
+        YScale::SymLog => format!("{} (symlog)", p.y_label),
+    }
+}
+
+/// The fill of the shaded windows (grey at 16 % over white).
+const SHADE: Rgb = (120, 120, 120);
+const SHADE_ALPHA: f64 = 0.16;
 
 /// Tableau 10.
 const PALETTE: [Rgb; 10] = [
@@ -1026,12 +1053,19 @@ impl Draw for TsDraw<'_> {
             (xlo, xhi)
         };
 
-        // Legends (one column, shared width).
+        // Legends (one column, shared width); the shaded windows, when one
+        // is drawn, get an entry in the first panel's legend.
+        let any_window = fig.shaded.iter().any(|&(a, b)| {
+            let (a, b) = if a <= b { (a, b) } else { (b, a) };
+            a.is_finite() && b.is_finite() && a.max(xlo) < b.min(xhi)
+        });
         let legends: Vec<Vec<LegendEntry>> = fig
             .panels
             .iter()
-            .map(|p| {
-                p.series
+            .enumerate()
+            .map(|(pi, p)| {
+                let mut v: Vec<LegendEntry> = p
+                    .series
                     .iter()
                     .enumerate()
                     .map(|(i, sr)| LegendEntry {
@@ -1041,7 +1075,21 @@ impl Draw for TsDraw<'_> {
                             dashed: sr.style == LineStyle::Dashed,
                         },
                     })
-                    .collect()
+                    .collect();
+                if pi == 0 && any_window {
+                    v.push(LegendEntry {
+                        name: if fig.shaded_label.is_empty() {
+                            "shaded".into()
+                        } else {
+                            fig.shaded_label.clone()
+                        },
+                        swatch: Swatch::Fill {
+                            fill: over_white(SHADE, SHADE_ALPHA),
+                            border: over_white(SHADE, 0.5),
+                        },
+                    });
+                }
+                v
             })
             .collect();
         let mut lw = 0;
@@ -1096,7 +1144,7 @@ impl Draw for TsDraw<'_> {
                 .map_err(derr)?;
 
             let yr = yaxis.range();
-            let shade = RGBColor(120, 120, 120).mix(0.16).filled();
+            let shade = rgb(SHADE).mix(SHADE_ALPHA).filled();
             let windows = fig.shaded.iter().filter_map(|&(a, b)| {
                 let (a, b) = if a <= b { (a, b) } else { (b, a) };
                 let (a, b) = (a.max(xlo), b.min(xhi));
@@ -1106,6 +1154,7 @@ impl Draw for TsDraw<'_> {
             chart.draw_series(windows).map_err(derr)?;
 
             let fmt = |v: &f64| fmt_tick(*v);
+            let y_title = axis_title(p);
             let mut mesh = chart.configure_mesh();
             mesh.max_light_lines(0)
                 .bold_line_style(BLACK.mix(0.12))
@@ -1114,7 +1163,7 @@ impl Draw for TsDraw<'_> {
                 .x_label_formatter(&fmt)
                 .label_style(font(px(s, 16.0)))
                 .axis_desc_style(font(px(s, 19.0)))
-                .y_desc(p.y_label.as_str());
+                .y_desc(y_title.as_str());
             if last {
                 mesh.x_desc("k");
             }
@@ -1339,6 +1388,7 @@ mod tests {
                 },
             ],
             shaded: vec![(n as f64 * 0.4, n as f64 * 0.45)],
+            shaded_label: "disturbance".into(),
             width: 1000,
             height: 900,
         }
@@ -1432,6 +1482,48 @@ mod tests {
         assert!(names(d.path()).is_empty());
     }
 
+    /// fig4's symlog axes were labelled like linear ones, and the shaded
+    /// disturbance window had no legend entry.
+    #[test]
+    fn symlog_axes_say_so_and_the_shaded_window_is_in_the_legend() {
+        let panel = |label: &str, y_scale| Panel {
+            y_label: label.into(),
+            series: vec![series("y", vec![0.0, 1.0, 2.0], vec![-5.0, 0.0, 1e30])],
+            y_scale,
+        };
+        assert_eq!(
+            axis_title(&panel("error e", YScale::SymLog)),
+            "error e (symlog)"
+        );
+        assert_eq!(
+            axis_title(&panel("u (symlog)", YScale::SymLog)),
+            "u (symlog)"
+        );
+        assert_eq!(axis_title(&panel("V", YScale::Log)), "V (log scale)");
+        assert_eq!(axis_title(&panel("error e", YScale::Linear)), "error e");
+        let d = tempfile::tempdir().unwrap();
+        let mut fig = TimeSeriesFigure {
+            title: "t".into(),
+            panels: vec![
+                panel("first", YScale::SymLog),
+                panel("second", YScale::Linear),
+            ],
+            shaded: vec![(0.5, 1.5)],
+            shaded_label: "disturbance on".into(),
+            ..TimeSeriesFigure::default()
+        };
+        time_series_figure(&d.path().join("a"), &fig).unwrap();
+        let svg = fs::read_to_string(d.path().join("a.svg")).unwrap();
+        assert!(svg.contains(">\nfirst (symlog)\n<"), "no symlog title");
+        assert!(svg.contains(">\nsecond\n<"));
+        assert_eq!(svg.matches(">\ndisturbance on\n<").count(), 1);
+        // A window outside the plotted range is not drawn, so not listed.
+        fig.shaded = vec![(10.0, 20.0)];
+        time_series_figure(&d.path().join("b"), &fig).unwrap();
+        let svg = fs::read_to_string(d.path().join("b.svg")).unwrap();
+        assert!(!svg.contains("disturbance on"));
+    }
+
     #[test]
     fn failed_png_leaves_no_svg() {
         let d = tempfile::tempdir().unwrap();
@@ -1495,6 +1587,7 @@ mod tests {
                 },
             ],
             shaded: vec![(f64::NAN, 1.0), (5.0, -5.0), (100.0, 200.0)],
+            shaded_label: "disturbance".into(),
             width: 0,
             height: 0,
         };

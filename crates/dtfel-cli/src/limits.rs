@@ -130,9 +130,14 @@ pub fn cores() -> usize {
 
 /// Checks `--threads`: at least 1, at most [`THREADS_PER_CORE`] x the cores
 /// unless `unchecked`; the default is the number of cores.
+/// `--threads-unchecked` alone is refused: without `--threads` it would have
+/// no effect (the default is within the limit).
 pub fn threads(requested: Option<usize>, unchecked: bool) -> Result<usize> {
     let cores = cores();
     match requested {
+        None if unchecked => Err(usage(
+            "--threads-unchecked: only with --threads N (alone it has no effect: the default, one thread per core, is within the limit)",
+        )),
         None => Ok(cores),
         Some(0) => Err(usage("--threads: must be at least 1")),
         Some(n) if n > THREADS_PER_CORE * cores && !unchecked => Err(usage(format!(
@@ -198,6 +203,8 @@ mod tests {
         assert_eq!(threads(Some(4 * c), false).unwrap(), 4 * c);
         assert!(threads(Some(4 * c + 1), false).is_err());
         assert_eq!(threads(Some(4 * c + 1), true).unwrap(), 4 * c + 1);
+        assert_eq!(threads(None, false).unwrap(), c);
+        assert!(threads(None, true).is_err());
         assert!(grid_points(10_000, 1_000, MAX_GRID_POINTS, false).is_ok());
         assert!(grid_points(10_000, 1_001, MAX_GRID_POINTS, false).is_err());
         assert!(grid_points(10_000, 1_001, MAX_GRID_POINTS, true).is_ok());

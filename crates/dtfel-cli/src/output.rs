@@ -500,6 +500,8 @@ pub struct OutputDir {
     staging: PathBuf,
     dest: Dest,
     done: bool,
+    /// The open staging folder, holding its `flock` (see [`remove_stale_staging`]).
+    _lock: File,
 }
 
 /// Entries of `dir` other than staging folders (of this or another run).
@@ -525,17 +527,110 @@ fn not_dir_error(action: &'static str, p: &Path) -> anyhow::Error {
     )
 }
 
-fn make_staging(parent: &Path, shown: &Path) -> Result<PathBuf> {
+/// Creates this run's staging folder `.dtfel-tmp-<PID>-<random>` in
+/// `parent` and locks it (an exclusive `flock` held until the process ends,
+/// however it ends), after removing the stale staging folders there.
+fn make_staging(parent: &Path, shown: &Path) -> Result<(PathBuf, File)> {
     let parent = if parent.as_os_str().is_empty() {
         Path::new(".")
     } else {
         parent
     };
+    remove_stale_staging(parent);
+    // (tempfile's error names the staging path, which the user never chose:
+    // keep only the system's reason.)
     let t = tempfile::Builder::new()
-        .prefix(STAGING_PREFIX)
+        .prefix(&format!("{STAGING_PREFIX}{}-", std::process::id()))
         .tempdir_in(parent)
-        .map_err(|e| out_err("write to output directory", shown, e))?;
-    Ok(t.keep())
+        .map_err(|e| {
+            let e = e
+                .raw_os_error()
+                .map(io::Error::from_raw_os_error)
+                .unwrap_or_else(|| io::Error::new(e.kind(), e.kind().to_string()));
+            out_err("write to output directory", shown, e)
+        })?;
+    let dir = t.keep();
+    let lock = File::open(&dir)
+        .and_then(|f| {
+            rustix::fs::flock(&f, rustix::fs::FlockOperation::NonBlockingLockExclusive)
+                .map_err(io::Error::from)?;
+            Ok(f)
+        })
+        .map_err(|e| {
+            let _ = fs::remove_dir(&dir);
+            out_err("write to output directory", shown, e)
+        })?;
+    Ok((dir, lock))
+}
+
+/// The owner's PID in a staging folder's name `.dtfel-tmp-<PID>-<random>`
+/// (None for any other name, e.g. the PID-less names of older versions or a
+/// user's file that merely starts with the prefix).
+pub fn staging_owner(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix(STAGING_PREFIX)?;
+    let (pid, random) = rest.split_once('-')?;
+    let valid = !pid.is_empty()
+        && pid.bytes().all(|b| b.is_ascii_digit())
+        && !random.is_empty()
+        && random.bytes().all(|b| b.is_ascii_alphanumeric());
+    if !valid {
+        return None;
+    }
+    pid.parse().ok().filter(|&p| p > 0)
+}
+
+/// True when no process with this PID exists (`kill(pid, 0)` fails with
+/// ESRCH; a process of another user answers EPERM and counts as alive).
+fn process_is_gone(pid: u32) -> bool {
+    let Some(pid) = i32::try_from(pid)
+        .ok()
+        .and_then(rustix::process::Pid::from_raw)
+    else {
+        return false;
+    };
+    matches!(
+        rustix::process::test_kill_process(pid),
+        Err(rustix::io::Errno::SRCH)
+    )
+}
+
+/// Removes the staging folders in `dir` left by runs that were killed
+/// without a chance to clean up (SIGKILL, a power cut). A folder is removed
+/// only when all of these hold, so a live run's folder is never touched:
+/// its name is `.dtfel-tmp-<PID>-<random>` ([`staging_owner`]), it is a
+/// folder and not a symlink, no process has that PID, and its lock can be
+/// taken (every run holds an exclusive `flock` on its folder until it ends;
+/// this also covers a PID seen from another PID namespace). A PID reused by
+/// an unrelated process keeps the folder until that process ends: a leak,
+/// never a removal of live data. Best effort: failures are ignored.
+pub fn remove_stale_staging(dir: &Path) -> usize {
+    let Ok(rd) = fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in rd.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(staging_owner) else {
+            continue;
+        };
+        if pid == std::process::id() || !process_is_gone(pid) {
+            continue;
+        }
+        let p = e.path();
+        match fs::symlink_metadata(&p) {
+            Ok(m) if m.is_dir() => {}
+            _ => continue,
+        }
+        let Ok(f) = File::open(&p) else { continue };
+        if rustix::fs::flock(&f, rustix::fs::FlockOperation::NonBlockingLockExclusive).is_err() {
+            continue;
+        }
+        if fs::remove_dir_all(&p).is_ok() {
+            removed += 1;
+        }
+        drop(f);
+    }
+    removed
 }
 
 impl OutputDir {
@@ -610,13 +705,14 @@ impl OutputDir {
         let shown = out.unwrap_or(Path::new("."));
         // Register under the lock, so a signal arriving now removes it.
         let mut g = staging_lock();
-        let staging = make_staging(&parent_for_staging, shown)?;
+        let (staging, lock) = make_staging(&parent_for_staging, shown)?;
         g.push(staging.clone());
         drop(g);
         Ok(Self {
             staging,
             dest,
             done: false,
+            _lock: lock,
         })
     }
 
@@ -1015,6 +1111,62 @@ mod tests {
         let e = OutputDir::begin(Some(&target.join("one.txt").join("c")), false, "x").unwrap_err();
         assert!(is_output_error(&e), "{e}");
         assert!(STAGING.lock().unwrap().is_empty());
+    }
+
+    #[test]
+    fn staging_names_carry_the_owner_pid() {
+        assert_eq!(staging_owner(".dtfel-tmp-123-aB9xYz"), Some(123));
+        for name in [
+            ".dtfel-tmp-abcdef",
+            ".dtfel-tmp-old",
+            ".dtfel-tmp--x",
+            ".dtfel-tmp-12-",
+            ".dtfel-tmp-0-abc",
+            ".dtfel-tmp-12-a/b",
+            "dtfel-tmp-12-abc",
+            ".dtfel-tmp-99999999999-abc",
+        ] {
+            assert_eq!(staging_owner(name), None, "{name}");
+        }
+        let d = tempfile::tempdir().unwrap();
+        let tx = OutputDir::begin(Some(&d.path().join("o")), false, "x").unwrap();
+        let name = tx.dir().file_name().unwrap().to_str().unwrap().to_string();
+        assert_eq!(staging_owner(&name), Some(std::process::id()), "{name}");
+        // Its owner (this process) is alive and holds the lock: never removed.
+        assert_eq!(remove_stale_staging(d.path()), 0);
+        assert!(tx.dir().is_dir());
+    }
+
+    #[test]
+    fn stale_staging_of_a_dead_process_is_removed_and_nothing_else() {
+        let d = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = d.path().join(format!(".dtfel-tmp-{dead}-aaaaaa"));
+        fs::create_dir(&stale).unwrap();
+        fs::write(stale.join("trace.csv"), "k\n0\n").unwrap();
+        // Alive (pid 1), not ours, a file, a dead owner whose lock is held.
+        let alive = d.path().join(".dtfel-tmp-1-bbbbbb");
+        let other = d.path().join(".dtfel-tmp-cccccc");
+        let file = d.path().join(format!(".dtfel-tmp-{dead}-dddddd"));
+        let locked = d.path().join(format!(".dtfel-tmp-{dead}-eeeeee"));
+        for p in [&alive, &other, &locked] {
+            fs::create_dir(p).unwrap();
+        }
+        fs::write(&file, "x").unwrap();
+        let held = File::open(&locked).unwrap();
+        rustix::fs::flock(&held, rustix::fs::FlockOperation::LockExclusive).unwrap();
+        // flock locks belong to the open file: another open of the folder
+        // (as the cleaner makes) cannot take it while `held` is open.
+        assert_eq!(remove_stale_staging(d.path()), 1);
+        assert!(!stale.exists());
+        for p in [&alive, &other, &file, &locked] {
+            assert!(p.exists(), "{}", p.display());
+        }
+        drop(held);
+        assert_eq!(remove_stale_staging(d.path()), 1);
+        assert!(!locked.exists());
     }
 
     #[test]

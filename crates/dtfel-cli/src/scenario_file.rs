@@ -14,7 +14,12 @@ pub fn load(path: &Path) -> Result<Scenario> {
     let shown = crate::exit::shown_path(path);
     // The file is read here; the library parses it (the Python package shares that).
     let read = |file: &str| read_csv_bytes(&dir, file);
-    Scenario::from_spec_reading(&spec, &read).map_err(|e| usage(format!("{shown}: {e}")))
+    Scenario::from_spec_reading(&spec, &read).map_err(|e| {
+        match crate::cmd::d_undefined_hint(&e, "d", "d = \"paper\"", "d = \"spr\"") {
+            Some(h) => usage(format!("{shown}: {e}; {h}")),
+            None => usage(format!("{shown}: {e}")),
+        }
+    })
 }
 
 /// A validated scenario of either plant family.

@@ -72,16 +72,31 @@ fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {
     let model = ErrorModel::with_name(&k, "--gains").map_err(from_lib)?;
     let a = model
         .analyse(choice, &SprSettings::default())
-        .map_err(|e| match e {
-            dtfel::Error::SingularFeedthrough => usage(format!(
-                "--d: paper's d = c (A + I)^-1 b is undefined for gains [{}]: A + I is singular (pole at z = -1); use --d spr or a number",
-                k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
-            )),
-            dtfel::Error::UnitCirclePoles { .. } => usage(format!(
-                "--d: d* is undefined for gains [{}]: poles on the unit circle; use --d paper or a number",
-                k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
-            )),
-            other => from_lib(other),
+        .map_err(|e| {
+            let gains = k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ");
+            // With a pole at z = -1 both choices are undefined: only a number is left.
+            let singular = matches!(e, dtfel::Error::UnitCirclePoles { .. })
+                && matches!(
+                    model.feedthrough(Feedthrough::Paper),
+                    Err(dtfel::Error::SingularFeedthrough)
+                );
+            let hint = if singular {
+                Some(
+                    "use a number for --d (--d paper is undefined too: A + I is singular, a pole at z = -1)"
+                        .to_string(),
+                )
+            } else {
+                super::d_undefined_hint(&e, "--d", "--d paper", "--d spr")
+            };
+            match (&e, hint) {
+                (dtfel::Error::SingularFeedthrough, Some(h)) => usage(format!(
+                    "--d: paper's d = c (A + I)^-1 b is undefined for gains [{gains}]: A + I is singular (pole at z = -1); {h}"
+                )),
+                (dtfel::Error::UnitCirclePoles { .. }, Some(h)) => usage(format!(
+                    "--d: d* is undefined for gains [{gains}]: poles on the unit circle; {h}"
+                )),
+                _ => from_lib(e),
+            }
         })?;
     if json_out {
         println!("{}", serde_json::to_string_pretty(&analysis_json(&a))?);
@@ -258,14 +273,17 @@ pub fn write_regions_csv(path: &Path, map: &RegionMap) -> Result<()> {
         .par_iter()
         .enumerate()
         .map(|(ikd, kd)| {
+            if ikd == 0 {
+                crate::exit::panic_point("gains:regions-csv-worker");
+            }
             let mut s = String::with_capacity(nkp * 32);
             for (ikp, kp) in map.kp.iter().enumerate() {
                 let c = map.cells[ikd * nkp + ikp];
                 let _ = writeln!(
                     s,
                     "{},{},{},{},{},{}",
-                    crate::exit::shortest(*kp),
-                    crate::exit::shortest(*kd),
+                    super::coordinate(*kp),
+                    super::coordinate(*kd),
                     c.schur as u8,
                     c.paper as u8,
                     c.pr as u8,

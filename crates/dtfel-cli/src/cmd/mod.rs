@@ -27,18 +27,53 @@ pub fn complex_list_json(zs: &[Complex64]) -> Value {
     json!(zs.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>())
 }
 
-/// Formats a complex number compactly.
+/// Formats a complex number compactly (each part as [`fmt_num`] writes it:
+/// `1e154`, not 155 digits).
 pub fn fmt_complex(z: &Complex64) -> String {
     if z.im == 0.0 {
-        format!("{:.6}", z.re)
+        fmt_num(z.re)
     } else {
         format!(
-            "{:.6} {} {:.6}j",
-            z.re,
+            "{} {} {}j",
+            fmt_num(z.re),
             if z.im < 0.0 { "-" } else { "+" },
-            z.im.abs()
+            fmt_num(z.im.abs())
         )
     }
+}
+
+/// What to do when the feedthrough `d` cannot be computed for the gains:
+/// the same advice from `gains --d` and from a scenario's `controller.d`,
+/// each in its own spelling (`name` is `--d` or `d`; `paper` and `spr` are
+/// how the choices are written there: `--d paper` or `d = "paper"`). `A + I` singular means a
+/// pole at `z = -1`, on the unit circle, where `d*` (and so `spr`) is
+/// undefined too: only a number is left.
+pub fn d_undefined_hint(e: &dtfel::Error, name: &str, paper: &str, spr: &str) -> Option<String> {
+    let singular = dtfel::Error::SingularFeedthrough.to_string();
+    let reason = match e {
+        dtfel::Error::Invalid { field, reason } if field == "controller.d" => reason.clone(),
+        other => other.to_string(),
+    };
+    if reason == singular {
+        Some(format!(
+            "use a number for {name} ({spr} is undefined too: d* needs every pole off the unit circle, and z = -1 is on it)"
+        ))
+    } else if matches!(e, dtfel::Error::UnitCirclePoles { .. })
+        || (reason.starts_with("d* is undefined") && reason.contains("unit circle"))
+    {
+        Some(format!("use {paper} or a number"))
+    } else {
+        None
+    }
+}
+
+/// A grid coordinate as `regions.csv` (`gains`) and `map.csv` (`sweep`)
+/// write it: the point's value ([`dtfel::gains::GridAxis::value`], the
+/// nearest `f64` to `LO + i * step`) in shortest round-trip form, so
+/// `-1.5:1.5:31` is written `-1.5, -1.4, .., 1.5`. Every grid writer uses
+/// this one function, so the files of the same axes agree cell for cell.
+pub fn coordinate(x: f64) -> String {
+    crate::exit::shortest(x)
 }
 
 /// Formats a number for tables (short, but exact enough to read).

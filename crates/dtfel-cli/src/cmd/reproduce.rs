@@ -84,7 +84,7 @@ const FIGURES: [Figure; 3] = [
     },
     Figure {
         id: "fig4",
-        title: "Fig. 4 (S2): the same plant, gains [3, 2] (|z| = 1.73)",
+        title: "Fig. 4 (S2): the same plant, gains [3, 2] (|z| = 1.73), symlog y axes",
         spec: paper::s2,
         scale: YScale::SymLog,
     },
@@ -179,6 +179,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
         figures::time_series_figure(&dir.join(fig.id), &figure_of(fig, &runs))?;
         results.push((fig, runs));
     }
+    crate::exit::panic_point("reproduce:after-figures");
 
     let map = errata::region_map_in(401, (-1.5, 3.5), (-2.5, 3.5), Feedthrough::Paper)
         .map_err(from_lib)?;
@@ -329,7 +330,7 @@ fn figure_of(fig: &Figure, runs: &[LawRun]) -> TimeSeriesFigure {
         title: fig.title.into(),
         panels: vec![
             Panel {
-                y_label: "reference and output".into(),
+                y_label: "x_d and y".into(),
                 series: out,
                 y_scale: fig.scale,
             },
@@ -352,6 +353,7 @@ fn figure_of(fig: &Figure, runs: &[LawRun]) -> TimeSeriesFigure {
             .filter(|&&(a, _)| (a as f64) < last)
             .map(|&(a, b)| (a as f64, (b as f64).min(last)))
             .collect(),
+        shaded_label: "disturbance on".into(),
         ..TimeSeriesFigure::default()
     }
 }
@@ -363,11 +365,11 @@ fn summary_json(results: &[(&Figure, Vec<LawRun>)]) -> Value {
         for r in runs {
             laws.insert(
                 r.law.into(),
-                serde_json::to_value(&r.run.summary).unwrap_or(Value::Null),
+                super::simulate::summary_json(&r.run.summary).unwrap_or(Value::Null),
             );
         }
         // The figure's own summary is the paper's law (fel); every law is under "laws".
-        let mut first = match serde_json::to_value(&runs[0].run.summary) {
+        let mut first = match super::simulate::summary_json(&runs[0].run.summary) {
             Ok(Value::Object(m)) => m,
             _ => Map::new(),
         };

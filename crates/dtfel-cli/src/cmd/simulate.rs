@@ -27,16 +27,33 @@ pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
     let pb = progress::Delayed::new(scenario.steps, "simulating", Duration::from_secs(1));
     let (result, plot) = simulate_with_progress(&scenario, tx.dir(), &pb)?;
     pb.finish_and_clear();
-    let summary = &result.summary;
-    output::write_json(&tx.dir().join("summary.json"), summary)?;
+    let summary = summary_json(&result.summary)?;
+    output::write_json(&tx.dir().join("summary.json"), &summary)?;
+    crate::exit::panic_point("simulate:before-plot");
     figures::time_series_figure(&tx.dir().join("plot"), &plot.figure(&scenario, &result))?;
     let dir = tx.commit()?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(summary)?);
+        println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         print_summary(&scenario, &result, &dir);
     }
     Ok(())
+}
+
+/// `summary.json`: the library's summary, with `rms_error` and
+/// `max_abs_error` null when no step was simulated (a run that diverged at
+/// its first step): they are statistics over the steps before the
+/// divergence, and over no step there is no error to report, not an error
+/// of 0 (docs/scenario-format.md, "summary.json").
+pub fn summary_json(sm: &dtfel::sim::Summary) -> Result<serde_json::Value> {
+    let mut v = serde_json::to_value(sm)?;
+    if sm.steps == 0 {
+        if let Some(o) = v.as_object_mut() {
+            o.insert("rms_error".into(), serde_json::Value::Null);
+            o.insert("max_abs_error".into(), serde_json::Value::Null);
+        }
+    }
+    Ok(v)
 }
 
 /// Widest trace cell in bytes: `-1.2345678901234567e-308` has 24 characters,
@@ -376,26 +393,28 @@ impl PlotData {
                 y_scale: YScale::Linear,
             },
         ];
+        // Each estimate and its true value share a colour of their own
+        // (solid: the estimate, dashed: the true value), each with a legend entry.
         let mut est = Vec::new();
         for (i, t) in self.theta.iter().enumerate() {
             est.push(series(
                 &format!("theta^_{}", i + 1),
                 t,
                 LineStyle::Solid,
-                None,
+                Some(figures::palette(i)),
             ));
         }
         if s.matched() {
             for (i, &t) in s.plant.theta().iter().enumerate() {
                 est.push(Series {
-                    name: format!("theta_{} (true)", i + 1),
+                    name: format!("theta_{} = {} (true)", i + 1, fmt_num(t)),
                     x: vec![
                         self.k.first().copied().unwrap_or(0.0),
                         self.k.last().copied().unwrap_or(0.0),
                     ],
                     y: vec![t, t],
                     style: LineStyle::Dashed,
-                    color: Some((90, 90, 90)),
+                    color: Some(figures::palette(i)),
                 });
             }
         }
@@ -442,6 +461,7 @@ impl PlotData {
                 .iter()
                 .map(|&(a, b)| (a as f64, b as f64))
                 .collect(),
+            shaded_label: "disturbance on".into(),
             ..TimeSeriesFigure::default()
         }
     }
@@ -465,5 +485,68 @@ impl TraceSink for PlotData {
         if self.k.len() > MAX_POINTS {
             self.thin();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dtfel::sim::ScenarioSpec;
+
+    /// The plot's estimates panel drew every true theta_i in the same grey
+    /// (one legend swatch for all), so with two estimates the reader could
+    /// not tell which true line belonged to which estimate.
+    #[test]
+    fn each_true_theta_has_its_estimates_colour_and_its_own_legend_entry() {
+        let text = r#"name = "two"
+steps = 40
+[plant]
+order = 1
+known = "-0.5*x1"
+basis = ["sin(u1)", "x1"]
+theta = [0.1, -0.2]
+[reference]
+kind = "sine"
+amplitude = 1.0
+period = 20
+[disturbance]
+kind = "pulse"
+amplitude = 0.1
+start = 10
+end = 15
+[controller]
+law = "composite"
+gains = [0.8, 1.0]
+d = "paper"
+gamma = 0.1
+"#;
+        let spec = ScenarioSpec::from_toml_str(text).unwrap();
+        let s = Scenario::from_spec_reading(&spec, &|_: &str| Ok(Vec::new())).unwrap();
+        assert!(s.matched());
+        let mut plot = PlotData::new(2);
+        let r = run(&s, &mut plot).unwrap();
+        let fig = plot.figure(&s, &r);
+        let est = fig
+            .panels
+            .iter()
+            .find(|p| p.y_label == "estimates")
+            .expect("an estimates panel");
+        let colour = |name: &str| {
+            est.series
+                .iter()
+                .find(|sr| sr.name.starts_with(name))
+                .unwrap_or_else(|| panic!("no series {name}"))
+                .color
+        };
+        let names: Vec<&str> = est.series.iter().map(|sr| sr.name.as_str()).collect();
+        assert!(names.contains(&"theta_1 = 0.1 (true)"), "{names:?}");
+        assert!(names.contains(&"theta_2 = -0.2 (true)"), "{names:?}");
+        assert_eq!(colour("theta_1 ="), colour("theta^_1"));
+        assert_eq!(colour("theta_2 ="), colour("theta^_2"));
+        assert!(colour("theta_1 =").is_some());
+        assert_ne!(colour("theta_1 ="), colour("theta_2 ="));
+        // The disturbance window is drawn and named for the legend.
+        assert_eq!(fig.shaded, vec![(10.0, 15.0)]);
+        assert_eq!(fig.shaded_label, "disturbance on");
     }
 }

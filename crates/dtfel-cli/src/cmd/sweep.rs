@@ -257,7 +257,12 @@ fn map_row(kp: f64, kd: f64, p: &SweepPoint) -> String {
     let rms = p.rms_tail.map(|x| format!("{x:?}")).unwrap_or_default();
     let div = p.diverged_at.map(|k| k.to_string()).unwrap_or_default();
     let rate = p.growth_rate.map(|x| format!("{x:?}")).unwrap_or_default();
-    format!("{kp:?},{kd:?},{},{rms},{div},{rate}", p.outcome.name())
+    format!(
+        "{},{},{},{rms},{div},{rate}",
+        super::coordinate(kp),
+        super::coordinate(kd),
+        p.outcome.name()
+    )
 }
 
 /// `kp,kd,outcome,rms_tail,diverged_at,growth_rate`.

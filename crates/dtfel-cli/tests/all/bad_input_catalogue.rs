@@ -56,6 +56,58 @@ enum Setup {
     Dir(&'static str),
     /// A FIFO (named pipe): reading it would block.
     Fifo(&'static str),
+    /// An empty folder on a read-only file system: as root a read-only
+    /// tmpfs mounted there (permissions do not stop root), otherwise a
+    /// folder of mode 555. Skipped where neither can be made.
+    ReadOnlyDir(&'static str),
+}
+
+/// Unmounts (or makes writable again) on drop, so the temporary folder can go.
+struct Restore(PathBuf, bool);
+
+impl Drop for Restore {
+    fn drop(&mut self) {
+        if self.1 {
+            let _ = std::process::Command::new("umount").arg(&self.0).status();
+        } else {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = fs::set_permissions(&self.0, fs::Permissions::from_mode(0o755));
+            }
+        }
+    }
+}
+
+fn is_root() -> bool {
+    std::process::Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false)
+}
+
+/// Makes `p` (an empty folder) read-only; None where that cannot be done.
+fn make_read_only(p: &Path) -> Option<Restore> {
+    if is_root() {
+        let st = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", "ro,size=1m", "tmpfs"])
+            .arg(p)
+            .stderr(std::process::Stdio::null())
+            .status();
+        if matches!(st, Ok(s) if s.success()) {
+            return Some(Restore(p.to_path_buf(), true));
+        }
+        return None;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        fs::set_permissions(p, fs::Permissions::from_mode(0o555)).ok()?;
+        Some(Restore(p.to_path_buf(), false))
+    }
+    #[cfg(not(unix))]
+    None
 }
 
 struct Case {
@@ -308,6 +360,32 @@ fn catalogue() -> Vec<Case> {
             &["afile/s.toml", "Not a directory"],
         )
         .with(Setup::Text("afile", BASE.to_string())),
+        // Unreadable and unwritable for real, root included (CI runs as
+        // root, where a mode-000 file stays readable): /proc/self/mem is a
+        // regular file whose read fails (EIO) for everyone; a read-only file
+        // system (a tmpfs mounted read-only as root, a mode-555 folder
+        // otherwise) refuses the output.
+        case(
+            "simulate: a file whose read fails (/proc/self/mem)",
+            &["simulate", "/proc/self/mem", "--out", "o"],
+            2,
+            &["/proc/self/mem", "cannot read"],
+        ),
+        case(
+            "simulate: --out on a read-only file system",
+            &["simulate", "s.toml", "--out", "ro/run"],
+            1,
+            &["ro/run"],
+        )
+        .with(base())
+        .with(Setup::ReadOnlyDir("ro")),
+        case(
+            "gains grid: --out is a read-only empty folder",
+            &grid("ro"),
+            1,
+            &["cannot write to output directory ro"],
+        )
+        .with(Setup::ReadOnlyDir("ro")),
         case(
             "simulate: two files",
             &["simulate", "s.toml", "t.toml"],
@@ -358,6 +436,40 @@ fn catalogue() -> Vec<Case> {
             ],
             2,
             &["--threads", "200000", "--threads-unchecked"],
+        )
+        .with(base()),
+        // A flag with no effect is refused: without --threads the default
+        // (one thread per core) is within the limit.
+        case(
+            "sweep: --threads-unchecked without --threads",
+            &[
+                "sweep",
+                "s.toml",
+                "--kp",
+                "0:1:2",
+                "--kd",
+                "0:1:2",
+                "--threads-unchecked",
+                "--out",
+                "o",
+            ],
+            2,
+            &["--threads-unchecked", "--threads N", "dtfel sweep --help"],
+        )
+        .with(base()),
+        case(
+            "study: --threads-unchecked without --threads",
+            &[
+                "study",
+                "s.toml",
+                "--vary",
+                "controller.gamma=0.1:0.2:2",
+                "--threads-unchecked",
+                "--out",
+                "o",
+            ],
+            2,
+            &["--threads-unchecked", "--threads N", "dtfel study --help"],
         )
         .with(base()),
         case(
@@ -1041,6 +1153,8 @@ fn listing(dir: &Path) -> Vec<String> {
 fn run_case(c: &Case) -> Result<bool, String> {
     let dir = tempfile::tempdir().unwrap();
     let root: PathBuf = dir.path().to_path_buf();
+    // Dropped before `dir`: unmounted before the folder is removed.
+    let mut restore = Vec::new();
     for s in &c.setup {
         match s {
             Setup::Text(n, t) => fs::write(root.join(n), t).unwrap(),
@@ -1052,6 +1166,13 @@ fn run_case(c: &Case) -> Result<bool, String> {
                     .status();
                 if !matches!(st, Ok(s) if s.success()) {
                     return Ok(false);
+                }
+            }
+            Setup::ReadOnlyDir(n) => {
+                fs::create_dir(root.join(n)).unwrap();
+                match make_read_only(&root.join(n)) {
+                    Some(r) => restore.push(r),
+                    None => return Ok(false),
                 }
             }
         }

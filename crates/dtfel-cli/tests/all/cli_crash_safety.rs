@@ -474,3 +474,139 @@ fn an_exit_with_stderr_closed_does_not_hang() {
     assert_eq!(st.code(), Some(143));
     assert_eq!(listing(&work), Vec::<String>::new());
 }
+
+/// A panic in the middle of a command (a bug) left its files: the panic
+/// hook must remove the staging folder before the process exits, whatever
+/// thread panics. `DTFEL_INTERNAL_PANIC_AT` makes the binary panic at a
+/// named point after some of its files are written: in `simulate` after
+/// trace.csv and summary.json (before the plot), in a rayon worker of the
+/// `gains` grid, in `reproduce` after its figures.
+#[test]
+fn a_panic_mid_command_leaves_no_file_and_no_folder() {
+    let d = tempfile::tempdir().unwrap();
+    fs::write(d.path().join("s.toml"), scenario("p", 2000, 1, "0.8, 1.0")).unwrap();
+    let cases: [(&str, Vec<&str>); 3] = [
+        ("simulate:before-plot", vec!["simulate", "../s.toml"]),
+        (
+            "gains:regions-csv-worker",
+            vec!["gains", "--kp", "0:1:50", "--kd", "0:1:50"],
+        ),
+        ("reproduce:after-figures", vec!["reproduce"]),
+    ];
+    for (point, args) in &cases {
+        // No --out, a new --out, and an existing --out with --force whose
+        // old files must survive untouched.
+        for out in [None, Some("new/run"), Some("old")] {
+            let work = d.path().join("work");
+            let _ = fs::remove_dir_all(&work);
+            fs::create_dir(&work).unwrap();
+            fs::create_dir(work.join("old")).unwrap();
+            fs::write(work.join("old/summary.json"), "old").unwrap();
+            fs::write(work.join("old/regions.csv"), "old").unwrap();
+            let before = listing(&work);
+            let mut cmd = Command::new(bin());
+            cmd.current_dir(&work)
+                .args(args)
+                .env("DTFEL_INTERNAL_PANIC_AT", point);
+            if let Some(o) = out {
+                cmd.args(["--out", o]);
+                if o == "old" {
+                    cmd.arg("--force");
+                }
+            }
+            let o = cmd.output().unwrap();
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{point} {out:?}: {stderr}");
+            // (reproduce prints its progress on stderr first.)
+            let last = stderr.lines().last().unwrap_or_default();
+            assert!(
+                last.starts_with("dtfel: internal error: deliberate panic at"),
+                "{stderr}"
+            );
+            assert_eq!(stderr.matches("dtfel:").count(), 1, "{stderr}");
+            assert!(!stderr.contains("RUST_BACKTRACE"), "{stderr}");
+            assert_eq!(listing(&work), before, "{point}, --out {out:?}");
+            assert_eq!(
+                fs::read_to_string(work.join("old/summary.json")).unwrap(),
+                "old"
+            );
+        }
+    }
+}
+
+/// Only SIGKILL can leave a staging folder (no handler runs). The next run
+/// that stages in the same folder removes it: its name carries the dead
+/// owner's PID and its lock is free. A live run's folder (its PID alive, or
+/// its lock held), a folder not named by this scheme and a regular file of
+/// that name are left alone.
+#[test]
+fn a_sigkilled_runs_staging_folder_is_removed_by_the_next_run() {
+    let d = tempfile::tempdir().unwrap();
+    fs::write(
+        d.path().join("long.toml"),
+        scenario("long", 1_000_000_000, 10_000, "0.8, 1.0"),
+    )
+    .unwrap();
+    let work = d.path().join("work");
+    fs::create_dir(&work).unwrap();
+    let mut child = Command::new(bin())
+        .current_dir(&work)
+        .args(["simulate", "../long.toml", "--out", "run"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_staging(&work, &mut child);
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id();
+    kill(pid, "KILL");
+    child.wait().unwrap();
+    let left = listing(&work);
+    assert_eq!(left.len(), 2, "{left:?}");
+    let stale = work.join(&left[0]);
+    assert!(
+        left[0].starts_with(&format!(".dtfel-tmp-{pid}-")) && left[1].starts_with(&left[0]),
+        "{left:?}"
+    );
+    // Folders the cleanup must not touch.
+    let mine = work.join(format!(".dtfel-tmp-{}-keep01", std::process::id()));
+    let foreign = work.join(".dtfel-tmp-notours");
+    let file = work.join(format!(".dtfel-tmp-{pid}-afile0"));
+    let locked = work.join(format!(".dtfel-tmp-{pid}-locked"));
+    for p in [&mine, &foreign, &locked] {
+        fs::create_dir(p).unwrap();
+    }
+    fs::write(&file, "x").unwrap();
+    // flock(1) holds the lock of `locked` while its child sleeps.
+    let holder = Command::new("flock")
+        .arg("-x")
+        .arg(&locked)
+        .args(["sleep", "30"])
+        .spawn();
+    let mut holder = holder.ok();
+    if holder.is_some() {
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let o = Command::new(bin())
+        .current_dir(&work)
+        .args(["gains", "--kp", "0:1:3", "--kd", "0:1:3", "--out", "g"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !stale.exists(),
+        "the killed run's staging folder is still there"
+    );
+    for p in [&mine, &foreign, &file] {
+        assert!(p.exists(), "{} was removed", p.display());
+    }
+    match holder.as_mut() {
+        Some(h) => {
+            assert!(locked.exists(), "a locked staging folder was removed");
+            let _ = h.kill();
+            let _ = h.wait();
+        }
+        None => eprintln!("flock(1) not available: the held-lock case was not run"),
+    }
+    assert!(work.join("g/regions.csv").is_file());
+}

@@ -836,3 +836,109 @@ fn grid_lists_every_file_it_wrote() {
         assert!(tmp.path().join("g").join(f).exists(), "{f}");
     }
 }
+
+/// The `dtfel ARGS` error line (exit 2 asserted).
+fn usage_line(cwd: &Path, args: &[&str]) -> String {
+    let out = dtfel().current_dir(cwd).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    stderr.trim().to_string()
+}
+
+/// Grid coordinates were `LO + (HI - LO) i / (N - 1)` in floating point,
+/// written as such: `--kp -1.5:1.5:31` gave `-0.30000000000000004` in
+/// regions.csv, and map.csv (sweep) wrote `1.0` where regions.csv wrote `1`.
+/// Both now write the point nearest to the exact decimal, in shortest form,
+/// through one formatter: the same text for the same axes.
+#[test]
+fn grid_coordinates_are_exact_decimals_and_the_same_in_regions_and_map_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let (kp, kd) = ("-1.5:1.5:31", "0.1:0.7:7");
+    run_ok(dir.path(), &["gains", "--kp", kp, "--kd", kd, "--out", "g"]);
+    let regions = fs::read_to_string(dir.path().join("g/regions.csv")).unwrap();
+    let coords: Vec<(String, String)> = regions
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut c = l.split(',');
+            (c.next().unwrap().into(), c.next().unwrap().into())
+        })
+        .collect();
+    assert_eq!(coords.len(), 31 * 7);
+    // The decimals, written from integers: -1.5 + i/10 and 0.1 + j/10.
+    let dec = |tenths: i64| {
+        let s = format!(
+            "{}{}.{}",
+            if tenths < 0 { "-" } else { "" },
+            tenths.abs() / 10,
+            tenths.abs() % 10
+        );
+        s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+    };
+    for j in 0..7 {
+        for i in 0..31 {
+            let (p, d) = &coords[j * 31 + i];
+            assert_eq!(p, &dec(i as i64 - 15), "kp at i = {i}");
+            assert_eq!(d, &dec(j as i64 + 1), "kd at j = {j}");
+        }
+    }
+    // sweep on the same axes: the same coordinate text, row for row.
+    fs::write(
+        dir.path().join("s.toml"),
+        r#"name = "short"
+steps = 8
+[plant]
+order = 1
+known = "-0.5*x1"
+basis = ["sin(u1)"]
+theta = [0.1]
+[reference]
+kind = "sine"
+amplitude = 1.0
+period = 100
+[controller]
+law = "composite"
+gains = [0.8, 1.0]
+d = "paper"
+gamma = 0.1
+"#,
+    )
+    .unwrap();
+    run_ok(
+        dir.path(),
+        &["sweep", "s.toml", "--kp", kp, "--kd", kd, "--out", "m"],
+    );
+    let map = fs::read_to_string(dir.path().join("m/map.csv")).unwrap();
+    let mut lines = map.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (ikp, ikd) = (
+        header.iter().position(|h| *h == "kp").unwrap(),
+        header.iter().position(|h| *h == "kd").unwrap(),
+    );
+    let map_coords: Vec<(String, String)> = lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[ikp].to_string(), c[ikd].to_string())
+        })
+        .collect();
+    assert_eq!(map_coords, coords);
+}
+
+/// `--d spr` for gains with a pole at z = -1 suggested `--d paper`, which
+/// is undefined there too; and `--d paper` suggested `--d spr`, undefined
+/// for the same reason. Only a number is left, and the message says why.
+#[test]
+fn undefined_d_hints_name_only_what_works() {
+    let dir = tempfile::tempdir().unwrap();
+    // (z + 1)(z - 0) = z^2 + z: gains [0, 1], a pole at z = -1.
+    let paper = usage_line(dir.path(), &["gains", "--gains", "0 1"]);
+    assert!(paper.contains("use a number for --d"), "{paper}");
+    assert!(paper.contains("--d spr is undefined too"), "{paper}");
+    let spr = usage_line(dir.path(), &["gains", "--gains", "0 1", "--d", "spr"]);
+    assert!(spr.contains("use a number for --d"), "{spr}");
+    assert!(!spr.contains("use --d paper"), "{spr}");
+    // A pole at z = 1 (not -1): paper's d is defined, so it is offered.
+    let one = usage_line(dir.path(), &["gains", "--gains", "-1", "--d", "spr"]);
+    assert!(one.contains("use --d paper or a number"), "{one}");
+    assert!(fs::read_dir(dir.path()).unwrap().next().is_none());
+}

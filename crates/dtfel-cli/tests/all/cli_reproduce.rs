@@ -352,3 +352,38 @@ fn summary_and_report_carry_every_verdict_and_count() {
     assert!(html.contains("growing"));
     assert!(!html.contains("display:flex"));
 }
+
+/// fig4's symlog axes were labelled like linear ones, the disturbance
+/// window had no legend entry, and docs/fig3.png (shown in the README) was
+/// an older rendering than `reproduce` makes.
+#[test]
+fn figures_name_their_scales_and_the_disturbance_and_docs_fig3_is_current() {
+    let tmp = tempfile::tempdir().unwrap();
+    reproduce(tmp.path(), "rep");
+    let dir = tmp.path().join("rep");
+    let fig4 = std::fs::read_to_string(dir.join("fig4.svg")).unwrap();
+    for label in [
+        "x_d and y (symlog)",
+        "error e (symlog)",
+        "estimate (symlog)",
+    ] {
+        assert!(
+            fig4.contains(&format!(">\n{label}\n<")),
+            "fig4 lacks {label:?}"
+        );
+    }
+    let fig3 = std::fs::read_to_string(dir.join("fig3.svg")).unwrap();
+    assert!(!fig3.contains("(symlog)"));
+    assert!(
+        fig3.contains(">\ndisturbance on\n<"),
+        "fig3 has no legend entry for the disturbance"
+    );
+    assert!(fig3.contains(">\ntheta = 0.1 (true)\n<"));
+    // S2 diverges before its disturbance starts: no window, no entry.
+    assert!(!fig4.contains("disturbance on"));
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/fig3.png");
+    assert!(
+        std::fs::read(&shipped).unwrap() == std::fs::read(dir.join("fig3.png")).unwrap(),
+        "docs/fig3.png is not what reproduce renders now: copy rep/fig3.png there"
+    );
+}

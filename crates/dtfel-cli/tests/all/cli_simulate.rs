@@ -1096,3 +1096,82 @@ fn simulate_prints_the_spectral_radius_and_warns_when_not_schur() {
         "{stdout}"
     );
 }
+
+// ---------------------------------------------------------------------------
+// Found by the usability audit (issues 11 and 12)
+
+/// S1 with `old` replaced by `new` (which must occur), without the composite
+/// law's `alpha` line when there is one.
+fn s1_with(replacements: &[(&str, &str)]) -> String {
+    let mut t = shipped_text("s1.toml");
+    for (old, new) in replacements {
+        assert!(t.contains(old), "{old}");
+        t = t.replacen(old, new, 1);
+    }
+    t
+}
+
+/// A run that diverged at its first step (a non-finite input at k = 0)
+/// reported `"rms_error": 0` and `"max_abs_error": 0`, numbers that claim
+/// perfect tracking. With no step before the divergence they are null.
+#[test]
+fn a_run_diverged_at_its_first_step_reports_no_error_statistics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = s1_with(&[
+        (
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
+            "kind = \"constant\"\nvalue = 1000",
+        ),
+        ("gains = [0.8, 1.0]", "gains = [1e306, 1e306]"),
+        ("d = \"paper\"", "d = 1.0"),
+    ]);
+    fs::write(tmp.path().join("d0.toml"), text).unwrap();
+    let s: Value = serde_json::from_str(&run_ok(
+        tmp.path(),
+        &["simulate", "d0.toml", "--out", "o", "--json"],
+    ))
+    .unwrap();
+    assert_eq!(s["diverged_at"], 0, "{s}");
+    assert_eq!(s["steps"], 0, "{s}");
+    assert!(s["rms_error"].is_null(), "{s}");
+    assert!(s["max_abs_error"].is_null(), "{s}");
+    let file: Value =
+        serde_json::from_str(&fs::read_to_string(tmp.path().join("o/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(file, s);
+    // One step before the divergence: a number again (the error of that step).
+    let text = s1_with(&[("gains = [0.8, 1.0]", "gains = [0.8, 1e5]")]);
+    fs::write(tmp.path().join("d1.toml"), text).unwrap();
+    let s: Value = serde_json::from_str(&run_ok(
+        tmp.path(),
+        &["simulate", "d1.toml", "--out", "o1", "--json"],
+    ))
+    .unwrap();
+    assert_eq!(s["outcome"], "diverged", "{s}");
+    assert!(s["steps"].as_u64().unwrap() >= 1, "{s}");
+    assert!(s["rms_error"].as_f64().is_some(), "{s}");
+}
+
+/// The undefined-`d` message of `simulate` gave no hint, where `gains` said
+/// what to use: both now give the same advice, each in its own spelling.
+#[test]
+fn undefined_d_in_a_scenario_gives_the_same_hint_as_gains() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = s1_with(&[("gains = [0.8, 1.0]", "gains = [0.0, 1.0]")]);
+    fs::write(tmp.path().join("u.toml"), text).unwrap();
+    let sim = run_in(tmp.path(), &["simulate", "u.toml", "--out", "o"]);
+    assert_eq!(sim.code, Some(2), "{}", sim.stderr);
+    let gains = run_in(tmp.path(), &["gains", "--gains", "0 1"]);
+    assert_eq!(gains.code, Some(2), "{}", gains.stderr);
+    let hint = |line: &str| {
+        let h = line.trim().split("; ").last().unwrap().to_string();
+        h.split(" (see '").next().unwrap().to_string()
+    };
+    let from_gains = hint(&gains.stderr)
+        .replace("--d spr", "d = \"spr\"")
+        .replace("--d", "d");
+    assert!(sim.stderr.contains("controller.d"), "{}", sim.stderr);
+    assert_eq!(hint(&sim.stderr), from_gains, "{}", sim.stderr);
+    assert!(from_gains.starts_with("use a number for d"), "{from_gains}");
+    assert_eq!(listing(tmp.path()), ["u.toml"]);
+}

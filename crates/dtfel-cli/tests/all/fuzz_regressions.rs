@@ -87,3 +87,38 @@ fn closed_stdout_is_not_an_internal_error() {
         }
     }
 }
+
+/// The scenario seeds `s1`, `s2`, `s3` and `robust` set `alpha` on the
+/// composite law, which is refused now (a field with no effect): the fuzzer
+/// started from seeds the loader throws out at once, so it never reached the
+/// simulation with them. Every seed not named `bad-*` must run, and every
+/// `bad-*` seed must be refused cleanly.
+#[test]
+fn the_scenario_seed_corpus_is_valid_except_its_bad_seeds() {
+    let corpus =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/scenario");
+    let mut seen = 0;
+    for e in std::fs::read_dir(&corpus).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        seen += 1;
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::copy(&path, dir.path().join(&name)).unwrap();
+        // csv-ref.toml reads ref.csv beside it (not a seed itself).
+        let rows: String = (0..400)
+            .map(|k| format!("{}\n", (k as f64 * 0.1).sin()))
+            .collect();
+        std::fs::write(dir.path().join("ref.csv"), format!("xd\n{rows}")).unwrap();
+        let (code, _, err) = dtfel(&["simulate", &name, "--out", "o"], dir.path());
+        if name.starts_with("bad-") {
+            assert_eq!(code, Some(2), "{name}: {err}");
+            assert!(err.starts_with("dtfel: error:"), "{name}: {err}");
+        } else {
+            assert_eq!(code, Some(0), "{name} is refused: {err}");
+        }
+    }
+    assert!(seen >= 20, "{seen} seeds");
+}

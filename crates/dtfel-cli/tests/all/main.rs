@@ -7,6 +7,7 @@ mod bad_input_catalogue;
 mod cli_crash_safety;
 mod cli_design;
 mod cli_gains;
+mod cli_help;
 mod cli_reproduce;
 mod cli_simulate;
 mod cli_spr;

@@ -62,15 +62,28 @@ impl GridAxis {
         Self::new(field, lo, hi, n)
     }
 
-    /// The `i`-th value.
+    /// The `i`-th value: the `f64` nearest to the exact `LO + i (HI - LO) / (N - 1)`,
+    /// with `LO` and `HI` read as their shortest decimals (the numbers as
+    /// written: `0.1`, not the binary `0.1000000000000000055..`) and the rest
+    /// computed in rationals. So `-1.5:1.5:31` has the points -1.4, -1.3, ..
+    /// (not the `-0.30000000000000004` of floating-point steps), `0.1:0.7:7`
+    /// has 0.4, and the ends are `LO` and `HI` exactly.
     pub fn value(&self, i: usize) -> f64 {
-        if self.n == 1 {
-            self.lo
-        } else if i + 1 == self.n {
-            self.hi
-        } else {
-            self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64
+        use num_bigint::BigInt;
+        use num_rational::BigRational;
+        use num_traits::ToPrimitive;
+        if self.n == 1 || i == 0 {
+            return self.lo;
         }
+        if i + 1 >= self.n {
+            return self.hi;
+        }
+        let naive = || self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64;
+        let (Some(lo), Some(hi)) = (shortest_decimal(self.lo), shortest_decimal(self.hi)) else {
+            return naive();
+        };
+        let x = &lo + (hi - &lo) * BigRational::new(BigInt::from(i), BigInt::from(self.n - 1));
+        x.to_f64().filter(|v| v.is_finite()).unwrap_or_else(naive)
     }
 
     /// All values.
@@ -86,6 +99,36 @@ impl GridAxis {
             0.0
         }
     }
+}
+
+/// The shortest decimal that reads back as `x` (Rust's `{:?}`: `0.1`,
+/// `1e-7`, `2.5e300`) as an exact rational; None for a non-finite `x`.
+fn shortest_decimal(x: f64) -> Option<num_rational::BigRational> {
+    use num_bigint::BigInt;
+    use num_rational::BigRational;
+    if !x.is_finite() {
+        return None;
+    }
+    let s = format!("{x:?}");
+    let (mant, exp) = match s.split_once(['e', 'E']) {
+        Some((m, e)) => (m, e.parse::<i64>().ok()?),
+        None => (s.as_str(), 0),
+    };
+    let (neg, mant) = match mant.strip_prefix('-') {
+        Some(m) => (true, m),
+        None => (false, mant),
+    };
+    let (int, frac) = mant.split_once('.').unwrap_or((mant, ""));
+    let digits: BigInt = format!("{int}{frac}").parse().ok()?;
+    let digits = if neg { -digits } else { digits };
+    let scale = exp - frac.len() as i64;
+    let ten = BigInt::from(10);
+    let pow = |k: i64| num_traits::pow(ten.clone(), usize::try_from(k).unwrap_or(0));
+    Some(if scale >= 0 {
+        BigRational::from_integer(digits * pow(scale))
+    } else {
+        BigRational::new(digits, pow(-scale))
+    })
 }
 
 /// The classification of one grid point.

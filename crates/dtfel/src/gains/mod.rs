@@ -50,13 +50,18 @@ impl Feedthrough {
         }
     }
 
-    /// A short label (`paper`, `spr`, or the number).
+    /// A short label (`paper`, `spr`, or the number in shortest round-trip
+    /// form: `1e-12`, not `0.000000000001`; `1e308`, not 309 digits).
     pub fn label(&self) -> String {
+        fn short(x: f64) -> String {
+            let s = format!("{x:?}");
+            s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+        }
         match self {
             Feedthrough::Paper => "paper".into(),
             Feedthrough::Spr { margin } if *margin == DEFAULT_SPR_MARGIN => "spr".into(),
-            Feedthrough::Spr { margin } => format!("spr+{margin}"),
-            Feedthrough::Value(v) => format!("{v}"),
+            Feedthrough::Spr { margin } => format!("spr+{}", short(*margin)),
+            Feedthrough::Value(v) => short(*v),
         }
     }
 }
