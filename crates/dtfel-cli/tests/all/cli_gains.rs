@@ -942,3 +942,62 @@ fn undefined_d_hints_name_only_what_works() {
     assert!(one.contains("use --d paper or a number"), "{one}");
     assert!(fs::read_dir(dir.path()).unwrap().next().is_none());
 }
+
+/// A map.csv row is what `simulate` gives at the gains written in it: the
+/// sweep computes at the written coordinates (the exact decimals), so a
+/// user who re-runs a point sees its outcome, not that of a point one ulp
+/// away (on these chaotic points an ulp changes a divergence step by
+/// hundreds, or "bounded" into "growing").
+#[test]
+fn a_map_point_re_simulated_at_its_written_gains_gives_its_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let s1 = fs::read_to_string(root.join("scenarios/s1.toml")).unwrap();
+    fs::write(dir.path().join("s1.toml"), &s1).unwrap();
+    run_ok(
+        dir.path(),
+        &[
+            "sweep",
+            "s1.toml",
+            "--kp",
+            "-1.2:1.2:9",
+            "--kd",
+            "-2.4:2.4:7",
+            "--out",
+            "m",
+        ],
+    );
+    let map = fs::read_to_string(dir.path().join("m/map.csv")).unwrap();
+    let rows: Vec<Vec<String>> = map
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let opt = |v: &Value| match v {
+        Value::Null => String::new(),
+        Value::Number(n) if n.is_u64() => n.to_string(),
+        Value::Number(n) => format!("{:?}", n.as_f64().unwrap()),
+        other => panic!("{other}"),
+    };
+    for r in [1usize, 14, 15, 16, 28, 44] {
+        let (kp, kd) = (&rows[r][0], &rows[r][1]);
+        let text = s1.replacen("gains = [0.8, 1.0]", &format!("gains = [{kp}, {kd}]"), 1);
+        assert_ne!(text, s1);
+        fs::write(dir.path().join("p.toml"), text).unwrap();
+        let out = format!("p{r}");
+        let s: Value = serde_json::from_str(&run_ok(
+            dir.path(),
+            &["simulate", "p.toml", "--out", &out, "--json"],
+        ))
+        .unwrap();
+        let got = vec![
+            kp.clone(),
+            kd.clone(),
+            s["behaviour"].as_str().unwrap().to_string(),
+            opt(&s["tail_rms_error"]),
+            opt(&s["diverged_at"]),
+            opt(&s["growth_rate"]),
+        ];
+        assert_eq!(got, rows[r], "row {r}");
+    }
+}

@@ -263,12 +263,22 @@ fn region_areas_match_independent_integration() {
         for i in 1..n - 1 {
             let (kp, kd) = (map.kp[i], map.kd[j]);
             let c = map.cell(i, j);
-            assert_eq!(c.schur, schur(kp, kd), "Schur at ({kp}, {kd})");
-            assert_eq!(c.paper, paper(kp, kd), "paper at ({kp}, {kd})");
-            let stable_near = [(hx, 0.0), (-hx, 0.0), (0.0, hy), (0.0, -hy)]
-                .iter()
-                .all(|&(dx, dy)| pr(kp + dx, kd + dy) == pr(kp, kd));
-            if stable_near {
+            // (The predicates here round; a grid point exactly on a boundary,
+            // such as (0.9, -1.9) on Kd = -(1 + Kp), is decided exactly by the
+            // library and may differ from them: only points whose four
+            // neighbours agree are compared.)
+            let stable_near = |f: fn(f64, f64) -> bool| {
+                [(hx, 0.0), (-hx, 0.0), (0.0, hy), (0.0, -hy)]
+                    .iter()
+                    .all(|&(dx, dy)| f(kp + dx, kd + dy) == f(kp, kd))
+            };
+            if stable_near(schur) {
+                assert_eq!(c.schur, schur(kp, kd), "Schur at ({kp}, {kd})");
+            }
+            if stable_near(paper) {
+                assert_eq!(c.paper, paper(kp, kd), "paper at ({kp}, {kd})");
+            }
+            if stable_near(pr) {
                 assert_eq!(c.pr, pr(kp, kd), "PR at ({kp}, {kd})");
             }
         }
