@@ -472,6 +472,23 @@ fn catalogue() -> Vec<Case> {
             &["--threads-unchecked", "--threads N", "dtfel study --help"],
         )
         .with(base()),
+        // d undefined for the gains: the hint names only what is defined.
+        edited(
+            "simulate: d = paper with a pole at z = -1",
+            "gains = [0.8, 1.0]",
+            "gains = [0.0, 1.0]",
+            &[
+                "controller.d",
+                "use a number for d",
+                "d = \"spr\" is undefined too",
+            ],
+        ),
+        case(
+            "gains: --d spr with a pole at z = -1",
+            &["gains", "--gains", "0 1", "--d", "spr"],
+            2,
+            &["--d", "use a number for --d", "dtfel gains --help"],
+        ),
         case(
             "sweep: more points than the limit",
             &[

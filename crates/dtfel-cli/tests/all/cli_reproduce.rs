@@ -355,7 +355,8 @@ fn summary_and_report_carry_every_verdict_and_count() {
 
 /// fig4's symlog axes were labelled like linear ones, the disturbance
 /// window had no legend entry, and docs/fig3.png (shown in the README) was
-/// an older rendering than `reproduce` makes.
+/// an older rendering than `reproduce` makes (docs/regions.png too, once the
+/// grid points became exact decimals).
 #[test]
 fn figures_name_their_scales_and_the_disturbance_and_docs_fig3_is_current() {
     let tmp = tempfile::tempdir().unwrap();
@@ -381,9 +382,14 @@ fn figures_name_their_scales_and_the_disturbance_and_docs_fig3_is_current() {
     assert!(fig3.contains(">\ntheta = 0.1 (true)\n<"));
     // S2 diverges before its disturbance starts: no window, no entry.
     assert!(!fig4.contains("disturbance on"));
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/fig3.png");
-    assert!(
-        std::fs::read(&shipped).unwrap() == std::fs::read(dir.join("fig3.png")).unwrap(),
-        "docs/fig3.png is not what reproduce renders now: copy rep/fig3.png there"
-    );
+    // The README shows docs/fig3.png and docs/regions.png: what reproduce renders now.
+    for png in ["fig3.png", "regions.png"] {
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../docs")
+            .join(png);
+        assert!(
+            std::fs::read(&shipped).unwrap() == std::fs::read(dir.join(png)).unwrap(),
+            "docs/{png} is not what reproduce renders now: copy the new {png} there"
+        );
+    }
 }
