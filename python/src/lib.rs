@@ -268,7 +268,13 @@ impl Source {
         let spec = ScenarioSpec::from_toml_table(self.table.clone())
             .map_err(|e| to_py(Some(&self.shown), e))?;
         let read = |file: &str| dtfel_files::read_csv_bytes(&self.dir, file);
-        Scenario::from_spec_reading(&spec, &read).map_err(|e| to_py(Some(&self.shown), e))
+        Scenario::from_spec_reading(&spec, &read).map_err(|e| {
+            // The command line's advice when d is undefined for the gains.
+            match dtfel::text::d_undefined_hint(&e, "d", "d = \"paper\"", "d = \"spr\"") {
+                Some(h) => config(format!("{}: {e}; {h}", self.shown)),
+                None => to_py(Some(&self.shown), e),
+            }
+        })
     }
 
     /// The scenario validated as the command line validates it, of either family.

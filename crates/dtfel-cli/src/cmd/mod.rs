@@ -28,30 +28,8 @@ pub fn fmt_complex(z: &Complex64) -> String {
     }
 }
 
-/// What to do when the feedthrough `d` cannot be computed for the gains:
-/// the same advice from `gains --d` and from a scenario's `controller.d`,
-/// each in its own spelling (`name` is `--d` or `d`; `paper` and `spr` are
-/// how the choices are written there: `--d paper` or `d = "paper"`). `A + I` singular means a
-/// pole at `z = -1`, on the unit circle, where `d*` (and so `spr`) is
-/// undefined too: only a number is left.
-pub fn d_undefined_hint(e: &dtfel::Error, name: &str, paper: &str, spr: &str) -> Option<String> {
-    let singular = dtfel::Error::SingularFeedthrough.to_string();
-    let reason = match e {
-        dtfel::Error::Invalid { field, reason } if field == "controller.d" => reason.clone(),
-        other => other.to_string(),
-    };
-    if reason == singular {
-        Some(format!(
-            "use a number for {name} ({spr} is undefined too: d* needs every pole off the unit circle, and z = -1 is on it)"
-        ))
-    } else if matches!(e, dtfel::Error::UnitCirclePoles { .. })
-        || (reason.starts_with("d* is undefined") && reason.contains("unit circle"))
-    {
-        Some(format!("use {paper} or a number"))
-    } else {
-        None
-    }
-}
+// The advice is the library's, so the Python package gives the same.
+pub use dtfel::text::d_undefined_hint;
 
 /// A grid coordinate as `regions.csv` (`gains`) and `map.csv` (`sweep`)
 /// write it: the point's value ([`dtfel::gains::GridAxis::value`], the
