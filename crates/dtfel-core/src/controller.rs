@@ -244,16 +244,31 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
     /// One time step (moments 1–4 above); returns the input `u(k)` to apply.
     #[inline]
     pub fn step(&mut self, input: &StepInput<N>) -> f64 {
+        let report = self.step_report(input);
+        self.report = report;
+        report.u
+    }
+
+    /// As [`step`](Self::step), returning the step's report by value instead of
+    /// keeping it for [`report`](Self::report) (which still shows the latest
+    /// `step`'s). Inlined into a loop that reads only some of its fields (a
+    /// simulator writing a trace row now and then), the others cost nothing.
+    #[inline(always)]
+    pub fn step_report(&mut self, input: &StepInput<N>) -> StepReport<N> {
         // theta^ stays in a local across both moments, so u(k) reads the freshly
         // updated estimate from registers rather than reloading what was just stored.
         let mut theta = self.theta_hat;
-        if self.has_pending {
+        let last = if self.has_pending {
             self.has_pending = false;
             let v = input.error() + self.pending.feedback;
-            self.last_update = self.learn_inner(v, &mut theta);
+            let last = self.learn_inner(v, &mut theta);
             self.theta_hat = theta;
-        }
-        self.control_inner(input, &theta)
+            last
+        } else {
+            // What a `learn` on its own made, if anything.
+            core::mem::take(&mut self.last_update)
+        };
+        self.control_inner(input, &theta, last)
     }
 
     /// `K E(k-1)` of the step waiting for its `v`, if any: `v(k-1) = e(k+n-1) + K E(k-1)`.
@@ -284,7 +299,10 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
     #[inline]
     pub fn control(&mut self, input: &StepInput<N>) -> f64 {
         let theta = self.theta_hat;
-        self.control_inner(input, &theta)
+        let last = core::mem::take(&mut self.last_update);
+        let report = self.control_inner(input, &theta, last);
+        self.report = report;
+        report.u
     }
 
     /// The law's update for the pending sample, through the safeguards, applied to `theta`.
@@ -315,9 +333,15 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
         }
     }
 
-    /// Push the newest error and compute `u(k)` with `theta = theta^(k)` (equal to `self.theta_hat`).
+    /// Push the newest error and compute `u(k)` with `theta = theta^(k)` (equal to
+    /// `self.theta_hat`); `last` is the update just made. Returns the step's report.
     #[inline(always)]
-    fn control_inner(&mut self, input: &StepInput<N>, theta: &SVector<f64, N>) -> f64 {
+    fn control_inner(
+        &mut self,
+        input: &StepInput<N>,
+        theta: &SVector<f64, N>,
+        last: LearnReport,
+    ) -> StepReport<N> {
         let e = input.error();
         self.filter.push(e);
         let feedback = self.filter.feedback();
@@ -336,8 +360,7 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
         let u_ff = -input.f0 - input.phi.dot(theta);
         let u_unsaturated = input.x_d_preview + u_ff - feedback + u_ad;
         let u = self.safeguards.saturate(u_unsaturated);
-        let last = core::mem::take(&mut self.last_update);
-        self.report = StepReport {
+        let report = StepReport {
             k: self.k,
             e,
             u,
@@ -359,7 +382,7 @@ impl<L: Law<M, N>, const M: usize, const N: usize> Controller<L, M, N> {
         };
         self.has_pending = true;
         self.k += 1;
-        u
+        report
     }
 
     /// The report of the latest step.

@@ -26,6 +26,9 @@ pub struct Safeguards<const N: usize> {
     projection: Option<(SVector<f64, N>, SVector<f64, N>)>,
     dead_zone: Option<f64>,
     saturation: Option<(f64, f64)>,
+    /// Whether any of dead zone, normalisation, leakage or projection is on
+    /// (kept by the builders): with none on, an update is one addition.
+    shaping: bool,
 }
 
 impl<const N: usize> Default for Safeguards<N> {
@@ -43,6 +46,7 @@ impl<const N: usize> Safeguards<N> {
             projection: None,
             dead_zone: None,
             saturation: None,
+            shaping: false,
         }
     }
 
@@ -56,6 +60,7 @@ impl<const N: usize> Safeguards<N> {
     /// `phi` cannot produce a huge parameter jump.
     pub fn with_normalization(mut self, on: bool) -> Self {
         self.normalize = on;
+        self.shaping = self.shaping_on();
         self
     }
 
@@ -77,6 +82,7 @@ impl<const N: usize> Safeguards<N> {
             });
         }
         self.leakage = Some(sigma);
+        self.shaping = true;
         Ok(self)
     }
 
@@ -103,6 +109,7 @@ impl<const N: usize> Safeguards<N> {
             }
         }
         self.projection = Some((min, max));
+        self.shaping = true;
         Ok(self)
     }
 
@@ -126,6 +133,7 @@ impl<const N: usize> Safeguards<N> {
             });
         }
         self.dead_zone = Some(delta);
+        self.shaping = true;
         Ok(self)
     }
 
@@ -150,6 +158,13 @@ impl<const N: usize> Safeguards<N> {
         }
         self.saturation = Some((lo, hi));
         Ok(self)
+    }
+
+    fn shaping_on(&self) -> bool {
+        self.normalize
+            || self.leakage.is_some()
+            || self.projection.is_some()
+            || self.dead_zone.is_some()
     }
 
     /// Whether updates are divided by `1 + g`.
@@ -193,12 +208,30 @@ impl<const N: usize> Safeguards<N> {
     /// Apply a law's proposed update to `theta_hat` (steps 1–4 above): the one
     /// place where every law's update is made. `g` is `g(k)` of the sample learned
     /// from. Returns `true` if the dead zone froze the update.
-    #[inline]
+    #[inline(always)]
     pub fn apply(
         &self,
         theta_hat: &mut SVector<f64, N>,
         theta0: &SVector<f64, N>,
         update: &Update<N>,
+        g: f64,
+    ) -> bool {
+        if !self.shaping {
+            // Nothing shapes the update: the same sum as `shape` ends with.
+            *theta_hat += update.delta;
+            return false;
+        }
+        self.shape(theta_hat, theta0, *update, g)
+    }
+
+    /// [`apply`](Self::apply) with a safeguard on (out of line, and the update
+    /// by value so that the common path, no safeguard, never stores it).
+    #[inline(never)]
+    fn shape(
+        &self,
+        theta_hat: &mut SVector<f64, N>,
+        theta0: &SVector<f64, N>,
+        update: Update<N>,
         g: f64,
     ) -> bool {
         if let Some(delta) = self.dead_zone {

@@ -21,7 +21,7 @@ impl Ring {
     }
 
     /// The value at time `t` (0 before time 0).
-    #[inline]
+    #[inline(always)]
     pub fn get(&self, t: i64) -> f64 {
         if t < 0 {
             0.0
@@ -31,7 +31,7 @@ impl Ring {
     }
 
     /// Sets the value at time `t >= 0`.
-    #[inline]
+    #[inline(always)]
     pub fn set(&mut self, t: i64, v: f64) {
         debug_assert!(t >= 0);
         self.buf[(t as usize) & self.mask] = v;
@@ -80,25 +80,25 @@ impl History {
     }
 
     /// `y(t)` for any `t` still in the buffer (state and history).
-    #[inline]
+    #[inline(always)]
     pub fn y(&self, t: i64) -> f64 {
         self.y.get(t)
     }
 
     /// `u(t)` for `t < k`.
-    #[inline]
+    #[inline(always)]
     pub fn u(&self, t: i64) -> f64 {
         self.u.get(t)
     }
 
     /// The newest state entry `x_n(k) = y(k+n-1)`.
-    #[inline]
+    #[inline(always)]
     pub fn x_n(&self) -> f64 {
         self.y(self.k + self.order as i64 - 1)
     }
 
     /// Records `u(k)` and the new output `y(k+n)`, and moves to `k+1`.
-    #[inline]
+    #[inline(always)]
     pub fn advance(&mut self, u: f64, y_next: f64) {
         self.u.set(self.k, u);
         self.y.set(self.k + self.order as i64, y_next);
@@ -107,19 +107,19 @@ impl History {
 }
 
 impl Signals for History {
-    #[inline]
+    #[inline(always)]
     fn x(&self, i: usize) -> f64 {
         self.y(self.k + i as i64 - 1)
     }
-    #[inline]
+    #[inline(always)]
     fn y_past(&self, j: usize) -> f64 {
         self.y(self.k - j as i64)
     }
-    #[inline]
+    #[inline(always)]
     fn u_past(&self, j: usize) -> f64 {
         self.u(self.k - j as i64)
     }
-    #[inline]
+    #[inline(always)]
     fn k(&self) -> f64 {
         self.k as f64
     }
@@ -135,19 +135,19 @@ pub struct DesiredSignals<'a, F: Fn(i64) -> f64> {
 }
 
 impl<F: Fn(i64) -> f64> Signals for DesiredSignals<'_, F> {
-    #[inline]
+    #[inline(always)]
     fn x(&self, i: usize) -> f64 {
         (self.reference)(self.history.time() + i as i64 - 1)
     }
-    #[inline]
+    #[inline(always)]
     fn y_past(&self, j: usize) -> f64 {
         (self.reference)(self.history.time() - j as i64)
     }
-    #[inline]
+    #[inline(always)]
     fn u_past(&self, j: usize) -> f64 {
         self.history.u_past(j)
     }
-    #[inline]
+    #[inline(always)]
     fn k(&self) -> f64 {
         self.history.time() as f64
     }

@@ -121,11 +121,11 @@ macro_rules! each_law {
 }
 
 impl<const M: usize, const N: usize> Law<M, N> for AnyLaw<M, N> {
-    #[inline]
+    #[inline(always)]
     fn control(&mut self, s: &Sample<'_, M, N>) -> f64 {
         each_law!(self, l => Law::<M, N>::control(l, s))
     }
-    #[inline]
+    #[inline(always)]
     fn learn(&mut self, s: &Sample<'_, M, N>, v: f64) -> Option<Update<N>> {
         each_law!(self, l => Law::<M, N>::learn(l, s, v))
     }

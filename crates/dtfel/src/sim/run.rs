@@ -9,7 +9,7 @@ use crate::gains::ErrorModel;
 use crate::passivity::{self, SprSettings};
 use crate::plant::{DesiredSignals, Expr, History, Plant, Ring, Signals};
 use dtfel_core::nalgebra::{SMatrix, SVector};
-use dtfel_core::{AdaptationGain, Controller, Safeguards, StepInput};
+use dtfel_core::{AdaptationGain, Controller, Law, Safeguards, StepInput};
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -320,6 +320,9 @@ fn finite(x: Option<f64>) -> Option<f64> {
     x.filter(|v| v.is_finite())
 }
 
+/// The columns of a row that goes to the sink, kept until the next step brings
+/// its `e1`, `v` and `dV` (only rows the sink takes are kept: the statistics are
+/// taken as each step ends).
 struct Pending<const M: usize, const N: usize> {
     k: u64,
     xd: f64,
@@ -348,51 +351,122 @@ struct Stats {
     windows: ErrorWindows,
 }
 
-#[inline]
+impl Stats {
+    /// Step `k` is over (its `u` and `theta^` finite): its error enters the
+    /// statistics; returns whether its row goes to the sink.
+    #[inline(always)]
+    fn take(&mut self, k: u64, e: f64, xd: f64, every: u64) -> bool {
+        self.rows += 1;
+        self.sum_sq += e * e;
+        self.max_abs = self.max_abs.max(e.abs());
+        self.windows.push(k, e, xd);
+        if self.skip > 0 {
+            self.skip -= 1;
+            false
+        } else if self.rows_wanted {
+            self.skip = every - 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// `dV = V(k+1) - V(k)` of a finished step, counted when it increases.
+    #[inline(always)]
+    fn change(&mut self, v: Option<f64>, next_v: Option<f64>) -> Option<f64> {
+        let dv = match (v, next_v) {
+            (Some(a), Some(b)) => finite(Some(b - a)),
+            _ => None,
+        };
+        if let (Some(d), Some(vk)) = (dv, v) {
+            if d > 1e-12 * vk.max(1.0) {
+                self.increases += 1;
+            }
+        }
+        dv
+    }
+}
+
+/// Sends a kept row, completed by the next step's `e1`, `v` and `dV`.
+#[inline(never)]
 fn emit<const M: usize, const N: usize>(
     p: &Pending<M, N>,
     e1: Option<f64>,
     v: Option<f64>,
-    next_v: Option<f64>,
-    every: u64,
-    stats: &mut Stats,
+    dv: Option<f64>,
     sink: &mut dyn TraceSink,
 ) {
-    let dv = match (p.lyapunov, next_v) {
-        (Some(a), Some(b)) => finite(Some(b - a)),
-        _ => None,
-    };
-    if let (Some(d), Some(vk)) = (dv, p.lyapunov) {
-        if d > 1e-12 * vk.max(1.0) {
-            stats.increases += 1;
-        }
-    }
-    stats.rows += 1;
-    stats.sum_sq += p.e * p.e;
-    stats.max_abs = stats.max_abs.max(p.e.abs());
-    stats.windows.push(p.k, p.e, p.xd);
-    if stats.skip > 0 {
-        stats.skip -= 1;
-    } else if stats.rows_wanted {
-        stats.skip = every - 1;
-        sink.record(&TraceRow {
-            k: p.k,
-            xd: p.xd,
-            y: p.y,
-            e: p.e,
-            u: p.u,
-            u_ff: p.u_ff,
-            u_fb: p.u_fb,
-            u_ad: p.u_ad,
-            e1: finite(e1),
-            v: finite(v),
-            theta_hat: p.theta_hat.as_slice(),
-            lyapunov: p.lyapunov,
-            lyapunov_change: dv,
-            g: p.g,
-            error_state: p.error_state.as_slice(),
-        });
-    }
+    sink.record(&TraceRow {
+        k: p.k,
+        xd: p.xd,
+        y: p.y,
+        e: p.e,
+        u: p.u,
+        u_ff: p.u_ff,
+        u_fb: p.u_fb,
+        u_ad: p.u_ad,
+        e1: finite(e1),
+        v: finite(v),
+        theta_hat: p.theta_hat.as_slice(),
+        lyapunov: p.lyapunov,
+        lyapunov_change: dv,
+        g: p.g,
+        error_state: p.error_state.as_slice(),
+    });
+}
+
+/// Keeps the columns of row `k` (out of line: with a sparse trace most steps
+/// keep nothing).
+/// The step's values come by value, `[u, u_ff, u_fb, u_ad, g]`, so that the
+/// loop does not keep its whole report in memory for the call.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn keep_row<const M: usize, const N: usize>(
+    p: &mut Pending<M, N>,
+    k: u64,
+    xd: f64,
+    y: f64,
+    [u, u_ff, u_fb, u_ad, g]: [f64; 5],
+    theta_hat: SVector<f64, N>,
+    error_state: &SVector<f64, M>,
+    v: Option<f64>,
+) {
+    p.k = k;
+    p.xd = xd;
+    p.y = y;
+    p.e = y - xd;
+    p.u = u;
+    p.u_ff = u_ff;
+    p.u_fb = u_fb;
+    p.u_ad = u_ad;
+    p.g = g;
+    p.theta_hat = theta_hat;
+    p.error_state = *error_state;
+    p.lyapunov = v;
+}
+
+/// The controller's model on the desired trajectory (`inverse-model`), out of
+/// the loop's common path.
+#[inline(never)]
+fn eval_on_reference<const N: usize>(
+    c: &super::scenario::ControllerConfig,
+    hist: &History,
+    reference: &super::signal::Reference,
+) -> (f64, SVector<f64, N>) {
+    eval_model::<N>(
+        &c.known,
+        &c.basis,
+        &DesiredSignals {
+            history: hist,
+            reference: |t: i64| reference.at(t),
+        },
+    )
+}
+
+/// The plant's own model, where it differs from the controller's.
+#[inline(never)]
+fn plant_output(plant: &crate::plant::ExprPlant, hist: &History, u: f64, w: f64) -> f64 {
+    plant.next_output(hist, u, w)
 }
 
 #[inline(always)]
@@ -430,6 +504,22 @@ fn run_sized<const M: usize, const N: usize>(
     s: &Scenario,
     sink: &mut dyn TraceSink,
 ) -> Result<Run> {
+    // The laws of the paper's figures (`fel`, `composite`) get a loop of
+    // their own, with the law's arithmetic inlined; the others share one
+    // that dispatches on the law each step.
+    match AnyLaw::<M, N>::new(&s.controller, s.plant.theta())? {
+        AnyLaw::Fel(l) => drive::<M, N, _>(s, sink, l),
+        AnyLaw::Composite(l) => drive::<M, N, _>(s, sink, l),
+        other => drive::<M, N, _>(s, sink, other),
+    }
+}
+
+/// The simulation loop for law `L`.
+fn drive<const M: usize, const N: usize, L: Law<M, N>>(
+    s: &Scenario,
+    sink: &mut dyn TraceSink,
+    law: L,
+) -> Result<Run> {
     let c = &s.controller;
     let n = s.order();
     let core = |field: &str, e: dtfel_core::CoreError| Error::invalid(field, e.to_string());
@@ -437,7 +527,6 @@ fn run_sized<const M: usize, const N: usize>(
     gains.copy_from_slice(&c.gains);
     let gamma = AdaptationGain::<N>::full(SMatrix::<f64, N, N>::from_fn(|i, j| c.gamma[(i, j)]))
         .map_err(|e| core("controller.gamma", e))?;
-    let law = AnyLaw::<M, N>::new(c, s.plant.theta())?;
     let mut sg = Safeguards::<N>::new().with_normalization(c.normalize);
     if let Some(sigma) = c.leakage {
         sg = sg
@@ -502,7 +591,11 @@ fn run_sized<const M: usize, const N: usize>(
     let theta_true: SVector<f64, N> =
         SVector::from_fn(|i, _| s.plant.theta().get(i).copied().unwrap_or(0.0));
     let ni = n as i64;
-    // x_d(k .. k+n), each evaluated once: x_d(t) lives at `t & mask`.
+    // x_d(k .. k+n), each evaluated once: x_d(t) lives at `t & mask`. The
+    // reference and the disturbance were checked finite over the whole run
+    // when the scenario was read (`Scenario::from_spec`), so the loop does not
+    // check them again; in a scenario built by hand, a non-finite value shows
+    // as a divergence (it reaches `u` or `y`).
     let mut xd_win = Ring::new(n + 1);
     for t in 0..ni {
         xd_win.set(t, finite_signal("reference.expr", xd(t), t)?);
@@ -517,7 +610,8 @@ fn run_sized<const M: usize, const N: usize>(
         rows_wanted: sink.wants_rows(),
         windows: ErrorWindows::new(s.steps),
     };
-    // The row of step k waits for step k+1 (its e1, v and dV); updated in place.
+    // The row of step k waits for step k+1 (its e1, v and dV); updated in
+    // place, and only for rows that go to the sink.
     let mut pending = Pending::<M, N> {
         k: 0,
         xd: 0.0,
@@ -533,23 +627,15 @@ fn run_sized<const M: usize, const N: usize>(
         lyapunov: None,
     };
     let mut have_pending = false;
+    // V(k-1) of the step before (None without a monitor or before step 0).
+    let mut v_prev: Option<f64> = None;
     let mut diverged_at = None;
     let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
     for k in 0..s.steps {
         let ki = k as i64;
-        xd_win.set(
-            ki + ni,
-            finite_signal("reference.expr", xd(ki + ni), ki + ni)?,
-        );
+        xd_win.set(ki + ni, s.reference.at(ki + ni));
         let (f0, phi) = if inverse {
-            eval_model::<N>(
-                &c.known,
-                &c.basis,
-                &DesiredSignals {
-                    history: &hist,
-                    reference: xd,
-                },
-            )
+            eval_on_reference::<N>(c, &hist, &s.reference)
         } else {
             eval_model::<N>(&c.known, &c.basis, &hist)
         };
@@ -560,72 +646,68 @@ fn run_sized<const M: usize, const N: usize>(
             f0,
             phi,
         };
-        let u = ctrl.step(&input);
-        let rep = ctrl.report();
-        let error_state = ctrl.error_state();
-        let v_now = monitor
-            .as_ref()
-            .map(|mo| mo.value(error_state, &rep.theta_hat))
-            .filter(|v| v.is_finite());
-        if have_pending {
-            emit(&pending, rep.e1, rep.v, v_now, s.every, &mut stats, sink);
-            have_pending = false;
+        let rep = ctrl.step_report(&input);
+        let u = rep.u;
+        let v_now = match &monitor {
+            Some(mo) => Some(mo.value(ctrl.error_state(), &rep.theta_hat)).filter(|v| v.is_finite()),
+            None => None,
+        };
+        if k > 0 {
+            // Step k-1 is complete: its dV, and its row if the sink takes it.
+            let dv = stats.change(v_prev, v_now);
+            if have_pending {
+                emit(&pending, rep.e1, rep.v, dv, sink);
+                have_pending = false;
+            }
         }
         if !u.is_finite() || rep.theta_hat.iter().any(|t| !t.is_finite()) {
             diverged_at = Some(k);
             break;
         }
         last_theta = rep.theta_hat;
-        let w = finite_signal("disturbance.expr", s.disturbance.at(k), ki)?;
+        let w = s.disturbance.at(k);
         let y_next = if shared {
             model_output(f0, &phi, &theta_true, u, w)
         } else {
-            s.plant.next_output(&hist, u, w)
+            plant_output(&s.plant, &hist, u, w)
         };
         let yk = hist.y(ki);
         let xdk = xd_win.get(ki);
-        pending.k = k;
-        pending.xd = xdk;
-        pending.y = yk;
-        pending.e = yk - xdk;
-        pending.u = u;
-        pending.u_ff = rep.u_ff;
-        pending.u_fb = rep.u_fb;
-        pending.u_ad = rep.u_ad;
-        pending.g = rep.g;
-        pending.theta_hat = rep.theta_hat;
-        pending.error_state = *error_state;
-        pending.lyapunov = v_now;
-        have_pending = true;
+        if stats.take(k, yk - xdk, xdk, s.every) {
+            let cols = [u, rep.u_ff, rep.u_fb, rep.u_ad, rep.g];
+            keep_row(&mut pending, k, xdk, yk, cols, rep.theta_hat, ctrl.error_state(), v_now);
+            have_pending = true;
+        }
+        v_prev = v_now;
         hist.advance(u, y_next);
         if !y_next.is_finite() || y_next.abs() > s.divergence_limit {
             diverged_at = Some(k + n as u64);
             break;
         }
     }
-    if have_pending {
-        let p = &pending;
-        if diverged_at.is_none() {
-            // The last row's update: v(K-1) = e(K-1+n) + K E(K-1), and V(K).
-            let kk = s.steps as i64 - 1;
-            let e_new = hist.y(kk + ni) - xd(kk + ni);
-            let ke = ctrl.pending_feedback().unwrap_or(0.0);
-            let report = ctrl.learn(e_new + ke);
-            let theta = *ctrl.theta_hat();
-            let mut e_next = p.error_state;
-            e_next.as_mut_slice().rotate_left(1);
-            e_next[M - 1] = e_new;
-            let v_next = monitor
-                .as_ref()
-                .map(|mo| mo.value(&e_next, &theta))
-                .filter(|v| v.is_finite());
-            if theta.iter().all(|t| t.is_finite()) {
-                last_theta = theta;
-            }
-            emit(p, report.e1, report.v, v_next, s.every, &mut stats, sink);
-        } else {
-            emit(p, None, None, None, s.every, &mut stats, sink);
+    if diverged_at.is_none() {
+        // The last step's update: v(K-1) = e(K-1+n) + K E(K-1), and V(K).
+        let kk = s.steps as i64 - 1;
+        let e_new = hist.y(kk + ni) - xd(kk + ni);
+        let ke = ctrl.pending_feedback().unwrap_or(0.0);
+        let report = ctrl.learn(e_new + ke);
+        let theta = *ctrl.theta_hat();
+        let mut e_next = *ctrl.error_state();
+        e_next.as_mut_slice().rotate_left(1);
+        e_next[M - 1] = e_new;
+        let v_next = monitor
+            .as_ref()
+            .map(|mo| mo.value(&e_next, &theta))
+            .filter(|v| v.is_finite());
+        if theta.iter().all(|t| t.is_finite()) {
+            last_theta = theta;
         }
+        let dv = stats.change(v_prev, v_next);
+        if have_pending {
+            emit(&pending, report.e1, report.v, dv, sink);
+        }
+    } else if have_pending {
+        emit(&pending, None, None, None, sink);
     }
     let rows = stats.rows.max(1) as f64;
     let judged = assess(&stats.windows, diverged_at, &OutcomeRules::default());

@@ -119,7 +119,7 @@ impl Reference {
 
     /// `x_d(k)`; zero for `k < 0`. Past the end of [`Reference::Samples`] the
     /// last value is held (the scenario checks the samples cover the run).
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, k: i64) -> f64 {
         if k < 0 {
             return 0.0;
@@ -252,7 +252,7 @@ impl Disturbance {
     }
 
     /// `w(k)`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, k: u64) -> f64 {
         match self {
             Disturbance::None => 0.0,
@@ -284,7 +284,7 @@ impl Disturbance {
 /// stays in `[0, 2 pi) + phase` however long the run: as accurate as the
 /// unreduced formula, and the same cost at `k = 10^8` as at `k = 1`. `sin`
 /// is the `libm` crate's, as in expressions (the same bits on every platform).
-#[inline]
+#[inline(always)]
 fn sine_at(k: f64, period: f64, phase: f64) -> f64 {
     let cycles = k / period;
     // The fractional part without a call to `trunc` (k >= 0, period > 0);
