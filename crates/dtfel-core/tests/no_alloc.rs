@@ -1,4 +1,4 @@
-//! `Controller::step` allocates nothing: a counting global allocator (per thread,
+//! `Controller::step` (and `step_report`) allocates nothing: a counting global allocator (per thread,
 //! so the test harness's own threads do not disturb the count).
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -64,6 +64,8 @@ fn count_steps<L: Law<M, 3>, const M: usize>(mut c: Controller<L, M, 3>) -> usiz
     for k in 0..10_000 {
         acc += c.step(&input(k));
         acc += c.report().u_ff;
+        // The report returned by value (the simulator's path).
+        acc += c.step_report(&input(k)).u_fb;
     }
     let after = allocations();
     std::hint::black_box(acc);

@@ -190,3 +190,66 @@ fn normalization_divides_by_one_plus_g() {
         assert!((tn[i] - tp[i] / (1.0 + g0)).abs() < 1e-14);
     }
 }
+
+/// With no safeguard on, `apply` takes a short path (one addition); a
+/// safeguard that changes nothing (an unbounded projection box) takes the
+/// full one. Both must give the same estimates bit for bit, for every law,
+/// and `Safeguards::new().with_normalization(false)` must stay on the short path
+/// while `with_normalization(true)` leaves it.
+#[test]
+fn safeguards_off_short_path_equals_the_full_path_bit_for_bit() {
+    let inf = f64::INFINITY;
+    let noop = Safeguards::new()
+        .with_projection([-inf, -inf], [inf, inf])
+        .unwrap();
+    fn run<L: Law<2, 2> + Clone>(law: L, a: Safeguards<2>, b: Safeguards<2>) -> usize {
+        let mut x = ctl(law.clone(), a);
+        let mut y = ctl(law, b);
+        let mut moved = 0;
+        for k in 0..400 {
+            let ux = x.step(&input(k));
+            let uy = y.step(&input(k));
+            assert_eq!(ux.to_bits(), uy.to_bits(), "u at k = {k}");
+            for i in 0..2 {
+                assert_eq!(x.theta_hat()[i].to_bits(), y.theta_hat()[i].to_bits());
+            }
+            moved += usize::from(x.theta_hat()[0] != 0.0);
+        }
+        moved
+    }
+    let off = Safeguards::new().with_normalization(false);
+    assert!(run(Fel::new(-1.0).unwrap(), off, noop) > 300);
+    assert!(run(Composite::new(0.25).unwrap(), off, noop) > 300);
+    assert!(run(NormalizedGradient::new(0.5).unwrap(), off, noop) > 300);
+    assert!(run(AugmentedFel::new(0.5).unwrap(), off, noop) > 300);
+    // Normalisation on is not the short path: the estimates differ.
+    let mut plain = ctl(Fel::new(-1.0).unwrap(), off);
+    let mut normalized = ctl(Fel::new(-1.0).unwrap(), off.with_normalization(true));
+    for k in 0..50 {
+        plain.step(&input(k));
+        normalized.step(&input(k));
+    }
+    assert_ne!(plain.theta_hat(), normalized.theta_hat());
+}
+
+/// `step_report` is `step` returning its report: the same input `u`, the same
+/// report and the same estimates, step after step, with a `learn` on its own
+/// in between (whose report the next step repeats).
+#[test]
+fn step_report_returns_what_step_keeps() {
+    let s = Safeguards::new().with_dead_zone(0.05).unwrap();
+    let mut a = ctl(Composite::with_aux(0.25, -1.0).unwrap(), s);
+    let mut b = ctl(Composite::with_aux(0.25, -1.0).unwrap(), s);
+    for k in 0..300 {
+        if k % 7 == 3 {
+            // A simulator that computes v itself: learn, then step.
+            let v = input(k).error() + a.pending_feedback().unwrap();
+            assert_eq!(a.learn(v), b.learn(v));
+        }
+        let u = a.step(&input(k));
+        let r = b.step_report(&input(k));
+        assert_eq!(u.to_bits(), r.u.to_bits());
+        assert_eq!(*a.report(), r, "report at k = {k}");
+        assert_eq!(a.theta_hat(), b.theta_hat());
+    }
+}

@@ -649,7 +649,9 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
         let rep = ctrl.step_report(&input);
         let u = rep.u;
         let v_now = match &monitor {
-            Some(mo) => Some(mo.value(ctrl.error_state(), &rep.theta_hat)).filter(|v| v.is_finite()),
+            Some(mo) => {
+                Some(mo.value(ctrl.error_state(), &rep.theta_hat)).filter(|v| v.is_finite())
+            }
             None => None,
         };
         if k > 0 {
@@ -675,7 +677,16 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
         let xdk = xd_win.get(ki);
         if stats.take(k, yk - xdk, xdk, s.every) {
             let cols = [u, rep.u_ff, rep.u_fb, rep.u_ad, rep.g];
-            keep_row(&mut pending, k, xdk, yk, cols, rep.theta_hat, ctrl.error_state(), v_now);
+            keep_row(
+                &mut pending,
+                k,
+                xdk,
+                yk,
+                cols,
+                rep.theta_hat,
+                ctrl.error_state(),
+                v_now,
+            );
             have_pending = true;
         }
         v_prev = v_now;
