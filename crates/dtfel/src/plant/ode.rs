@@ -315,7 +315,30 @@ where
 /// `m` (row-major `n x n`) is overwritten. Fails when a pivot is below
 /// `n eps max|M_ij|` (singular to working precision) or not finite.
 pub fn lu_solve(m: &mut [f64], b: &mut [f64]) -> bool {
-    let n = b.len();
+    // The same elimination for every size; small sizes get a copy with `n`
+    // a constant (loops unrolled, no bounds checks: a mass matrix is solved
+    // at every right-hand-side evaluation), the same operations in the same
+    // order, so the same bits.
+    match b.len() {
+        1 => lu_fixed::<1>(m, b),
+        2 => lu_fixed::<2>(m, b),
+        3 => lu_fixed::<3>(m, b),
+        4 => lu_fixed::<4>(m, b),
+        5 => lu_fixed::<5>(m, b),
+        6 => lu_fixed::<6>(m, b),
+        n => lu_in_place(m, b, n),
+    }
+}
+
+fn lu_fixed<const N: usize>(m: &mut [f64], b: &mut [f64]) -> bool {
+    if m.len() != N * N || b.len() != N {
+        return lu_in_place(m, b, b.len());
+    }
+    lu_in_place(m, b, N)
+}
+
+#[inline(always)]
+fn lu_in_place(m: &mut [f64], b: &mut [f64], n: usize) -> bool {
     let scale = m.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
     if !scale.is_finite() || scale == 0.0 {
         return false;
