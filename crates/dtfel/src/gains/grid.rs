@@ -232,6 +232,7 @@ pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSetti
         den: h.den(),
         tf: None,
         escalate_touching: false,
+        exact_min: false,
         shift: 0,
     };
     if let Ok(v) = passivity::decide(&h, &poles, settings, false, &input) {

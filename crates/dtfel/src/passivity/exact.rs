@@ -690,6 +690,323 @@ pub(crate) fn minimise(r: &IntPoly, q: &IntPoly, exp: i64, seeds: &[f64]) -> (f6
     best
 }
 
+/// The square-free part `p / gcd(p, p')` (primitive; the sign of `p` kept
+/// up to a positive factor where `p` has no multiple root).
+pub(crate) fn square_free(p: &IntPoly) -> IntPoly {
+    if p.degree() == 0 {
+        return p.clone();
+    }
+    p.div_exact(&p.gcd(&p.derivative()))
+}
+
+/// A real root of a square-free polynomial, isolated: exactly at a dyadic
+/// point, or the only root in the open interval `(a, b)`, where the
+/// polynomial changes sign (nonzero at both ends).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Isolated {
+    /// The root itself.
+    At(Dyadic),
+    /// The only root in `(a, b)`.
+    In(Dyadic, Dyadic),
+}
+
+impl Isolated {
+    fn left(&self) -> &Dyadic {
+        match self {
+            Isolated::At(x) | Isolated::In(x, _) => x,
+        }
+    }
+}
+
+/// `a < b` for dyadics.
+fn dy_lt(a: &Dyadic, b: &Dyadic) -> bool {
+    let k = a.k.max(b.k);
+    (&a.m << ((k - a.k) as usize)) < (&b.m << ((k - b.k) as usize))
+}
+
+/// The real roots of the square-free `p` in `[-1, 1]`, isolated, in
+/// increasing order (`None` when `budget` runs out).
+pub(crate) fn isolate_roots(p: &IntPoly, budget: &mut Budget) -> Option<Vec<Isolated>> {
+    let mut out = Vec::new();
+    if p.degree() == 0 {
+        return Some(out);
+    }
+    let (lo, hi) = (Dyadic::int(-1), Dyadic::int(1));
+    let (s_lo, s_hi) = (p.sign_at(&lo), p.sign_at(&hi));
+    if s_lo == Sign::NoSign {
+        out.push(Isolated::At(lo.clone()));
+    }
+    if s_hi == Sign::NoSign {
+        out.push(Isolated::At(hi.clone()));
+    }
+    let sturm = Sturm::new(p);
+    let mut stack = vec![(lo, s_lo, hi, s_hi)];
+    while let Some((a, sa, b, sb)) = stack.pop() {
+        if budget.evaluations == 0 {
+            return None;
+        }
+        budget.evaluations -= 1;
+        let k = sturm.count_open(&a, &b);
+        if k == 0 {
+            continue;
+        }
+        if k == 1 && sa != Sign::NoSign && sb != Sign::NoSign && sa != sb {
+            out.push(Isolated::In(a, b));
+            continue;
+        }
+        let m = a.mid(&b);
+        let sm = p.sign_at(&m);
+        if sm == Sign::NoSign {
+            out.push(Isolated::At(m.clone()));
+        }
+        stack.push((a, sa, m.clone(), sm));
+        stack.push((m, sm, b, sb));
+    }
+    out.sort_by(|x, y| {
+        if dy_lt(x.left(), y.left()) {
+            std::cmp::Ordering::Less
+        } else if dy_lt(y.left(), x.left()) {
+            std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
+        }
+    });
+    Some(out)
+}
+
+/// Narrows an isolating interval of a root of `p` by bisection on the sign
+/// of `p` until its width is at most `2^-bits` (or the root is hit).
+fn refine(p: &IntPoly, root: Isolated, bits: u32, budget: &mut Budget) -> Option<Isolated> {
+    let Isolated::In(mut a, mut b) = root else {
+        return Some(root);
+    };
+    let sa = p.sign_at(&a);
+    loop {
+        let k = a.k.max(b.k);
+        let w = (&b.m << ((k - b.k) as usize)) - (&a.m << ((k - a.k) as usize));
+        // width = w / 2^k
+        if (w.bits() as i64) - (k as i64) <= -(bits as i64) {
+            return Some(Isolated::In(a, b));
+        }
+        if budget.evaluations == 0 {
+            return None;
+        }
+        budget.evaluations -= 1;
+        let m = a.mid(&b);
+        let sm = p.sign_at(&m);
+        if sm == Sign::NoSign {
+            return Some(Isolated::At(m));
+        }
+        if sm == sa {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+}
+
+/// The sign of `p` just right of `x` (`p` not the zero polynomial): that of
+/// its first derivative not vanishing at `x`.
+fn sign_right_of(p: &IntPoly, x: &Dyadic) -> Sign {
+    let mut d = p.clone();
+    loop {
+        let s = d.sign_at(x);
+        if s != Sign::NoSign || d.degree() == 0 {
+            return s;
+        }
+        d = d.derivative();
+    }
+}
+
+/// The multiplicity of `x` as a root of `p` (0 when `p(x) != 0`).
+fn multiplicity_at(p: &IntPoly, x: &Dyadic) -> usize {
+    let mut d = p.clone();
+    let mut k = 0;
+    while !d.is_zero() && d.sign_at(x) == Sign::NoSign {
+        d = d.derivative();
+        k += 1;
+    }
+    k
+}
+
+fn flip(s: Sign) -> Sign {
+    match s {
+        Sign::Minus => Sign::Plus,
+        Sign::Plus => Sign::Minus,
+        Sign::NoSign => Sign::NoSign,
+    }
+}
+
+/// `inf Re H(e^{j theta})` over the circle minus the poles on it, exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Infimum {
+    /// `Re H` is unbounded below (near a pole on the circle).
+    NegInfinity,
+    /// The infimum, attained at `x = cos(theta)`: the exact value at a dyadic
+    /// point within `2^-64` of a critical point (or at `x = +-1`), rounded
+    /// to `f64`.
+    Finite { value: f64, x: f64 },
+}
+
+/// The infimum of `Re H = 2^exp R(x) / Q(x)` on `[-1, 1]` minus the zeros of
+/// `Q` (`R`, `Q` of [`ExactTf::re_numerator`] and
+/// [`ExactTf::re_denominator`], `Q >= 0` there), decided in big integers.
+///
+/// With `g = gcd(R, Q)`, `R1 = R / g` and `Q1 = Q / g` (coprime, `R1 / Q1 =
+/// R / Q` times a positive constant), the poles of `Re H` on the circle are
+/// the roots of `Q1` in `[-1, 1]`; beside each, `Re H` tends to infinity
+/// with the sign of `R1(x0) Q1(x)`: `-inf` on some side makes the infimum
+/// `-inf`. Otherwise the infimum is attained at `x = +-1` or at a real root
+/// of `W = (R1' Q1 - R1 Q1') / gcd(R1' Q1 - R1 Q1', Q1)` (the critical
+/// points, the factor vanishing at multiple roots of `Q1` divided out):
+/// those are isolated by a Sturm sequence and narrowed to `2^-64`, and
+/// `Re H` is evaluated exactly there. `None` when `budget` runs out.
+pub(crate) fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -> Option<Infimum> {
+    let value = |x: &Dyadic| -> f64 {
+        if let Some(v) = re_h_at(r, q, exp, x) {
+            return v;
+        }
+        // A common root of R and Q (a removable point): the limit, from
+        // points beside it.
+        let e = Dyadic {
+            m: BigInt::one(),
+            k: x.k.max(1) + 64,
+        };
+        let shift = |s: i64| {
+            let k = x.k.max(e.k);
+            Dyadic {
+                m: (&x.m << ((k - x.k) as usize)) + s * (&e.m << ((k - e.k) as usize)),
+                k,
+            }
+        };
+        [shift(1), shift(-1)]
+            .iter()
+            .filter_map(|y| re_h_at(r, q, exp, y))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let one = Dyadic::int(1);
+    let minus_one = Dyadic::int(-1);
+    if r.is_zero() {
+        // Re H = 0 wherever it is defined.
+        let x = [
+            Dyadic::int(0),
+            Dyadic::from_f64(0.5),
+            Dyadic::from_f64(-0.5),
+        ]
+        .into_iter()
+        .find(|x| q.sign_at(x) != Sign::NoSign)
+        .unwrap_or(Dyadic::int(0));
+        return Some(Infimum::Finite {
+            value: 0.0,
+            x: x.to_f64(),
+        });
+    }
+    let g = r.gcd(q);
+    let (r1, q1) = (r.div_exact(&g), q.div_exact(&g));
+    // Poles: the roots of Q1 in [-1, 1].
+    let poles = if q1.degree() == 0 {
+        Vec::new()
+    } else {
+        isolate_roots(&square_free(&q1), budget)?
+    };
+    let r1s = square_free(&r1);
+    let r1_sturm = (r1s.degree() > 0).then(|| Sturm::new(&r1s));
+    let mut pole_points: Vec<Dyadic> = Vec::new();
+    for pole in poles {
+        let (sr, left, right, at) = match pole {
+            Isolated::At(x0) => {
+                let right = sign_right_of(&q1, &x0);
+                let k = multiplicity_at(&q1, &x0);
+                let left = if k % 2 == 1 { flip(right) } else { right };
+                (r1.sign_at(&x0), left, right, x0)
+            }
+            Isolated::In(a0, b0) => {
+                // Narrow until R1 has no root in [a, b]: its sign there is
+                // its (nonzero) sign at the pole.
+                let (mut a, mut b) = (a0, b0);
+                let qs = square_free(&q1);
+                loop {
+                    let clear = r1.sign_at(&a) != Sign::NoSign
+                        && r1.sign_at(&a) == r1.sign_at(&b)
+                        && r1_sturm.as_ref().is_none_or(|s| s.count_open(&a, &b) == 0);
+                    if clear {
+                        break;
+                    }
+                    if budget.evaluations == 0 {
+                        return None;
+                    }
+                    budget.evaluations -= 1;
+                    let m = a.mid(&b);
+                    match qs.sign_at(&m) {
+                        Sign::NoSign => {
+                            a = m.clone();
+                            b = m;
+                            break;
+                        }
+                        s if s == qs.sign_at(&a) => a = m,
+                        _ => b = m,
+                    }
+                }
+                if a == b {
+                    let right = sign_right_of(&q1, &a);
+                    let k = multiplicity_at(&q1, &a);
+                    let left = if k % 2 == 1 { flip(right) } else { right };
+                    (r1.sign_at(&a), left, right, a)
+                } else {
+                    let m = a.mid(&b);
+                    (r1.sign_at(&a), q1.sign_at(&a), q1.sign_at(&b), m)
+                }
+            }
+        };
+        let has_left = dy_lt(&minus_one, &at);
+        let has_right = dy_lt(&at, &one);
+        let down = |s: Sign| s != Sign::NoSign && sr != Sign::NoSign && s != sr;
+        if (has_left && down(left)) || (has_right && down(right)) {
+            return Some(Infimum::NegInfinity);
+        }
+        pole_points.push(at);
+    }
+    // Candidates: x = +-1 (unless poles) and the critical points.
+    let mut best: Option<(f64, f64)> = None;
+    let mut consider = |v: f64, x: &Dyadic| {
+        // -inf: a value below -f64::MAX (the coefficients near overflow).
+        if v < f64::INFINITY && best.is_none_or(|(b, _)| v < b) {
+            best = Some((v, x.to_f64()));
+        }
+    };
+    for x in [&minus_one, &one] {
+        if q1.sign_at(x) != Sign::NoSign {
+            consider(value(x), x);
+        }
+    }
+    let w1 = r1.derivative().mul(&q1).sub(&r1.mul(&q1.derivative()));
+    if !w1.is_zero() {
+        let w2 = w1.div_exact(&w1.gcd(&q1));
+        let ws = square_free(&w2);
+        if ws.degree() > 0 {
+            for root in isolate_roots(&ws, budget)? {
+                match refine(&ws, root, 64, budget)? {
+                    Isolated::At(x) => {
+                        if q1.sign_at(&x) != Sign::NoSign {
+                            consider(value(&x), &x);
+                        }
+                    }
+                    Isolated::In(a, b) => {
+                        for x in [a, b] {
+                            if q1.sign_at(&x) != Sign::NoSign {
+                                consider(value(&x), &x);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // No finite value found (only poles): cannot happen for a nonconstant
+    // Q1 on an interval, but never guess.
+    best.map(|(value, x)| Infimum::Finite { value, x })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -63,10 +63,13 @@ pub struct Verdict {
     pub positive_real: bool,
     /// Strictly positive real (Theorem 1: stable and `Re H > 0` on the circle).
     pub strictly_positive_real: bool,
-    /// `min_theta Re H(e^{j theta})`, where it is defined (`None` with poles on
-    /// the unit circle that make it unbounded below).
+    /// The infimum of `Re H(e^{j theta})` over the circle minus the poles on
+    /// it, to `1e-10` relative wherever it is finite; `None` only where it is
+    /// `-inf` (beside a pole on the circle). Computed exactly where the
+    /// floating-point bound is wider (docs/analysis.md, with its limits).
     pub min_re: Option<f64>,
-    /// An angle in `[0, pi]` attaining `min_re`.
+    /// An angle in `[0, pi]` attaining `min_re`, or the angle of a pole on
+    /// the circle beside which `Re H` tends to it.
     pub theta_at_min: Option<f64>,
     /// The tolerance used for "touches zero".
     pub tolerance: f64,
@@ -143,6 +146,7 @@ pub(crate) fn analyse_with(
         den: h.den(),
         tf: Some(exact.unwrap_or(&own)),
         escalate_touching: true,
+        exact_min: true,
         shift,
     };
     // The realisation and certificate are of H itself (normalised as
@@ -296,12 +300,54 @@ pub(crate) struct ExactInput<'a> {
     /// (exact when `Re H` touches zero exactly; else the tolerance verdict).
     /// The gain grid does without (its verdicts there are `tolerance`).
     pub(crate) escalate_touching: bool,
+    /// Whether `min_re` must be the true infimum to `1e-10` relative (what
+    /// [`analyse`] reports): where the floating-point value's rounding bound
+    /// is wider, or poles on the circle make it unbounded, it is computed
+    /// exactly by [`exact::infimum`]. The gain grid does without (it
+    /// reports no minimum).
+    pub(crate) exact_min: bool,
     /// `tf = 2^shift h` (the power of two [`analyse`] scales by).
     pub(crate) shift: i32,
 }
 
 /// Sturm-sequence evaluations the exact sign decision may spend.
 const EXACT_BUDGET: usize = 20_000;
+
+/// `min_re` is reported to this relative accuracy (docs/analysis.md).
+const MIN_RE_ACCURACY: f64 = 1e-10;
+
+/// `inf Re H` of the exact `H`, in the units of the balanced `h` the
+/// decision works on (`H = 2^shift h`); `None` beyond the exact path's limits.
+fn exact_infimum(ex: &exact::ExactTf, shift: i32) -> Option<exact::Infimum> {
+    let r = ex.re_numerator();
+    if r.degree().max(ex.den.degree()) > INFIMUM_MAX_DEGREE {
+        return None;
+    }
+    let q = ex.re_denominator();
+    let mut budget = exact::Budget {
+        evaluations: EXACT_BUDGET,
+    };
+    exact::infimum(&r, &q, ex.exp - shift as i64, &mut budget)
+}
+
+/// `min_re` and `theta_at_min` from an exact infimum (`None`: `-inf`).
+fn set_min(d: &mut Decision, inf: &exact::Infimum) {
+    match *inf {
+        exact::Infimum::NegInfinity => {
+            d.min_re = None;
+            d.theta_at_min = None;
+        }
+        exact::Infimum::Finite { value, x } => {
+            d.min_re = Some(value);
+            d.theta_at_min = Some(x.clamp(-1.0, 1.0).acos());
+        }
+    }
+}
+
+/// Largest degree of `R(x)` and `Q(x)` for which [`exact::infimum`] runs
+/// (its Sturm sequence is of degree about twice that; beyond, the exact
+/// path's seeded minimum is used where the poles are inside the circle).
+const INFIMUM_MAX_DEGREE: usize = 16;
 
 /// Largest degree of `R(x)` the exact path takes on (beyond it, big-integer
 /// Sturm sequences take too long for an interactive answer).
@@ -368,6 +414,14 @@ pub(crate) fn decide(
             d.certified = Certified::Tolerance(tol);
         } else {
             escalate(h, ex(), input.shift, settings, theta, &mut d);
+            return Ok(d);
+        }
+        // The verdict is proven; the value is reported to 1e-10 relative,
+        // computed exactly where its rounding bound is wider than that.
+        if input.exact_min && !(eb <= MIN_RE_ACCURACY * min.abs()) {
+            if let Some(inf @ exact::Infimum::Finite { .. }) = exact_infimum(ex(), input.shift) {
+                set_min(&mut d, &inf);
+            }
         }
         return Ok(d);
     }
@@ -387,6 +441,22 @@ pub(crate) fn decide(
             );
             return Ok(d);
         }
+        // The infimum of the exact Re H, with the poles on the circle.
+        let inf = if input.exact_min {
+            exact_infimum(ex(), input.shift)
+        } else {
+            None
+        };
+        if inf == Some(exact::Infimum::NegInfinity) {
+            // Re H tends to -inf beside a pole on the circle: negative
+            // somewhere, so not PR, exactly.
+            d.certified = Certified::Exact;
+            return Ok(d);
+        }
+        let exact_min = match inf {
+            Some(exact::Infimum::Finite { value, x }) => Some((value, x.clamp(-1.0, 1.0).acos())),
+            _ => None,
+        };
         match marginal_min_re(h, &d.unit_circle_poles, settings.zero_tol)? {
             Some((min, theta, tol)) => {
                 if min.is_nan() {
@@ -395,29 +465,46 @@ pub(crate) fn decide(
                             .into(),
                     ));
                 }
-                let (mut min, mut theta) = (min, theta);
-                for p in &d.unit_circle_poles {
-                    let a = p.arg().abs();
-                    for t in [a - 1e-2, a + 1e-2] {
-                        if !(0.0..=std::f64::consts::PI).contains(&t) {
-                            continue;
-                        }
-                        let v = h.freq_response(t).re;
-                        if v < min {
-                            (min, theta) = (v, t);
+                let (min, theta) = exact_min.unwrap_or_else(|| {
+                    let (mut min, mut theta) = (min, theta);
+                    for p in &d.unit_circle_poles {
+                        let a = p.arg().abs();
+                        for t in [a - 1e-2, a + 1e-2] {
+                            if !(0.0..=std::f64::consts::PI).contains(&t) {
+                                continue;
+                            }
+                            let v = h.freq_response(t).re;
+                            if v < min {
+                                (min, theta) = (v, t);
+                            }
                         }
                     }
-                }
+                    (min, theta)
+                });
                 d.min_re = Some(min);
                 d.theta_at_min = Some(theta);
                 d.tolerance = tol;
                 d.positive_real = touches_zero(min, tol).0;
-                d.certified = Certified::Tolerance(tol);
+                // Re H below -tol (an exact value) disproves PR exactly.
+                d.certified = if exact_min.is_some() && min < -tol {
+                    Certified::Exact
+                } else {
+                    Certified::Tolerance(tol)
+                };
             }
             None => {
                 // Repeated poles on the circle, or a residue with Res/p not
-                // real and positive: not PR, with the residue test's tolerance.
+                // real and positive: not PR, with the residue test's
+                // tolerance (exactly, where Re H is below zero somewhere).
                 d.certified = Certified::Tolerance(settings.zero_tol);
+                if let Some((min, theta)) = exact_min {
+                    d.min_re = Some(min);
+                    d.theta_at_min = Some(theta);
+                    d.tolerance = zero_tolerance(h, min, theta, settings.zero_tol);
+                    if min < -d.tolerance {
+                        d.certified = Certified::Exact;
+                    }
+                }
             }
         }
         return Ok(d);
@@ -430,6 +517,21 @@ pub(crate) fn decide(
                 d.tolerance = zero_tolerance(h, ext.min, ext.theta_at_min, settings.zero_tol);
                 d.min_re = Some(ext.min);
                 d.theta_at_min = Some(ext.theta_at_min);
+                let eb = re_h_error_bound(h, ext.theta_at_min);
+                if input.exact_min && !(ext.enclosed && eb <= MIN_RE_ACCURACY * ext.min.abs()) {
+                    if let Some(inf) = exact_infimum(ex(), input.shift) {
+                        set_min(&mut d, &inf);
+                    }
+                }
+            }
+        }
+    } else if min_if_unstable && input.exact_min {
+        // Poles on the circle and outside: Re H may still be bounded below.
+        if let Some(inf) = exact_infimum(ex(), input.shift) {
+            set_min(&mut d, &inf);
+            if let Some(m) = d.min_re {
+                d.tolerance =
+                    zero_tolerance(h, m, d.theta_at_min.unwrap_or(0.0), settings.zero_tol);
             }
         }
     }
@@ -493,7 +595,25 @@ fn escalate(
     for i in 0..=32 {
         seeds.push((std::f64::consts::PI * i as f64 / 32.0).cos());
     }
-    let (m, x) = exact::minimise(&r, &q, ex.exp - shift as i64, &seeds);
+    let mut inf_budget = exact::Budget {
+        evaluations: EXACT_BUDGET,
+    };
+    let small = r.degree().max(q.degree()) <= INFIMUM_MAX_DEGREE;
+    let inf = small
+        .then(|| exact::infimum(&r, &q, ex.exp - shift as i64, &mut inf_budget))
+        .flatten();
+    let (mut m, mut x) = match inf {
+        Some(exact::Infimum::Finite { value, x }) => (value, x),
+        _ => exact::minimise(&r, &q, ex.exp - shift as i64, &seeds),
+    };
+    // The exact sign's witness is a value Re H takes.
+    if let exact::SignOnInterval::Negative { at } = &sign {
+        if let Some(v) = exact::re_h_at(&r, &q, ex.exp - shift as i64, at) {
+            if v < m {
+                (m, x) = (v, at.to_f64());
+            }
+        }
+    }
     // Touching: R >= 0 with a root, so the infimum is 0 exactly.
     let m = if sign == exact::SignOnInterval::Touches {
         0.0

@@ -14,6 +14,7 @@ mod gain_regions;
 mod general_plants;
 mod kyp_certificate;
 mod lti;
+mod min_re;
 mod numerical_edge_cases;
 mod oracle;
 mod outcomes;

@@ -181,7 +181,10 @@ pub fn check(num: &[f64], den: &[f64]) -> Outcome {
         assert!((0.0..=PI).contains(&t), "{case}: theta_at_min {t}");
         let avoid: Vec<f64> = v.unit_circle_poles.iter().map(|p| p.arg().abs()).collect();
         let s = sample(&nc, &dc, &v.poles, &[t], &avoid);
-        let tol = 1e-8 * s.scale.max(m.abs()) + 64.0 * s.err + v.tolerance;
+        // (The sampling's own evaluation loses everything below the normal
+        // range: an absolute floor.)
+        let tol =
+            1e-8 * s.scale.max(m.abs()) + 64.0 * s.err + v.tolerance + 64.0 * f64::MIN_POSITIVE;
         if s.err <= 1e-6 * s.scale.max(1e-300) {
             assert!(
                 s.min >= m - tol,
