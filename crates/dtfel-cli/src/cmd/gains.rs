@@ -1,8 +1,6 @@
 //! `dtfel gains`: one gain vector (`--gains`), or a `(Kp, Kd)` grid (`--kp --kd`).
 
-use super::{
-    certificate_json, complex_list_json, fmt_complex, fmt_num, print_table, verdict_lines, yn,
-};
+use super::{fmt_complex, fmt_num, print_table, verdict_lines, yn};
 use crate::cli::GainsArgs;
 use crate::exit::{from_lib, usage};
 use crate::figures::{self, Marker, RegionFigure, RegionLayer};
@@ -13,7 +11,8 @@ use crate::progress;
 use anyhow::Result;
 use dtfel::gains::{ErrorModel, Feedthrough, GainAnalysis, GridAxis, RegionMap, classify_grid};
 use dtfel::passivity::SprSettings;
-use serde_json::{Value, json};
+use dtfel::report::analysis_json;
+use serde_json::json;
 use std::path::Path;
 
 /// Runs the command.
@@ -72,16 +71,31 @@ fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {
     let model = ErrorModel::with_name(&k, "--gains").map_err(from_lib)?;
     let a = model
         .analyse(choice, &SprSettings::default())
-        .map_err(|e| match e {
-            dtfel::Error::SingularFeedthrough => usage(format!(
-                "--d: paper's d = c (A + I)^-1 b is undefined for gains [{}]: A + I is singular (pole at z = -1); use --d spr or a number",
-                k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
-            )),
-            dtfel::Error::UnitCirclePoles { .. } => usage(format!(
-                "--d: d* is undefined for gains [{}]: poles on the unit circle; use --d paper or a number",
-                k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
-            )),
-            other => from_lib(other),
+        .map_err(|e| {
+            let gains = k.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ");
+            // With a pole at z = -1 both choices are undefined: only a number is left.
+            let singular = matches!(e, dtfel::Error::UnitCirclePoles { .. })
+                && matches!(
+                    model.feedthrough(Feedthrough::Paper),
+                    Err(dtfel::Error::SingularFeedthrough)
+                );
+            let hint = if singular {
+                Some(
+                    "use a number for --d (--d paper is undefined too: A + I is singular, a pole at z = -1)"
+                        .to_string(),
+                )
+            } else {
+                super::d_undefined_hint(&e, "--d", "--d paper", "--d spr")
+            };
+            match (&e, hint) {
+                (dtfel::Error::SingularFeedthrough, Some(h)) => usage(format!(
+                    "--d: paper's d = c (A + I)^-1 b is undefined for gains [{gains}]: A + I is singular (pole at z = -1); {h}"
+                )),
+                (dtfel::Error::UnitCirclePoles { .. }, Some(h)) => usage(format!(
+                    "--d: d* is undefined for gains [{gains}]: poles on the unit circle; {h}"
+                )),
+                _ => from_lib(e),
+            }
         })?;
     if json_out {
         println!("{}", serde_json::to_string_pretty(&analysis_json(&a))?);
@@ -89,37 +103,6 @@ fn single(gains: &str, choice: Feedthrough, json_out: bool) -> Result<()> {
         print_table(&analysis_rows(&a));
     }
     Ok(())
-}
-
-/// JSON of one gain analysis.
-pub fn analysis_json(a: &GainAnalysis) -> Value {
-    let v = &a.verdict;
-    let mut obj = json!({
-        "gains": a.gains,
-        "schur": a.schur,
-        "poles": complex_list_json(&a.poles),
-        "spectral_radius": v.spectral_radius,
-        "d_choice": a.choice.label(),
-        "d": a.d,
-        "d_star": a.d_star,
-        "positive_real": v.positive_real,
-        "strictly_positive_real": v.strictly_positive_real,
-        "min_re": v.min_re,
-        "theta_at_min": v.theta_at_min,
-        "paper_conditions": a.paper.map(|p| json!({
-            "kp": p.kp, "kd": p.kd,
-            "c21": p.c21, "c22": p.c22, "c23": p.c23, "c24": p.c24,
-            "value_23": p.v23, "value_24": p.v24,
-            "all": p.all(),
-        })),
-        "theorem2": a.theorem2.map(|t| json!({
-            "d": t.d, "i": t.i_schur, "ii": t.ii, "iii": t.iii,
-            "value_ii": t.ii_value, "value_iii": t.iii_value, "all": t.holds(),
-        })),
-        "certificate": v.certificate.as_ref().map(certificate_json),
-    });
-    super::add_certified_json(&mut obj, v);
-    obj
 }
 
 fn analysis_rows(a: &GainAnalysis) -> Vec<(String, String)> {
@@ -258,14 +241,17 @@ pub fn write_regions_csv(path: &Path, map: &RegionMap) -> Result<()> {
         .par_iter()
         .enumerate()
         .map(|(ikd, kd)| {
+            if ikd == 0 {
+                crate::exit::panic_point("gains:regions-csv-worker");
+            }
             let mut s = String::with_capacity(nkp * 32);
             for (ikp, kp) in map.kp.iter().enumerate() {
                 let c = map.cells[ikd * nkp + ikp];
                 let _ = writeln!(
                     s,
                     "{},{},{},{},{},{}",
-                    crate::exit::shortest(*kp),
-                    crate::exit::shortest(*kd),
+                    super::coordinate(*kp),
+                    super::coordinate(*kd),
                     c.schur as u8,
                     c.paper as u8,
                     c.pr as u8,
