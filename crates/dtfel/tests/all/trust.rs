@@ -311,3 +311,57 @@ fn fixed_d_margin_is_never_larger_than_the_radius() {
     }
     assert!(tested >= 8, "{tested}");
 }
+
+/// Issue 11 item 4's counter-example: `dtfel design --taps 4 --require pr
+/// --d 1` claimed a margin of 0.370 while `K*` below, 0.277 from the design,
+/// is not PR with `d = 1`. The design's margin is now a proven lower bound:
+/// below the distance to `K*` (which still fails), and every sampled point of
+/// the ball (random directions, radius just below the margin, and inside)
+/// is Schur and PR with `d = 1` by the exact verdict.
+#[test]
+fn design_m4_d1_margin_excludes_the_issue_counter_example() {
+    use dtfel::gains::design::{DesignSettings, MarginKind, Requirement, design, satisfies};
+    let k_star = [
+        0.2263502342860926,
+        -0.1905777970896513,
+        0.10491877240640993,
+        0.1743420942320359,
+    ];
+    let choice = Feedthrough::Value(1.0);
+    assert!(!satisfies(&k_star, choice, Requirement::Pr));
+    let d = design(&DesignSettings::new(4, choice, Requirement::Pr)).unwrap();
+    assert_eq!(d.margin_kind, MarginKind::ProvenLowerBound);
+    let dist = d
+        .gains
+        .iter()
+        .zip(&k_star)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        d.margin > 0.0 && d.margin < dist,
+        "margin {} vs {dist}",
+        d.margin
+    );
+    let mut rng = super::common::Rng::new(44);
+    for i in 0..400 {
+        let mut u: Vec<f64> = (0..4).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let t = if i % 2 == 0 {
+            1.0 - 1e-9
+        } else {
+            rng.unit().powf(0.25)
+        };
+        for x in &mut u {
+            *x *= d.margin * t / n;
+        }
+        let k: Vec<f64> = d.gains.iter().zip(&u).map(|(a, b)| a + b).collect();
+        assert!(
+            satisfies(&k, choice, Requirement::Pr),
+            "{k:?} at {} of {:?} (margin {}) is not PR with d = 1",
+            d.margin * t,
+            d.gains,
+            d.margin
+        );
+    }
+}
