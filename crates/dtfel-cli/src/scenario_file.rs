@@ -3,8 +3,10 @@
 
 use crate::exit::usage;
 use anyhow::Result;
-use dtfel::sim::spec::{GeneralScenarioSpec, PlantKindSpec};
-use dtfel::sim::{GeneralScenario, Scenario, ScenarioSpec, plant_kind_of};
+use dtfel::sim::spec::{ChannelScenarioSpec, GeneralScenarioSpec};
+use dtfel::sim::{
+    ChannelScenario, GeneralScenario, Scenario, ScenarioFamily, ScenarioSpec, scenario_family,
+};
 use std::path::Path;
 
 /// Reads, parses and validates a scenario file.
@@ -23,25 +25,36 @@ pub enum Loaded {
     Normal(Box<Scenario>),
     /// A `discrete` or `continuous` plant.
     General(Box<GeneralScenario>),
+    /// A normal-form plant with `order` a list (one entry per channel).
+    Channels(Box<ChannelScenario>),
 }
 
 /// Reads, parses and validates a scenario file of any plant kind.
 pub fn load_any(path: &Path) -> Result<Loaded> {
     let shown = path.display().to_string();
     let text = read_text(path)?;
-    if plant_kind_of(&text) == PlantKindSpec::NormalForm {
-        return Ok(Loaded::Normal(Box::new(load(path)?)));
-    }
-    let spec =
-        GeneralScenarioSpec::from_toml_str(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let loader = move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
         let bytes = read_csv_bytes(&dir, file)?;
         dtfel::sim::csv_ref::column(file, &bytes, column, None)
     };
-    GeneralScenario::from_spec(&spec, &loader)
-        .map(|s| Loaded::General(Box::new(s)))
-        .map_err(|e| usage(format!("{shown}: {e}")))
+    match scenario_family(&text) {
+        ScenarioFamily::NormalForm => Ok(Loaded::Normal(Box::new(load(path)?))),
+        ScenarioFamily::Channels => {
+            let spec = ChannelScenarioSpec::from_toml_str(&text)
+                .map_err(|e| usage(format!("{shown}: {e}")))?;
+            ChannelScenario::from_spec(&spec, &loader)
+                .map(|s| Loaded::Channels(Box::new(s)))
+                .map_err(|e| usage(format!("{shown}: {e}")))
+        }
+        ScenarioFamily::General => {
+            let spec = GeneralScenarioSpec::from_toml_str(&text)
+                .map_err(|e| usage(format!("{shown}: {e}")))?;
+            GeneralScenario::from_spec(&spec, &loader)
+                .map(|s| Loaded::General(Box::new(s)))
+                .map_err(|e| usage(format!("{shown}: {e}")))
+        }
+    }
 }
 
 /// Reads and parses a scenario file without validating the values.

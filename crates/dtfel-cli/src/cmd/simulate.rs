@@ -19,7 +19,11 @@ pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
         scenario_file::Loaded::Normal(s) => *s,
         scenario_file::Loaded::General(s) => {
             let tx = output::OutputDir::begin(args.out.as_deref(), args.force, &s.name)?;
-            return super::simulate_general::run_cmd(&s, tx, args.json);
+            return super::simulate_general::run_cmd((&*s).into(), tx, args.json);
+        }
+        scenario_file::Loaded::Channels(s) => {
+            let tx = output::OutputDir::begin(args.out.as_deref(), args.force, &s.name)?;
+            return super::simulate_general::run_cmd((&*s).into(), tx, args.json);
         }
     };
     let tx = output::OutputDir::begin(args.out.as_deref(), args.force, &scenario.name)?;

@@ -1,5 +1,6 @@
-//! `dtfel simulate` for `discrete` and `continuous` plants: `trace.csv` with
-//! the columns the scenario names, `summary.json`, and the plot.
+//! `dtfel simulate` for scenarios with channels: `discrete` and `continuous`
+//! plants, and normal-form plants with `order` a list. `trace.csv` with the
+//! columns the scenario names, `summary.json`, and the plot.
 
 use super::fmt_num;
 use crate::exit::from_lib;
@@ -7,28 +8,113 @@ use crate::figures::{self, LineStyle, Panel, Series, TimeSeriesFigure, YScale};
 use crate::output;
 use anyhow::Result;
 use dtfel::sim::general::ChannelValues;
-use dtfel::sim::{GeneralRow, GeneralRun, GeneralScenario, GeneralSink, run_general};
+use dtfel::sim::{
+    ChannelScenario, GeneralRow, GeneralScenario, GeneralSink, GeneralSummary, run_channels,
+    run_general,
+};
 use std::io::Write;
 use std::path::Path;
 
-/// Runs the command's general-plant half.
+/// A scenario whose trace has channels.
+#[derive(Clone, Copy)]
+pub enum Channels<'a> {
+    /// A `discrete` or `continuous` plant.
+    General(&'a GeneralScenario),
+    /// A normal-form plant with `p` channels.
+    NormalForm(&'a ChannelScenario),
+}
+
+impl<'a> From<&'a GeneralScenario> for Channels<'a> {
+    fn from(s: &'a GeneralScenario) -> Self {
+        Channels::General(s)
+    }
+}
+
+impl<'a> From<&'a ChannelScenario> for Channels<'a> {
+    fn from(s: &'a ChannelScenario) -> Self {
+        Channels::NormalForm(s)
+    }
+}
+
+impl Channels<'_> {
+    fn name(&self) -> &str {
+        match self {
+            Channels::General(s) => &s.name,
+            Channels::NormalForm(s) => &s.name,
+        }
+    }
+    fn columns(&self) -> Vec<String> {
+        match self {
+            Channels::General(s) => s.columns(),
+            Channels::NormalForm(s) => s.columns(),
+        }
+    }
+    fn channels(&self) -> usize {
+        match self {
+            Channels::General(s) => s.channels(),
+            Channels::NormalForm(s) => s.channels(),
+        }
+    }
+    fn basis_len(&self) -> usize {
+        match self {
+            Channels::General(s) => s.controller.basis_len(),
+            Channels::NormalForm(s) => s.controller.basis_len(),
+        }
+    }
+    fn law(&self) -> &'static str {
+        match self {
+            Channels::General(s) => s.controller.law.name(),
+            Channels::NormalForm(s) => s.controller.law.name(),
+        }
+    }
+    fn kind(&self) -> &'static str {
+        match self {
+            Channels::General(s) => match s.plant.kind() {
+                dtfel::plant::GeneralKind::Discrete { .. } => "discrete",
+                dtfel::plant::GeneralKind::Continuous { .. } => "continuous",
+            },
+            Channels::NormalForm(_) => "normal-form",
+        }
+    }
+    /// Sample time of the plot's axis (1: the axis is `k`).
+    fn dt(&self) -> f64 {
+        match self {
+            Channels::General(s) => s.dt.unwrap_or(1.0),
+            Channels::NormalForm(_) => 1.0,
+        }
+    }
+    fn disturbance_windows(&self) -> &[(u64, u64)] {
+        match self {
+            Channels::General(s) => &s.disturbance_windows,
+            Channels::NormalForm(s) => &s.disturbance_windows,
+        }
+    }
+    fn run(&self, sink: &mut dyn GeneralSink) -> dtfel::Result<GeneralSummary> {
+        match self {
+            Channels::General(s) => run_general(s, sink).map(|r| r.summary),
+            Channels::NormalForm(s) => run_channels(s, sink).map(|r| r.summary),
+        }
+    }
+}
+
+/// Runs the command's half for scenarios with channels.
 /// Everything is written into the output transaction `tx` and appears
 /// only when it commits (all or nothing).
-pub fn run_cmd(s: &GeneralScenario, tx: output::OutputDir, json: bool) -> Result<()> {
-    let (result, plot) = simulate_to(s, tx.dir())?;
-    output::write_json(&tx.dir().join("summary.json"), &result.summary)?;
-    figures::time_series_figure(&tx.dir().join("plot"), &plot.figure(s, &result))?;
+pub fn run_cmd(s: Channels<'_>, tx: output::OutputDir, json: bool) -> Result<()> {
+    let (summary, plot) = simulate_to(s, tx.dir())?;
+    output::write_json(&tx.dir().join("summary.json"), &summary)?;
+    figures::time_series_figure(&tx.dir().join("plot"), &plot.figure(s, &summary))?;
     let dir = tx.commit()?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&result.summary)?);
+        println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_summary(s, &result, &dir);
+        print_summary(s, &summary, &dir);
     }
     Ok(())
 }
 
-/// Runs a general scenario, streaming `trace.csv` into `dir`.
-pub fn simulate_to(s: &GeneralScenario, dir: &Path) -> Result<(GeneralRun, GeneralPlot)> {
+/// Runs a scenario with channels, streaming `trace.csv` into `dir`.
+pub fn simulate_to(s: Channels<'_>, dir: &Path) -> Result<(GeneralSummary, GeneralPlot)> {
     let mut plot = GeneralPlot::new(s);
     let mut result = None;
     output::write_atomic_with(&dir.join("trace.csv"), |w| {
@@ -41,7 +127,7 @@ pub fn simulate_to(s: &GeneralScenario, dir: &Path) -> Result<(GeneralRun, Gener
             line: String::with_capacity(512),
             plot: &mut plot,
         };
-        result = Some(run_general(s, &mut sink).map_err(from_lib)?);
+        result = Some(s.run(&mut sink).map_err(from_lib)?);
         if let Some(e) = sink.error.take() {
             return Err(e.into());
         }
@@ -80,18 +166,14 @@ impl GeneralSink for Csv<'_, '_> {
     }
 }
 
-fn print_summary(s: &GeneralScenario, r: &GeneralRun, dir: &Path) {
-    let sm = &r.summary;
+fn print_summary(s: Channels<'_>, sm: &GeneralSummary, dir: &Path) {
     let list = |v: &[f64]| v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ");
     println!(
         "{}: {} plant, {} channel(s), {} law",
-        s.name,
-        match s.plant.kind() {
-            dtfel::plant::GeneralKind::Discrete { .. } => "discrete",
-            dtfel::plant::GeneralKind::Continuous { .. } => "continuous",
-        },
+        s.name(),
+        s.kind(),
         s.channels(),
-        s.controller.law.name()
+        s.law()
     );
     match (sm.diverged_at, &sm.reason) {
         (None, _) => println!("outcome     completed {} steps", sm.steps),
@@ -104,10 +186,14 @@ fn print_summary(s: &GeneralScenario, r: &GeneralRun, dir: &Path) {
                 .unwrap_or_default()
         ),
     }
+    println!("behaviour   {}", sm.behaviour);
     println!("rms error   [{}]", list(&sm.rms_error.to_vec()));
     println!("max |e|     [{}]", list(&sm.max_abs_error.to_vec()));
     if !sm.theta_hat_final.is_empty() {
         println!("theta^      [{}]", list(&sm.theta_hat_final));
+    }
+    if let Some(n) = sm.lyapunov_increases {
+        println!("V increased {n} times");
     }
     println!(
         "wrote       {}/{{trace.csv, summary.json, plot.svg, plot.png}}",
@@ -131,14 +217,14 @@ pub struct GeneralPlot {
 }
 
 impl GeneralPlot {
-    fn new(s: &GeneralScenario) -> Self {
+    fn new(s: Channels<'_>) -> Self {
         Self {
             stride: 1,
             seen: 0,
             x: Vec::new(),
             channels: vec![Vec::new(); s.channels()],
-            theta: vec![Vec::new(); s.controller.basis_len()],
-            dt: s.dt.unwrap_or(1.0),
+            theta: vec![Vec::new(); s.basis_len()],
+            dt: s.dt(),
         }
     }
 
@@ -166,7 +252,7 @@ impl GeneralPlot {
     }
 
     /// Outputs and references, errors, inputs, estimates.
-    pub fn figure(&self, s: &GeneralScenario, r: &GeneralRun) -> TimeSeriesFigure {
+    pub fn figure(&self, s: Channels<'_>, summary: &GeneralSummary) -> TimeSeriesFigure {
         let ser = |name: String, y: Vec<f64>, style: LineStyle| Series {
             name,
             x: self.x.clone(),
@@ -238,15 +324,15 @@ impl GeneralPlot {
                 y_scale: YScale::Linear,
             });
         }
-        let outcome = match r.summary.diverged_at {
+        let outcome = match summary.diverged_at {
             None => "completed".to_string(),
             Some(k) => format!("diverged at k = {k}"),
         };
         TimeSeriesFigure {
-            title: format!("{}: {} law, {}", s.name, s.controller.law.name(), outcome),
+            title: format!("{}: {} law, {}", s.name(), s.law(), outcome),
             panels,
             shaded: s
-                .disturbance_windows
+                .disturbance_windows()
                 .iter()
                 .map(|&(a, b)| (a as f64 * self.dt, b as f64 * self.dt))
                 .collect(),

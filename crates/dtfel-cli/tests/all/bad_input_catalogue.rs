@@ -991,7 +991,88 @@ fn catalogue() -> Vec<Case> {
             r#"law = "composite""#,
             &["controller.law", "normal form"],
         ),
+        // ------------------------------- normal-form plants with channels
+        channels(
+            "channels: fewer references than channels",
+            "[[reference]]\nkind = \"square\"\namplitude = 0.5\nperiod = 50\n",
+            "",
+            &["reference", "1 given for 2 channels"],
+        ),
+        channels(
+            "channels: a channel's gains missing",
+            "gains = [[0.8, 1.0], [0.5, 0.6]]",
+            "gains = [[0.8, 1.0]]",
+            &["controller.gains", "channel 2 has no gains"],
+        ),
+        channels(
+            "channels: one gain list for two channels",
+            "gains = [[0.8, 1.0], [0.5, 0.6]]",
+            "gains = [0.8, 1.0]",
+            &["controller.gains", "one list for 2 channels"],
+        ),
+        channels(
+            "channels: known parts and order differ in number",
+            "order = [1, 1]",
+            "order = [1, 1, 1]",
+            &["plant.known", "2 given for 3 channels"],
+        ),
+        channels(
+            "channels: a feedthrough per channel, one too many",
+            "d = \"spr\"",
+            "d = [\"spr\", 0.5, 0.5]",
+            &["controller.d", "3 given for 2 channels"],
+        ),
+        channels(
+            "channels: a channel that does not exist",
+            "cos(u2[k-1])",
+            "cos(u3[k-1])",
+            &["plant.basis[2][2]", "u3[k-1]"],
+        ),
+        channels(
+            "channels: an output beyond the channel's state",
+            "\"-0.3*y2[k]\"",
+            "\"-0.3*y2[k+1]\"",
+            &["plant.known[2]", "y2[k+1]"],
+        ),
+        channels(
+            "channels: basis rows of different lengths",
+            "[\"0\", \"cos(u2[k-1])\"]",
+            "[\"cos(u2[k-1])\"]",
+            &["plant.basis[2]", "same N"],
+        ),
+        channels(
+            "channels: augmented-fel with two channels",
+            "law = \"composite\"",
+            "law = \"augmented-fel\"",
+            &["controller.law", "one channel"],
+        ),
     ]
+}
+
+/// A two-channel normal-form plant that runs, the base of the channel cases.
+const CHANNELS: &str = r#"steps = 20
+[plant]
+order = [1, 1]
+known = ["-0.5*y1[k] + 0.2*y2[k]", "-0.3*y2[k]"]
+basis = [["sin(u1[k-1])", "y1[k]*y2[k]"], ["0", "cos(u2[k-1])"]]
+theta = [0.1, 0.2]
+[[reference]]
+kind = "sine"
+period = 100
+[[reference]]
+kind = "square"
+amplitude = 0.5
+period = 50
+[controller]
+law = "composite"
+gains = [[0.8, 1.0], [0.5, 0.6]]
+d = "spr"
+"#;
+
+/// The channel base scenario with `old` replaced by `new`.
+fn channels(name: &str, old: &str, new: &str, words: &[&str]) -> Case {
+    assert!(CHANNELS.contains(old), "{name}: '{old}' is not in the base");
+    scenario_text(name, CHANNELS.replacen(old, new, 1), words)
 }
 
 /// A continuous pendulum that runs, the base of the general-plant cases.

@@ -4,6 +4,7 @@
 //! problem class. Add new integration tests here as modules.
 
 mod bad_input_catalogue;
+mod cli_channels;
 mod cli_crash_safety;
 mod cli_design;
 mod cli_gains;

@@ -17,7 +17,8 @@
 //! measured-output error states; nothing is allocated per step.
 
 use super::Outcome;
-use super::scenario::{CsvLoader, MAX_STEPS, gamma_matrix};
+use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
+use super::scenario::{CsvLoader, gamma_matrix};
 use super::signal::{Disturbance, Reference};
 use super::spec::{
     DisturbanceSpec, GainsLike, GainsSpec, GeneralScenarioSpec, IntegratorSpec, LawName, OneOrMany,
@@ -230,20 +231,12 @@ fn per_channel<T: Clone>(field: &str, v: &OneOrMany<T>, p: usize) -> Result<Vec<
 impl GeneralScenario {
     /// Validates a scenario file's data (every field checked once, here).
     pub fn from_spec(spec: &GeneralScenarioSpec, load_csv: &CsvLoader<'_>) -> Result<Self> {
-        let name = spec.name.clone().unwrap_or_else(|| "scenario".into());
-        if spec.steps == 0 {
-            return Err(Error::invalid("steps", "must be at least 1"));
-        }
-        if spec.steps > MAX_STEPS {
-            return Err(Error::invalid("steps", format!("at most {MAX_STEPS}")));
-        }
-        let divergence_limit = spec.divergence_limit.unwrap_or(1e6);
-        if !divergence_limit.is_finite() || divergence_limit <= 0.0 {
-            return Err(Error::invalid(
-                "divergence_limit",
-                "must be a positive number",
-            ));
-        }
+        let super::settings::RunSettings {
+            name,
+            divergence_limit,
+            every,
+            ..
+        } = super::settings::run_settings(spec)?;
         let ps = &spec.plant;
         let dt = match ps.dt {
             None => None,
@@ -433,10 +426,6 @@ impl GeneralScenario {
                 }
             }
         }
-        let every = spec.output.as_ref().and_then(|o| o.every).unwrap_or(1);
-        if every == 0 {
-            return Err(Error::invalid("output.every", "must be at least 1"));
-        }
         Ok(Self {
             name,
             steps: spec.steps,
@@ -461,26 +450,50 @@ impl GeneralScenario {
     /// per-channel names for several, then `theta_hat_1..N`, `V`, `dV`, and
     /// `state_NAME` per state.
     pub fn columns(&self) -> Vec<String> {
-        let p = self.channels();
-        let mut c = vec!["k".to_string()];
-        let names = ["xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"];
-        if p == 1 {
-            c.extend(names.iter().map(|s| s.to_string()));
-        } else {
-            for i in 1..=p {
-                c.extend(names.iter().map(|s| format!("{s}_{i}")));
-            }
-        }
-        for i in 1..=self.controller.n {
-            c.push(format!("theta_hat_{i}"));
-        }
-        c.push("V".into());
-        c.push("dV".into());
-        for s in self.plant.states() {
-            c.push(format!("state_{s}"));
-        }
-        c
+        channel_columns(self.channels(), self.controller.n, self.plant.states())
     }
+}
+
+/// The trace columns of a run with `p` channels and `n` estimates
+/// (docs/scenario-format.md, "Channels"): `k`, the one-channel names when
+/// `p = 1` or per channel `xd_i,y_i,e_i,u_i,u_ff_i,u_fb_i,u_ad_i,e1_i,v_i`,
+/// then `theta_hat_1..N`, `V`, `dV`, and `state_NAME` per plant state.
+pub fn channel_columns(p: usize, n: usize, states: &[String]) -> Vec<String> {
+    let mut c = vec!["k".to_string()];
+    let names = ["xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"];
+    if p == 1 {
+        c.extend(names.iter().map(|s| s.to_string()));
+    } else {
+        for i in 1..=p {
+            c.extend(names.iter().map(|s| format!("{s}_{i}")));
+        }
+    }
+    for i in 1..=n {
+        c.push(format!("theta_hat_{i}"));
+    }
+    c.push("V".into());
+    c.push("dV".into());
+    for s in states {
+        c.push(format!("state_{s}"));
+    }
+    c
+}
+
+/// The label of a run of several channels: the worst channel's (diverged,
+/// then undefined, growing, bounded, converged).
+pub fn worst(labels: &[Behaviour]) -> Behaviour {
+    let rank = |b: &Behaviour| match b {
+        Behaviour::Converged => 0,
+        Behaviour::Bounded => 1,
+        Behaviour::Growing => 2,
+        Behaviour::Undefined => 3,
+        Behaviour::Diverged => 4,
+    };
+    labels
+        .iter()
+        .copied()
+        .max_by_key(rank)
+        .unwrap_or(Behaviour::Undefined)
 }
 
 fn chan_field(base: &str, i: usize, p: usize) -> String {
@@ -800,6 +813,11 @@ pub struct ChannelValues {
     pub u_fb: f64,
     /// `u_ad,i`.
     pub u_ad: f64,
+    /// `e1_i` of the update `theta^(k) -> theta^(k+1)` (normal-form channels;
+    /// None where the law has none, and for discrete and continuous plants).
+    pub e1: Option<f64>,
+    /// `v_i(k)`, the one-step model error (normal-form channels only).
+    pub v: Option<f64>,
 }
 
 /// One row of a general plant's trace.
@@ -811,27 +829,31 @@ pub struct GeneralRow<'a> {
     pub channels: &'a [ChannelValues],
     /// `theta^(k)`.
     pub theta_hat: &'a [f64],
-    /// The plant's state at `k`.
+    /// The plant's state at `k` (empty for normal-form channels).
     pub states: &'a [f64],
+    /// `V(k)` of the Lyapunov monitor (normal-form channels with a monitor).
+    pub lyapunov: Option<f64>,
+    /// `dV(k) = V(k+1) - V(k)`.
+    pub lyapunov_change: Option<f64>,
 }
 
 impl GeneralRow<'_> {
-    /// The row's values in the order of [`GeneralScenario::columns`] after
-    /// `k` (None for an empty cell: `e1`, `v`, `V`, `dV` are not defined
-    /// for these plants).
+    /// The row's values in the order of [`channel_columns`] after `k` (None
+    /// for an empty cell: `e1`, `v`, `V`, `dV` are not defined for discrete
+    /// and continuous plants).
     pub fn for_each_value(&self, mut f: impl FnMut(Option<f64>)) {
         for c in self.channels {
             for v in [c.xd, c.y, c.e, c.u, c.u_ff, c.u_fb, c.u_ad] {
                 f(Some(v));
             }
-            f(None);
-            f(None);
+            f(c.e1);
+            f(c.v);
         }
         for &t in self.theta_hat {
             f(Some(t));
         }
-        f(None);
-        f(None);
+        f(self.lyapunov);
+        f(self.lyapunov_change);
         for &x in self.states {
             f(Some(x));
         }
@@ -880,7 +902,8 @@ pub enum PerChannel {
 }
 
 impl PerChannel {
-    fn of(v: Vec<f64>) -> Self {
+    /// One number for one channel, else the list.
+    pub fn of(v: Vec<f64>) -> Self {
         if v.len() == 1 {
             PerChannel::One(v[0])
         } else {
@@ -902,6 +925,13 @@ impl PerChannel {
 pub struct GeneralSummary {
     /// `completed` or `diverged`.
     pub outcome: Outcome,
+    /// What the error did, by the outcome rules of docs/scenario-format.md
+    /// applied to each channel (its error and its reference scale); with
+    /// several channels, the worst channel's label ([`worst`]).
+    pub behaviour: Behaviour,
+    /// Each channel's label (`p > 1` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channel_behaviour: Option<Vec<Behaviour>>,
     /// Trace rows.
     pub steps: u64,
     /// The sample at which the run diverged.
@@ -915,7 +945,8 @@ pub struct GeneralSummary {
     pub max_abs_error: PerChannel,
     /// The last `theta^`.
     pub theta_hat_final: Vec<f64>,
-    /// Always null: no Lyapunov monitor for these plants.
+    /// How many steps had `dV > 1e-12 max(1, V)` (null without a monitor:
+    /// always for discrete and continuous plants).
     pub lyapunov_increases: Option<u64>,
 }
 
@@ -1001,6 +1032,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
     let mut u_in = vec![0.0; p];
     let mut sum_sq = vec![0.0; p];
     let mut max_abs = vec![0.0_f64; p];
+    let mut windows = vec![ErrorWindows::new(s.steps); p];
     let mut rows = 0u64;
     let mut skip = 0u64;
     let mut diverged_at = None;
@@ -1059,6 +1091,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             finite &= u[i].is_finite();
             sum_sq[i] += chans[i].e * chans[i].e;
             max_abs[i] = max_abs[i].max(chans[i].e.abs());
+            windows[i].push(k, chans[i].e, chans[i].xd);
         }
         let theta = ctl.theta_hat();
         if theta.iter().any(|v| !v.is_finite()) {
@@ -1078,6 +1111,8 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
                 channels: &chans,
                 theta_hat: theta,
                 states: &x,
+                lyapunov: None,
+                lyapunov_change: None,
             });
         }
         if !finite {
@@ -1120,6 +1155,10 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
         }
     }
     let r = rows.max(1) as f64;
+    let judged: Vec<Behaviour> = windows
+        .iter()
+        .map(|w| assess(w, diverged_at, &OutcomeRules::default()).behaviour)
+        .collect();
     Ok(GeneralRun {
         summary: GeneralSummary {
             outcome: if diverged_at.is_some() {
@@ -1127,6 +1166,8 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             } else {
                 Outcome::Completed
             },
+            behaviour: worst(&judged),
+            channel_behaviour: (p > 1).then_some(judged),
             steps: rows,
             diverged_at,
             reason,

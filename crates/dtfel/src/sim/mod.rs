@@ -1,17 +1,20 @@
 //! Simulation: scenarios, runs, traces, the Lyapunov monitor and the outcome
 //! rules (docs/scenario-format.md, docs/theory.md).
 
+pub mod channels;
 pub mod csv_ref;
 pub mod general;
 pub mod laws;
 pub mod outcome;
 mod run;
 pub mod scenario;
+pub mod settings;
 pub mod signal;
 pub mod spec;
 mod spec_toml;
 pub mod sweep;
 
+pub use channels::{ChannelRun, ChannelScenario, run_channels};
 pub use general::{
     GeneralRow, GeneralRun, GeneralScenario, GeneralSink, GeneralSummary, GeneralVecTrace,
     NoGeneralTrace, run_general,
@@ -23,5 +26,5 @@ pub use run::{
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;
-pub use spec_toml::{parse_toml_table, plant_kind_of};
+pub use spec_toml::{ScenarioFamily, parse_toml_table, plant_kind_of, scenario_family};
 pub use sweep::{PointOutcome, SweepCounts, SweepMap, SweepPoint, sweep};

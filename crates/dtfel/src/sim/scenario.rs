@@ -16,8 +16,7 @@ use nalgebra::DMatrix;
 pub const MAX_TAPS: usize = 8;
 /// Most basis functions a controller may use.
 pub const MAX_BASIS: usize = 6;
-/// Most steps a scenario may run.
-pub const MAX_STEPS: u64 = 10_000_000_000;
+pub use super::settings::MAX_STEPS;
 
 /// The control laws (docs/scenario-format.md, `[controller]`; docs/theory.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -195,20 +194,12 @@ impl Scenario {
     }
 
     fn from_spec_impl(spec: &ScenarioSpec, load_csv: &CsvLoader<'_>) -> Result<Self> {
-        let name = spec.name.clone().unwrap_or_else(|| "scenario".into());
-        if spec.steps == 0 {
-            return Err(Error::invalid("steps", "must be at least 1"));
-        }
-        if spec.steps > MAX_STEPS {
-            return Err(Error::invalid("steps", format!("at most {MAX_STEPS}")));
-        }
-        let divergence_limit = spec.divergence_limit.unwrap_or(1e6);
-        if !divergence_limit.is_finite() || divergence_limit <= 0.0 {
-            return Err(Error::invalid(
-                "divergence_limit",
-                "must be a positive number",
-            ));
-        }
+        let super::settings::RunSettings {
+            name,
+            divergence_limit,
+            every,
+            ..
+        } = super::settings::run_settings(spec)?;
         let p = &spec.plant;
         if matches!(
             p.kind,
@@ -247,7 +238,7 @@ impl Scenario {
         };
         let reference = match &spec.reference {
             None => Reference::Constant { value: 0.0 },
-            Some(r) => reference(r, load_csv)?,
+            Some(r) => reference(r, "reference", load_csv)?,
         };
         reference.validate("reference")?;
         if let Reference::Samples(v) = &reference {
@@ -266,7 +257,7 @@ impl Scenario {
         }
         let disturbance = match &spec.disturbance {
             None => Disturbance::None,
-            Some(d) => disturbance(d)?,
+            Some(d) => disturbance(d, "disturbance")?,
         };
         disturbance.validate("disturbance")?;
         // An expression in k can leave the reals at some step (`sqrt(k - 10)`,
@@ -295,10 +286,6 @@ impl Scenario {
             })?;
         }
         let controller = controller(&spec.controller, &plant)?;
-        let every = spec.output.as_ref().and_then(|o| o.every).unwrap_or(1);
-        if every == 0 {
-            return Err(Error::invalid("output.every", "must be at least 1"));
-        }
         Ok(Self {
             name,
             steps: spec.steps,
@@ -375,7 +362,7 @@ pub(crate) fn finite_signal(field: &str, v: f64, k: i64) -> Result<f64> {
 
 /// One pass over `steps`: the first step where `f` is not finite, or (with
 /// `limit`) beyond `limit` in magnitude, as an error naming `field`.
-fn check_signal_over(
+pub(crate) fn check_signal_over(
     field: &str,
     steps: std::ops::Range<i64>,
     limit: Option<f64>,
@@ -393,7 +380,7 @@ fn check_signal_over(
     Ok(())
 }
 
-fn reference(r: &ReferenceSpec, load_csv: &CsvLoader<'_>) -> Result<Reference> {
+fn reference(r: &ReferenceSpec, field: &str, load_csv: &CsvLoader<'_>) -> Result<Reference> {
     Ok(match r {
         ReferenceSpec::Constant { value } => Reference::Constant { value: *value },
         ReferenceSpec::Step {
@@ -425,16 +412,17 @@ fn reference(r: &ReferenceSpec, load_csv: &CsvLoader<'_>) -> Result<Reference> {
             period: *period,
             offset: *offset,
         },
-        ReferenceSpec::Expr { expr } => {
-            Reference::Expr(Box::new(Expr::compile_in_k("reference.expr", expr)?))
-        }
+        ReferenceSpec::Expr { expr } => Reference::Expr(Box::new(Expr::compile_in_k(
+            &format!("{field}.expr"),
+            expr,
+        )?)),
         ReferenceSpec::Csv { file, column, .. } => {
             Reference::Samples(load_csv(file, column.as_deref())?)
         }
     })
 }
 
-fn disturbance(d: &DisturbanceSpec) -> Result<Disturbance> {
+fn disturbance(d: &DisturbanceSpec, field: &str) -> Result<Disturbance> {
     Ok(match d {
         DisturbanceSpec::None {} => Disturbance::None,
         DisturbanceSpec::Constant { amplitude } => Disturbance::Constant {
@@ -457,9 +445,10 @@ fn disturbance(d: &DisturbanceSpec) -> Result<Disturbance> {
             amplitude: *amplitude,
             seed: *seed,
         },
-        DisturbanceSpec::Expr { expr } => {
-            Disturbance::Expr(Box::new(Expr::compile_in_k("disturbance.expr", expr)?))
-        }
+        DisturbanceSpec::Expr { expr } => Disturbance::Expr(Box::new(Expr::compile_in_k(
+            &format!("{field}.expr"),
+            expr,
+        )?)),
     })
 }
 
@@ -472,24 +461,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
         ));
     }
     let n = plant.order();
-    let spr_margin = c.spr_margin.unwrap_or(DEFAULT_SPR_MARGIN);
-    if !spr_margin.is_finite() || spr_margin <= 0.0 {
-        return Err(Error::invalid(
-            "controller.spr_margin",
-            "must be a positive number",
-        ));
-    }
-    let d_choice = match &c.d {
-        None => Feedthrough::Paper,
-        Some(FeedthroughSpec::Value(v)) => {
-            check_finite("controller.d", &[*v])?;
-            Feedthrough::Value(*v)
-        }
-        Some(FeedthroughSpec::Name(FeedthroughName::Paper)) => Feedthrough::Paper,
-        Some(FeedthroughSpec::Name(FeedthroughName::Spr)) => {
-            Feedthrough::Spr { margin: spr_margin }
-        }
-    };
+    let d_choice = feedthrough_choice(c.d.as_ref(), c.spr_margin, "controller.d")?;
     let d = gains_and_feedthrough(law, &c.gains, n, d_choice)?;
     let alpha = c.alpha.unwrap_or(-1.0);
     check_finite("controller.alpha", &[alpha])?;
@@ -589,6 +561,33 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
         projection,
         dead_zone,
         u_limits,
+    })
+}
+
+/// The feedthrough choice of `d` (`field`; default `"paper"`), with the
+/// margin of `d = "spr"` (`controller.spr_margin`, default 0.1).
+pub(crate) fn feedthrough_choice(
+    d: Option<&FeedthroughSpec>,
+    spr_margin: Option<f64>,
+    field: &str,
+) -> Result<Feedthrough> {
+    let spr_margin = spr_margin.unwrap_or(DEFAULT_SPR_MARGIN);
+    if !spr_margin.is_finite() || spr_margin <= 0.0 {
+        return Err(Error::invalid(
+            "controller.spr_margin",
+            "must be a positive number",
+        ));
+    }
+    Ok(match d {
+        None => Feedthrough::Paper,
+        Some(FeedthroughSpec::Value(v)) => {
+            check_finite(field, &[*v])?;
+            Feedthrough::Value(*v)
+        }
+        Some(FeedthroughSpec::Name(FeedthroughName::Paper)) => Feedthrough::Paper,
+        Some(FeedthroughSpec::Name(FeedthroughName::Spr)) => {
+            Feedthrough::Spr { margin: spr_margin }
+        }
     })
 }
 
@@ -746,25 +745,26 @@ pub(crate) fn safeguards_of(
     })
 }
 
-/// A §6 reference of one channel (`field` names it in errors of its own).
+/// A reference of docs/scenario-format.md for one channel (`field` names it
+/// in errors of its own, e.g. `reference[2]`).
 pub(crate) fn reference_of(
     r: &ReferenceSpec,
-    _field: &str,
+    field: &str,
     load_csv: &CsvLoader<'_>,
 ) -> Result<Reference> {
-    reference(r, load_csv)
+    reference(r, field, load_csv)
 }
 
-/// A §6 disturbance of one channel.
-pub(crate) fn disturbance_of(d: &DisturbanceSpec, _field: &str) -> Result<Disturbance> {
-    disturbance(d)
+/// A disturbance of docs/scenario-format.md for one channel.
+pub(crate) fn disturbance_of(d: &DisturbanceSpec, field: &str) -> Result<Disturbance> {
+    disturbance(d, field)
 }
 
 /// The one check of a gain vector for a law (at least `n` and at most
 /// [`MAX_TAPS`] gains, not all zero for a law that learns only from `K E`)
 /// and its feedthrough `d` (None where undefined and the law does not need
 /// it); used when a scenario is read and when a sweep replaces its gains.
-fn gains_and_feedthrough(
+pub(crate) fn gains_and_feedthrough(
     law: LawKind,
     gains: &[f64],
     n: usize,

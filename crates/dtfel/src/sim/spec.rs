@@ -516,3 +516,143 @@ pub struct GeneralScenarioSpec {
     #[serde(default)]
     pub output: Option<OutputSpec>,
 }
+
+/// `[plant]` of a normal-form plant with `p` channels (docs/scenario-format.md,
+/// "Channels"): `y_i(k+n_i) = f0_i(k) + phi_i(k)^T theta + u_i(k) + w_i(k)`,
+/// every channel's basis row sharing one `theta`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelPlantSpec {
+    /// `normal-form` (the default).
+    #[serde(default)]
+    pub kind: Option<PlantKindSpec>,
+    /// `n_i` per channel (a list: its length is `p`).
+    pub order: OneOrMany<usize>,
+    /// `f0_i`, one expression per channel (default `"0"` each).
+    #[serde(default)]
+    pub known: Option<OneOrMany<String>>,
+    /// `phi_i^T`, one row of `N` entries (expressions or families) per channel.
+    #[serde(default)]
+    pub basis: Option<GainsLike<BasisEntry>>,
+    /// The true parameters (`N`, shared by every channel).
+    #[serde(default)]
+    pub theta: Vec<f64>,
+    /// `[y_i(0) .. y_i(n_i-1)]` per channel (default zeros).
+    #[serde(default)]
+    pub initial: Option<GainsLike<f64>>,
+}
+
+/// `[controller]` of a normal-form plant with `p` channels: one gain vector and
+/// one feedthrough per channel, `known` and `basis` per channel (default the
+/// plant's), the rest shared.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelControllerSpec {
+    /// `fel | composite | oracle | normalized-gradient | inverse-model | fixed`
+    /// (`augmented-fel` takes one channel only).
+    pub law: LawName,
+    /// `K_i` per channel, K1 on the oldest error sample.
+    pub gains: GainsSpec,
+    /// `d` for every channel, or one per channel (default `"paper"`).
+    #[serde(default)]
+    pub d: Option<OneOrMany<FeedthroughSpec>>,
+    /// `alpha` (default -1).
+    #[serde(default)]
+    pub alpha: Option<f64>,
+    /// `Gamma` (default 0.1).
+    #[serde(default)]
+    pub gamma: Option<GammaSpec>,
+    /// Step size of `normalized-gradient` (default 0.5).
+    #[serde(default)]
+    pub mu: Option<f64>,
+    /// The margin of `d = "spr"` (default 0.1).
+    #[serde(default)]
+    pub spr_margin: Option<f64>,
+    /// `composite` with the auxiliary `u_ad = alpha G e1(k-1)`.
+    #[serde(default)]
+    pub aux: Option<bool>,
+    /// The controller's basis rows (default: the plant's).
+    #[serde(default)]
+    pub basis: Option<GainsLike<BasisEntry>>,
+    /// The controller's known parts (default: the plant's).
+    #[serde(default)]
+    pub known: Option<OneOrMany<String>>,
+    /// `theta^(0)` (default zeros).
+    #[serde(default)]
+    pub theta0: Option<Vec<f64>>,
+    /// Divide updates by `1 + trace G`.
+    #[serde(default)]
+    pub normalize: Option<bool>,
+    /// sigma-modification towards `theta0`.
+    #[serde(default)]
+    pub leakage: Option<f64>,
+    /// Projection onto a box.
+    #[serde(default)]
+    pub projection: Option<ProjectionSpec>,
+    /// Dead zone on the Euclidean norm of the law's error vector.
+    #[serde(default)]
+    pub dead_zone: Option<f64>,
+    /// Saturation `[lo, hi]` of every `u_i`.
+    #[serde(default)]
+    pub u_limits: Option<Vec<f64>>,
+}
+
+/// A scenario file with a normal-form plant of `p` channels (`order` a list).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelScenarioSpec {
+    /// Name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Number of time steps.
+    pub steps: u64,
+    /// `|y_i|` above this ends the run as diverged (default 1e6).
+    #[serde(default)]
+    pub divergence_limit: Option<f64>,
+    /// The plant.
+    pub plant: ChannelPlantSpec,
+    /// One reference per channel (`[[reference]]`).
+    #[serde(default)]
+    pub reference: Option<OneOrMany<ReferenceSpec>>,
+    /// One disturbance per channel, added to the channel's output equation.
+    #[serde(default)]
+    pub disturbance: Option<OneOrMany<DisturbanceSpec>>,
+    /// The controller.
+    pub controller: ChannelControllerSpec,
+    /// Trace output options.
+    #[serde(default)]
+    pub output: Option<OutputSpec>,
+}
+
+/// The run-level settings every scenario file has (`name`, `steps`,
+/// `divergence_limit`, `output`), whatever its plant.
+pub trait RunSettingsSpec {
+    /// `name`.
+    fn name(&self) -> Option<&str>;
+    /// `steps`.
+    fn steps(&self) -> u64;
+    /// `divergence_limit`.
+    fn divergence_limit(&self) -> Option<f64>;
+    /// `[output]`.
+    fn output(&self) -> Option<&OutputSpec>;
+}
+
+macro_rules! run_settings_spec {
+    ($($t:ty),*) => {$(
+        impl RunSettingsSpec for $t {
+            fn name(&self) -> Option<&str> {
+                self.name.as_deref()
+            }
+            fn steps(&self) -> u64 {
+                self.steps
+            }
+            fn divergence_limit(&self) -> Option<f64> {
+                self.divergence_limit
+            }
+            fn output(&self) -> Option<&OutputSpec> {
+                self.output.as_ref()
+            }
+        }
+    )*};
+}
+run_settings_spec!(ScenarioSpec, GeneralScenarioSpec, ChannelScenarioSpec);

@@ -46,6 +46,51 @@ impl super::spec::GeneralScenarioSpec {
     }
 }
 
+impl super::spec::ChannelScenarioSpec {
+    /// Parses a normal-form scenario file with `p` channels (`plant.order` a
+    /// list); errors as [`ScenarioSpec::from_toml_str`].
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let de = toml::de::Deserializer::parse(text)
+            .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))?;
+        finish(serde_path_to_error::deserialize::<_, Self>(de), Some(text))
+    }
+}
+
+/// Which scenario type reads a file (docs/scenario-format.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScenarioFamily {
+    /// A one-channel normal-form plant (`order` a number): [`ScenarioSpec`].
+    NormalForm,
+    /// A normal-form plant with `order` a list (one entry per channel):
+    /// [`ChannelScenarioSpec`](super::spec::ChannelScenarioSpec).
+    Channels,
+    /// A `discrete` or `continuous` plant:
+    /// [`GeneralScenarioSpec`](super::spec::GeneralScenarioSpec).
+    General,
+}
+
+/// The scenario type a text needs (the one-channel normal form when it
+/// cannot tell, so that parser reports the problem).
+pub fn scenario_family(text: &str) -> ScenarioFamily {
+    let Ok(table) = text.parse::<toml::Table>() else {
+        return ScenarioFamily::NormalForm;
+    };
+    let plant = table.get("plant").and_then(|p| p.as_table());
+    match plant.and_then(|p| p.get("kind")).and_then(|k| k.as_str()) {
+        Some("discrete" | "continuous") => return ScenarioFamily::General,
+        Some("normal-form") | None => {}
+        Some(_) => return ScenarioFamily::NormalForm,
+    }
+    if plant
+        .and_then(|p| p.get("order"))
+        .is_some_and(|o| o.is_array())
+    {
+        ScenarioFamily::Channels
+    } else {
+        ScenarioFamily::NormalForm
+    }
+}
+
 /// The plant kind a scenario text declares (`[plant] kind`; the normal form
 /// when absent or unreadable, so the normal-form parser reports the problem).
 pub fn plant_kind_of(text: &str) -> super::spec::PlantKindSpec {

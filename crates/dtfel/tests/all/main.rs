@@ -5,6 +5,7 @@
 
 mod augmented_fel;
 mod basis_families;
+mod channels;
 mod common;
 mod exact_check;
 mod exact_property;
