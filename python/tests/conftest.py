@@ -13,14 +13,20 @@ ALL_SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
 
 
 def _general(path):
-    """A `discrete` or `continuous` plant (docs/plants.md)."""
+    """A `discrete` or `continuous` plant (docs/plants.md), or a normal-form
+    plant with channels (`order` a list, docs/scenario-format.md)."""
     import re
 
-    return re.search(r'^kind\s*=\s*"(discrete|continuous)"', path.read_text(), re.M) is not None
+    text = path.read_text()
+    return (
+        re.search(r'^kind\s*=\s*"(discrete|continuous)"', text, re.M) is not None
+        or re.search(r"^order\s*=\s*\[", text, re.M) is not None
+    )
 
 
-# The Python package simulates normal-form plants; discrete and continuous
-# plants are the command line's only, for now (test_general_plants_are_refused).
+# The Python package simulates one-channel normal-form plants; discrete and
+# continuous plants and plants with channels are the command line's only, for
+# now (test_general_plants_are_refused).
 SCENARIOS = [p for p in ALL_SCENARIOS if not _general(p)]
 GENERAL_SCENARIOS = [p for p in ALL_SCENARIOS if _general(p)]
 

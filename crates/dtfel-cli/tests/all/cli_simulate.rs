@@ -519,6 +519,13 @@ fn every_shipped_scenario_runs() {
                     };
                     assert_eq!(s["outcome"], want, "{stem}");
                     let text = fs::read_to_string(f).unwrap();
+                    if dtfel::sim::scenario_family(&text) == dtfel::sim::ScenarioFamily::Channels {
+                        // A normal-form plant with channels (tested in cli_channels).
+                        let spec =
+                            dtfel::sim::spec::ChannelScenarioSpec::from_toml_str(&text).unwrap();
+                        assert_eq!(s["steps"].as_u64(), Some(spec.steps), "{stem}");
+                        return spec.controller.law.to_string();
+                    }
                     if dtfel::sim::plant_kind_of(&text)
                         != dtfel::sim::spec::PlantKindSpec::NormalForm
                     {

@@ -18,6 +18,9 @@
 //! One-channel files with `order` a number keep their own loop (the
 //! single-channel controller); this one is for `order` given as a list.
 
+// Index loops over the channels' parallel arrays read better than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use super::Outcome;
 use super::general::{ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel};
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
@@ -33,7 +36,7 @@ use crate::gains::{ErrorModel, Feedthrough};
 use crate::passivity::{self, SprSettings};
 use crate::plant::expr::{FUNCTIONS, MAX_LAG, split_index};
 use crate::plant::{Expr, FnNames, Ring, SlotSignals, Var};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// Most channels.
 pub const MAX_CHANNELS: usize = crate::plant::general::MAX_CHANNELS;
@@ -838,25 +841,17 @@ struct Monitor {
 }
 
 impl Monitor {
+    /// `V`, in the one-channel monitor's order of operations (so a one-channel
+    /// run reports the same bits as the one-channel loop).
     fn value(&self, errors: &[&[f64]], theta_hat: &[f64]) -> f64 {
         let mut v = 0.0;
-        for (p, e) in self.p.iter().zip(errors) {
-            let m = e.len();
-            for a in 0..m {
-                for b in 0..m {
-                    v += e[a] * p[(a, b)] * e[b];
-                }
-            }
+        for (i, (p, e)) in self.p.iter().zip(errors).enumerate() {
+            let e = DVector::from_column_slice(e);
+            let q = (e.transpose() * p * &e)[0];
+            v = if i == 0 { q } else { v + q };
         }
-        let n = self.theta.len();
-        for a in 0..n {
-            for b in 0..n {
-                v += (theta_hat[a] - self.theta[a])
-                    * self.gamma_inv[(a, b)]
-                    * (theta_hat[b] - self.theta[b]);
-            }
-        }
-        v
+        let t = DVector::from_column_slice(theta_hat) - DVector::from_column_slice(&self.theta);
+        v + (t.transpose() * &self.gamma_inv * &t)[0]
     }
 }
 
