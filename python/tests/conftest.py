@@ -24,9 +24,9 @@ def _general(path):
     )
 
 
-# The Python package simulates one-channel normal-form plants; discrete and
-# continuous plants and plants with channels are the command line's only, for
-# now (test_general_plants_are_refused).
+# Every shipped scenario is simulated by the package (the parity test);
+# sweeps and studies take one-channel normal-form plants only, as the command
+# line does.
 SCENARIOS = [p for p in ALL_SCENARIOS if not _general(p)]
 GENERAL_SCENARIOS = [p for p in ALL_SCENARIOS if _general(p)]
 

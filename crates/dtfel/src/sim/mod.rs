@@ -26,5 +26,8 @@ pub use run::{
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;
-pub use spec_toml::{ScenarioFamily, parse_toml_table, plant_kind_of, scenario_family};
+pub use spec_toml::{
+    ScenarioFamily, parse_toml_table, plant_kind_of, plant_kind_of_table, scenario_family,
+    scenario_family_of_table,
+};
 pub use sweep::{PointOutcome, SweepCounts, SweepMap, SweepPoint, sweep};

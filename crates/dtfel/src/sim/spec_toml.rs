@@ -44,6 +44,13 @@ impl super::spec::GeneralScenarioSpec {
             .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))?;
         finish(serde_path_to_error::deserialize::<_, Self>(de), Some(text))
     }
+
+    /// Builds a `discrete` or `continuous` plant's spec from an already parsed
+    /// TOML table (e.g. a Python dict); errors as [`Self::from_toml_str`]
+    /// without line numbers.
+    pub fn from_toml_table(table: toml::Table) -> Result<Self> {
+        finish(serde_path_to_error::deserialize::<_, Self>(table), None)
+    }
 }
 
 impl super::spec::ChannelScenarioSpec {
@@ -53,6 +60,12 @@ impl super::spec::ChannelScenarioSpec {
         let de = toml::de::Deserializer::parse(text)
             .map_err(|e| Error::Syntax(toml_message(&e, Some(text))))?;
         finish(serde_path_to_error::deserialize::<_, Self>(de), Some(text))
+    }
+
+    /// Builds the spec from an already parsed TOML table (e.g. a Python
+    /// dict); errors as [`Self::from_toml_str`] without line numbers.
+    pub fn from_toml_table(table: toml::Table) -> Result<Self> {
+        finish(serde_path_to_error::deserialize::<_, Self>(table), None)
     }
 }
 
@@ -72,9 +85,14 @@ pub enum ScenarioFamily {
 /// The scenario type a text needs (the one-channel normal form when it
 /// cannot tell, so that parser reports the problem).
 pub fn scenario_family(text: &str) -> ScenarioFamily {
-    let Ok(table) = text.parse::<toml::Table>() else {
-        return ScenarioFamily::NormalForm;
-    };
+    match text.parse::<toml::Table>() {
+        Ok(table) => scenario_family_of_table(&table),
+        Err(_) => ScenarioFamily::NormalForm,
+    }
+}
+
+/// [`scenario_family`] for an already parsed table.
+pub fn scenario_family_of_table(table: &toml::Table) -> ScenarioFamily {
     let plant = table.get("plant").and_then(|p| p.as_table());
     match plant.and_then(|p| p.get("kind")).and_then(|k| k.as_str()) {
         Some("discrete" | "continuous") => return ScenarioFamily::General,
@@ -94,15 +112,19 @@ pub fn scenario_family(text: &str) -> ScenarioFamily {
 /// The plant kind a scenario text declares (`[plant] kind`; the normal form
 /// when absent or unreadable, so the normal-form parser reports the problem).
 pub fn plant_kind_of(text: &str) -> super::spec::PlantKindSpec {
+    match text.parse::<toml::Table>() {
+        Ok(t) => plant_kind_of_table(&t),
+        Err(_) => super::spec::PlantKindSpec::NormalForm,
+    }
+}
+
+/// [`plant_kind_of`] for an already parsed table.
+pub fn plant_kind_of_table(table: &toml::Table) -> super::spec::PlantKindSpec {
     use super::spec::PlantKindSpec;
-    let kind = text.parse::<toml::Table>().ok().and_then(|t| {
-        t.get("plant")?
-            .as_table()?
-            .get("kind")?
-            .as_str()
-            .map(str::to_string)
-    });
-    match kind.as_deref() {
+    let kind = table
+        .get("plant")
+        .and_then(|p| p.as_table()?.get("kind")?.as_str());
+    match kind {
         Some("discrete") => PlantKindSpec::Discrete,
         Some("continuous") => PlantKindSpec::Continuous,
         _ => PlantKindSpec::NormalForm,
