@@ -8,6 +8,7 @@ mod cli_channels;
 mod cli_crash_safety;
 mod cli_design;
 mod cli_gains;
+mod cli_help;
 mod cli_reproduce;
 mod cli_simulate;
 mod cli_spr;
