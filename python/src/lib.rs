@@ -11,10 +11,11 @@ use dtfel::gains::{ErrorModel, Feedthrough, GridAxis, classify_point};
 use dtfel::lti::TransferFunction;
 use dtfel::passivity::{SprSettings, analyse};
 use dtfel::report;
-use dtfel::sim::spec::{GeneralScenarioSpec, PlantKindSpec};
+use dtfel::sim::spec::{ChannelScenarioSpec, GeneralScenarioSpec};
 use dtfel::sim::{
-    GeneralRow, GeneralScenario, GeneralSink, Scenario, ScenarioSpec, TraceRow, TraceSink,
-    parse_toml_table, plant_kind_of, plant_kind_of_table, run, run_general,
+    ChannelScenario, GeneralRow, GeneralScenario, GeneralSink, Scenario, ScenarioFamily,
+    ScenarioSpec, TraceRow, TraceSink, parse_toml_table, run, run_channels, run_general,
+    scenario_family, scenario_family_of_table,
 };
 use dtfel::study::{Shard, Study, Vary};
 use dtfel::text::tidy;
@@ -115,15 +116,24 @@ struct Source {
     table: toml::Table,
     shown: String,
     dir: PathBuf,
-    /// The spec of a `discrete` or `continuous` plant (docs/plants.md); None
-    /// for the normal form.
-    general: Option<GeneralScenarioSpec>,
+    /// The spec of a `discrete` or `continuous` plant (docs/plants.md), or of
+    /// a normal-form plant with channels; None for the one-channel normal form.
+    general: Option<Family>,
+}
+
+/// The spec of a scenario with channels.
+enum Family {
+    /// A `discrete` or `continuous` plant.
+    General(Box<GeneralScenarioSpec>),
+    /// A normal-form plant with `order` a list (docs/scenario-format.md, "Channels").
+    Channels(Box<ChannelScenarioSpec>),
 }
 
 /// A validated scenario of either plant family.
 enum Built {
     Normal(Box<Scenario>),
     General(Box<GeneralScenario>),
+    Channels(Box<ChannelScenario>),
 }
 
 /// A scenario file's text, read and checked as the command line reads it.
@@ -134,11 +144,17 @@ fn read_text(path: &Path) -> PyResult<String> {
 /// Parses scenario text as the command line does (the messages carry line
 /// numbers), by the plant family it declares.
 fn from_text(text: &str, shown: String, dir: PathBuf) -> PyResult<Source> {
-    let general = if plant_kind_of(text) == PlantKindSpec::NormalForm {
-        ScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?;
-        None
-    } else {
-        Some(GeneralScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?)
+    let general = match scenario_family(text) {
+        ScenarioFamily::NormalForm => {
+            ScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?;
+            None
+        }
+        ScenarioFamily::General => Some(Family::General(Box::new(
+            GeneralScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?,
+        ))),
+        ScenarioFamily::Channels => Some(Family::Channels(Box::new(
+            ChannelScenarioSpec::from_toml_str(text).map_err(|e| to_py(Some(&shown), e))?,
+        ))),
     };
     let table = parse_toml_table(text).map_err(|e| to_py(Some(&shown), e))?;
     Ok(Source {
@@ -168,13 +184,16 @@ fn source(kind: &str, obj: &Bound<'_, PyAny>) -> PyResult<Source> {
             let toml::Value::Table(table) = v else {
                 return Err(config("scenario: a dict is needed"));
             };
-            let general = if plant_kind_of_table(&table) == PlantKindSpec::NormalForm {
-                None
-            } else {
-                Some(
+            let general = match scenario_family_of_table(&table) {
+                ScenarioFamily::NormalForm => None,
+                ScenarioFamily::General => Some(Family::General(Box::new(
                     GeneralScenarioSpec::from_toml_table(table.clone())
                         .map_err(|e| to_py(Some(&shown), e))?,
-                )
+                ))),
+                ScenarioFamily::Channels => Some(Family::Channels(Box::new(
+                    ChannelScenarioSpec::from_toml_table(table.clone())
+                        .map_err(|e| to_py(Some(&shown), e))?,
+                ))),
             };
             Ok(Source {
                 table,
@@ -281,10 +300,16 @@ impl Source {
     fn build(&self) -> PyResult<Built> {
         match &self.general {
             None => Ok(Built::Normal(Box::new(self.scenario()?))),
-            Some(spec) => {
+            Some(Family::General(spec)) => {
                 let loader = dtfel_files::csv_loader(self.dir.clone(), None);
                 GeneralScenario::from_spec(spec, &loader)
                     .map(|s| Built::General(Box::new(s)))
+                    .map_err(|e| to_py(Some(&self.shown), e))
+            }
+            Some(Family::Channels(spec)) => {
+                let loader = dtfel_files::csv_loader(self.dir.clone(), None);
+                ChannelScenario::from_spec(spec, &loader)
+                    .map(|s| Built::Channels(Box::new(s)))
                     .map_err(|e| to_py(Some(&self.shown), e))
             }
         }
@@ -519,6 +544,20 @@ fn simulate<'py>(py: Python<'py>, kind: &str, obj: &Bound<'py, PyAny>) -> PyResu
                 };
                 let r =
                     run_general(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
+                Ok((summary_text(&r.summary)?, sink))
+            })?;
+            (summary, names, cols.k, cols.cols)
+        }
+        Built::Channels(scenario) => {
+            let names = scenario.columns();
+            let rows = trace_rows(&src.shown, scenario.steps, scenario.every, names.len())?;
+            let (summary, cols) = interruptible(py, |_| {
+                let mut sink = GeneralColumns {
+                    k: Vec::with_capacity(rows),
+                    cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
+                };
+                let r =
+                    run_channels(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
                 Ok((summary_text(&r.summary)?, sink))
             })?;
             (summary, names, cols.k, cols.cols)
