@@ -7,43 +7,60 @@
 #   stable: --kp 0:0.9:201    --kd -0.9:0.9:201   (all inside the Schur triangle;
 #           the worst case: most points run all 1000 steps)
 #
-# Prints the load, every run, the median wall time, CPU time and the outcome
-# counts. The target is reported, never enforced (exit 0).
+# Each grid runs with `--threads 1` and `--threads 2`, alternated run by run
+# (so a change of load hits both alike), and reports the parallel efficiency
+# T1 / (2 T2) of the median wall times (issue 16's target: >= 0.9 on an idle
+# machine) beside the CPU time (user + sys) of each: on a shared machine the
+# wall times move with the load, the CPU time much less.
 #
-# Usage: bench/sweep.sh [RUNS]       (default 3; CARGO_TARGET_DIR is honoured)
+# Prints the load, every run, the median wall time, CPU time and the outcome
+# counts. The targets are reported, never enforced (exit 0).
+#
+# Usage: bench/sweep.sh [RUNS]       (default 3; CARGO_TARGET_DIR is honoured;
+#                                     DTFEL_BIN=path times another binary)
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 runs=${1:-3}
 target_dir=${CARGO_TARGET_DIR:-$root/target}
-bin=$target_dir/release/dtfel
+bin=${DTFEL_BIN:-$target_dir/release/dtfel}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+if [ -z "${DTFEL_BIN:-}" ]; then
+    cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+fi
 echo "machine: $(nproc) cores; load before: $(uptime | sed 's/.*load average: //')"
 
 TIMEFORMAT='%R %U %S'
+median() { sort -g | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}'; }
 for grid in wide stable; do
     case $grid in
         wide) axes=(--kp -1.2:1.2:201 --kd -2.4:2.4:201) ;;
         stable) axes=(--kp 0:0.9:201 --kd -0.9:0.9:201) ;;
     esac
-    : >"$tmp/times"
+    : >"$tmp/times1"
+    : >"$tmp/times2"
     for i in $(seq 1 "$runs"); do
-        rm -rf "$tmp/out"
-        { time "$bin" sweep "$root/scenarios/s1.toml" "${axes[@]}" --out "$tmp/out" --json \
-            >"$tmp/summary.json" 2>/dev/null; } 2>"$tmp/t"
-        read -r real user sys <"$tmp/t"
-        echo "$grid run $i: ${real} s wall (user ${user} s, sys ${sys} s)"
-        echo "$real $user $sys" >>"$tmp/times"
+        for threads in 1 2; do
+            rm -rf "$tmp/out"
+            { time "$bin" sweep "$root/scenarios/s1.toml" "${axes[@]}" --threads "$threads" \
+                --out "$tmp/out" --json >"$tmp/summary.json" 2>/dev/null; } 2>"$tmp/t"
+            read -r real user sys <"$tmp/t"
+            echo "$grid run $i, $threads thread(s): ${real} s wall (user ${user} s, sys ${sys} s)"
+            echo "$real $user $sys" >>"$tmp/times$threads"
+        done
     done
-    median=$(sort -g "$tmp/times" | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}')
-    cpu=$(awk '{c += $2 + $3} END {printf "%.3f", c / NR}' "$tmp/times")
-    counts=$(tr -d ' \n' <"$tmp/summary.json")
-    verdict=$(awk -v m="$median" 'BEGIN {print (m < 5.0) ? "met" : "missed"}')
-    printf '%s: median %.3f s wall for 40401 points (mean CPU %s s); target < 5 s: %s\n' \
-        "$grid" "$median" "$cpu" "$verdict"
-    echo "  $counts"
+    for threads in 1 2; do
+        m=$(median <"$tmp/times$threads")
+        cpu=$(awk '{c += $2 + $3} END {printf "%.3f", c / NR}' "$tmp/times$threads")
+        printf '%s, %s thread(s): median %.3f s wall for 40401 points (mean CPU user+sys %s s)\n' \
+            "$grid" "$threads" "$m" "$cpu"
+        eval "median$threads=$m"
+    done
+    verdict=$(awk -v m="$median2" 'BEGIN {print (m < 5.0) ? "met" : "missed"}')
+    eff=$(awk -v a="$median1" -v b="$median2" 'BEGIN {printf "%.3f", a / (2 * b)}')
+    echo "$grid: 2 threads < 5 s: $verdict; parallel efficiency T1 / (2 T2) = $eff (target >= 0.9 idle)"
+    echo "  $(tr -d ' \n' <"$tmp/summary.json")"
 done
 echo "load after: $(uptime | sed 's/.*load average: //')"

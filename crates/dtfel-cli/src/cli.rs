@@ -24,7 +24,7 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Reproduce the paper's figures and compute its errata (report.md, report.html).
     Reproduce(ReproduceArgs),
-    /// Simulate a two-tap scenario at every point of a (Kp, Kd) grid.
+    /// Simulate a scenario at every point of a (Kp, Kd) grid of its two gains (of one channel: --channel).
     Sweep(SweepArgs),
     /// Design gains that satisfy a requirement with the largest margin.
     Design(DesignArgs),
@@ -54,6 +54,15 @@ pub struct StudyArgs {
     /// Seed of the random samples.
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub seed: u64,
+    /// The flags shared with `dtfel sweep`.
+    #[command(flatten)]
+    pub run: BatchArgs,
+}
+
+/// The flags `dtfel sweep` and `dtfel study` share: the outcome tolerance,
+/// the shard, the threads and where the files go.
+#[derive(Debug, Args)]
+pub struct BatchArgs {
     /// A run has converged when the RMS error over its last quarter is at most
     /// this times the RMS of the reference there (and is not growing).
     #[arg(
@@ -66,7 +75,7 @@ pub struct StudyArgs {
     /// Compute only the points whose index is I mod N (a shard folder for `dtfel merge`).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; at most 4 x the cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     /// Allow more than 4 threads per core.
@@ -122,10 +131,10 @@ pub struct DesignArgs {
     pub json: bool,
 }
 
-/// The outcome rules, as `simulate --help` and `sweep --help` print them
-/// (the same words as the library's `dtfel::sim::outcome` and
-/// docs/scenario-format.md).
-pub const OUTCOME_RULES: &str = "\
+/// The text of [`OUTCOME_RULES`] as a literal (for `concat!`).
+macro_rules! outcome_rules {
+    () => {
+        "\
 Outcomes (K steps, w = floor(K/4); tail = RMS of e = y - x_d over the last w steps,
 prev = RMS over the w steps before; r = RMS of x_d over the last w steps, 1 if zero):
   diverged   |y| passed the divergence limit or a value became non-finite (step given)
@@ -135,13 +144,34 @@ prev = RMS over the w steps before; r = RMS of x_d over the last w steps, 1 if z
   growing    neither: tail > 1.2 * prev (and > 1e-12 * r), or tail > 10 * r;
              growth rate ln(tail/prev)/w per step reported
 Growth slower than ln(1.2)/w per step is not resolved by a run of K steps: run longer.
-See docs/scenario-format.md, \"Outcomes\".";
+See docs/scenario-format.md, \"Outcomes\"."
+    };
+}
+
+/// The outcome rules, as `simulate --help` and `sweep --help` print them
+/// (the same words as the library's `dtfel::sim::outcome` and
+/// docs/scenario-format.md).
+pub const OUTCOME_RULES: &str = outcome_rules!();
+
+/// `sweep --help`'s notes: the outcome rules and what a sweep of several channels does.
+pub const SWEEP_HELP: &str = concat!(
+    outcome_rules!(),
+    "
+
+Channels: on a scenario with p >= 2 channels (a discrete or continuous plant),
+--channel I sweeps channel I's gains [K1, K2] = [Kp, Kd] with the other channels
+as the file gives them; a point's outcome is the worst of its channels'
+(converged < bounded < growing < undefined < diverged), its rms_tail and
+growth_rate that channel's. No exact region is drawn for these plants (their
+errors are measured outputs, not the normal form's error model), and
+summary.json leaves out the two counts against the PR region."
+);
 
 /// `dtfel sweep`.
 #[derive(Debug, Args)]
-#[command(after_help = OUTCOME_RULES)]
+#[command(after_help = SWEEP_HELP)]
 pub struct SweepArgs {
-    /// The scenario file (two error taps).
+    /// The scenario file (two error taps; per channel with --channel).
     pub scenario: PathBuf,
     /// Grid over Kp = K1: LO:HI:N.
     #[arg(long, allow_hyphen_values = true, value_name = "LO:HI:N")]
@@ -149,36 +179,17 @@ pub struct SweepArgs {
     /// Grid over Kd = K2: LO:HI:N.
     #[arg(long, allow_hyphen_values = true, value_name = "LO:HI:N")]
     pub kd: String,
-    /// A run has converged when the RMS error over its last quarter is at most
-    /// this times the RMS of the reference there (and is not growing).
-    #[arg(
-        long,
-        default_value_t = 1e-2,
-        value_name = "X",
-        allow_hyphen_values = true
-    )]
-    pub tol: f64,
-    /// Compute only the points whose index is I mod N (a shard folder for `dtfel merge`).
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
-    /// Worker threads (default: all cores; at most 4 x the cores).
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
-    /// Allow more than 4 threads per core.
-    #[arg(long)]
-    pub threads_unchecked: bool,
+    /// Sweep the gains of channel I (1..p, as in y_I) of a scenario with p >= 2
+    /// channels: controller.gains[I-1] = [Kp, Kd], the other channels as the file
+    /// gives them; needed there, refused on a one-channel scenario.
+    #[arg(long, value_name = "I")]
+    pub channel: Option<usize>,
     /// Allow a grid of more points than the limit (see docs/limits.md).
     #[arg(long)]
     pub points_unchecked: bool,
-    /// Output folder (default: a new folder under the current directory).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Write into an existing folder that is not empty, replacing its files of the same names.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the summary as JSON.
-    #[arg(long)]
-    pub json: bool,
+    /// The flags shared with `dtfel study`.
+    #[command(flatten)]
+    pub run: BatchArgs,
 }
 
 /// `dtfel reproduce`.

@@ -101,3 +101,15 @@ fn read_csv_bytes(dir: &Path, file: &str) -> dtfel::Result<Vec<u8>> {
 pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
     ScenarioSpec::from_toml_str(text).map_err(|e| usage(format!("{shown}: {e}")))
 }
+
+/// The CSV reference loader of a `discrete` or `continuous` plant's scenario
+/// file (files relative to its folder, as [`load_any`] reads them).
+pub fn general_csv_loader(
+    path: &Path,
+) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
+        let bytes = read_csv_bytes(&dir, file)?;
+        dtfel::sim::csv_ref::column(file, &bytes, column, None)
+    }
+}

@@ -9,7 +9,7 @@ use crate::output;
 use crate::progress;
 use crate::scenario_file;
 use anyhow::Result;
-use dtfel::sim::{PointOutcome, Scenario, parse_toml_table};
+use dtfel::sim::{PointOutcome, parse_toml_table};
 use dtfel::study::{OUTCOMES, Shard, Study, StudyPoint, Vary, VaryKind, summarize};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -67,36 +67,43 @@ fn flag_error(shown: &str, e: dtfel::Error) -> anyhow::Error {
 
 /// Runs the command.
 pub fn run_cmd(args: &StudyArgs) -> Result<()> {
+    let run = &args.run;
     let shown = args.scenario.display().to_string();
     let text = scenario_file::read_text(&args.scenario)?;
-    let spec = scenario_file::parse_spec(&shown, &text)?;
-    let loader = scenario_file::csv_loader(&args.scenario, &spec);
-    let scenario =
-        Scenario::from_spec(&spec, &loader).map_err(|e| usage(format!("{shown}: {e}")))?;
+    let loaded = scenario_file::load_any(&args.scenario)?;
+    let loader: Box<dyn Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync> = match &loaded {
+        scenario_file::Loaded::Normal(_) => {
+            let spec = scenario_file::parse_spec(&shown, &text)?;
+            Box::new(scenario_file::csv_loader(&args.scenario, &spec))
+        }
+        scenario_file::Loaded::General(_) => {
+            Box::new(scenario_file::general_csv_loader(&args.scenario))
+        }
+    };
+    let (name, law) = match &loaded {
+        scenario_file::Loaded::Normal(s) => (s.name.clone(), s.controller.law.name()),
+        scenario_file::Loaded::General(s) => (s.name.clone(), s.controller.law.name()),
+    };
     let table = parse_toml_table(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
     let vary = parse_vary(&args.vary)?;
-    let shard = match &args.shard {
+    let shard = match &run.shard {
         Some(s) => Some(Shard::parse("--shard", s).map_err(from_lib)?),
         None => None,
     };
-    let study = Study::new(table, vary, args.samples, args.seed, args.tol)
+    let study = Study::new(table, vary, args.samples, args.seed, run.tol)
         .map_err(|e| flag_error(&shown, e))?;
-    let threads = crate::limits::threads(args.threads, args.threads_unchecked)?;
+    let threads = crate::limits::threads(run.threads, run.threads_unchecked)?;
     let meta = StudyMeta {
-        name: scenario.name.clone(),
-        law: scenario.controller.law.name().to_string(),
+        name: name.clone(),
+        law: law.to_string(),
         vary: args.vary.clone(),
         samples: args.samples,
         seed: args.seed,
-        tol: args.tol,
+        tol: run.tol,
         n_theta: study.n_theta,
         points: study.points(),
     };
-    let tx = output::OutputDir::begin(
-        args.out.as_deref(),
-        args.force,
-        &format!("{}-study", scenario.name),
-    )?;
+    let tx = output::OutputDir::begin(run.out.as_deref(), run.force, &format!("{name}-study"))?;
     let dir: PathBuf = tx.dir().to_path_buf();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -106,7 +113,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     let todo = (study.points() - sh.index).div_ceil(sh.count);
     let pb = progress::bar(todo, "studying");
     let points = pool
-        .install(|| study.run(sh, &loader, &|n| pb.set_position(n), &|| false))
+        .install(|| study.run(sh, &*loader, &|n| pb.set_position(n), &|| false))
         .map_err(from_lib)?;
     pb.finish_and_clear();
     if let Some(sh) = shard {
@@ -114,7 +121,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
             write_rows(w, &study.vary, meta.n_theta, &points, true)
         })?;
         let dir = tx.commit()?;
-        if args.json {
+        if run.json {
             println!(
                 "{}",
                 serde_json::json!({"shard": sh.index, "of": sh.count, "points": points.len()})
@@ -134,7 +141,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     }
     let summary = write_outputs(&dir, &meta, &study.vary, &points)?;
     let dir = tx.commit()?;
-    print_summary(args.json, &meta, &summary, &dir)
+    print_summary(run.json, &meta, &summary, &dir)
 }
 
 /// Prints a study's summary (text or `--json`).

@@ -1,5 +1,6 @@
-//! `dtfel sweep SCENARIO.toml --kp LO:HI:N --kd LO:HI:N [--tol X] [--threads N] [--out DIR] [--json]`:
-//! the full simulation at every grid point, beside the exact regions.
+//! `dtfel sweep SCENARIO.toml --kp LO:HI:N --kd LO:HI:N [--channel I] [--tol X] [--shard I/N]
+//! [--threads N] [--out DIR] [--json]`: the full simulation at every grid point, beside the
+//! exact regions; a front over the study engine (`dtfel::study`).
 
 use super::fmt_num;
 use crate::cli::SweepArgs;
@@ -10,39 +11,72 @@ use crate::output;
 use crate::progress;
 use crate::scenario_file;
 use anyhow::Result;
-use dtfel::gains::{Feedthrough, GridAxis, classify_grid};
-use dtfel::passivity::SprSettings;
-use dtfel::sim::sweep::sweep_point;
-use dtfel::sim::{Behaviour, OutcomeRules, PointOutcome, SweepMap, SweepPoint, sweep};
-use dtfel::study::Shard;
+use dtfel::gains::{Feedthrough, GridAxis};
+use dtfel::sim::sweep::{exact_regions, sweep_target};
+use dtfel::sim::{Behaviour, OutcomeRules, PointOutcome, SweepMap, SweepPoint};
+use dtfel::study::{Shard, Target};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Runs the command.
 pub fn run_cmd(args: &SweepArgs) -> Result<()> {
-    let scenario = scenario_file::load(&args.scenario)?;
+    let run = &args.run;
+    let target = match scenario_file::load_any(&args.scenario)? {
+        scenario_file::Loaded::Normal(s) => Target::Normal(s),
+        scenario_file::Loaded::General(s) => Target::General(s),
+    };
     let kp = GridAxis::parse("--kp", &args.kp).map_err(from_lib)?;
     let kd = GridAxis::parse("--kd", &args.kd).map_err(from_lib)?;
-    let tol = args.tol;
+    let tol = run.tol;
     if !tol.is_finite() || tol <= 0.0 || tol > 10.0 {
         return Err(usage(
             "--tol: must be a positive number at most 10 (the bounded multiple)",
         ));
     }
     let rules = rules_for(tol);
-    if scenario.controller.gains.len() != 2 {
-        return Err(usage(format!(
-            "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {}",
-            args.scenario.display(),
-            scenario.controller.gains.len()
-        )));
+    let p = target.channels();
+    let channel = match (args.channel, p) {
+        (Some(_), 1) => {
+            return Err(usage(format!(
+                "--channel: {} has one channel; --channel picks one of several",
+                args.scenario.display()
+            )));
+        }
+        (Some(i), _) if i == 0 || i > p => {
+            return Err(usage(format!(
+                "--channel: {i} is not a channel of {} (1..{p})",
+                args.scenario.display()
+            )));
+        }
+        (Some(i), _) => Some(i),
+        (None, 1) => None,
+        (None, _) => {
+            return Err(usage(format!(
+                "--channel: {} has {p} channels; say whose gains to sweep (--channel 1..{p})",
+                args.scenario.display()
+            )));
+        }
+    };
+    let ch = channel.map_or(0, |i| i - 1);
+    let taps = target.gains(ch).map_or(0, <[f64]>::len);
+    if taps != 2 {
+        return Err(usage(match channel {
+            None => format!(
+                "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {taps}",
+                args.scenario.display()
+            ),
+            Some(i) => format!(
+                "{}: controller.gains[{i}]: a sweep needs exactly two taps (Kp = K1, Kd = K2); channel {i} has {taps}",
+                args.scenario.display()
+            ),
+        }));
     }
-    let threads = limits::threads(args.threads, args.threads_unchecked)?;
+    let threads = limits::threads(run.threads, run.threads_unchecked)?;
     limits::grid_points(kp.n, kd.n, limits::MAX_SWEEP_POINTS, args.points_unchecked)?;
     let tx = output::OutputDir::begin(
-        args.out.as_deref(),
-        args.force,
-        &format!("{}-sweep", scenario.name),
+        run.out.as_deref(),
+        run.force,
+        &format!("{}-sweep", target.name()),
     )?;
     let dir: PathBuf = tx.dir().to_path_buf();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -50,25 +84,37 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start {threads} threads: {e}"))?;
     let meta = SweepMeta {
-        name: scenario.name.clone(),
-        law: scenario.controller.law.name().to_string(),
+        name: target.name().to_string(),
+        law: target.law_name().to_string(),
         kp: args.kp.clone(),
         kd: args.kd.clone(),
         tol,
-        d: feedthrough_text(scenario.controller.d_choice),
+        d: match &target {
+            Target::Normal(s) => Some(feedthrough_text(s.controller.d_choice)),
+            Target::General(_) => None,
+        },
+        channel,
     };
-    if let Some(s) = &args.shard {
-        let sh = Shard::parse("--shard", s).map_err(from_lib)?;
-        return run_shard(&scenario, &meta, sh, &pool, tx, args.json);
-    }
-    let pb = progress::bar(kd.n as u64, "sweeping");
-    let map = pool
-        .install(|| sweep(&scenario, &kp, &kd, &rules, &|n| pb.set_position(n as u64)))
+    let shard = match &run.shard {
+        Some(s) => Shard::parse("--shard", s).map_err(from_lib)?,
+        None => Shard::ALL,
+    };
+    let total = (kp.n * kd.n) as u64;
+    let pb = progress::bar((total - shard.index).div_ceil(shard.count), "sweeping");
+    let (map, points) = pool
+        .install(|| {
+            sweep_target(target, ch, &kp, &kd, &rules, shard, &|n| {
+                pb.set_position(n as u64)
+            })
+        })
         .map_err(from_lib)?;
     pb.finish_and_clear();
+    if shard != Shard::ALL {
+        return write_shard(&meta, shard, &kp, &points, tx, run.json);
+    }
     write_outputs(&dir, &meta, &map)?;
     let dir = tx.commit()?;
-    print_outputs(&dir, &meta, &map, args.json)
+    print_outputs(&dir, &meta, &map, run.json)
 }
 
 /// What a sweep's outputs are made from (kept in a shard folder).
@@ -84,8 +130,13 @@ pub struct SweepMeta {
     pub kd: String,
     /// `--tol`: the converged tolerance, relative to the reference.
     pub tol: f64,
-    /// The scenario's feedthrough choice (`paper`, `spr:MARGIN` or a number).
-    pub d: String,
+    /// The scenario's feedthrough choice (`paper`, `spr:MARGIN` or a number;
+    /// None for a plant without the normal form's error model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d: Option<String>,
+    /// `--channel` (1-based), for a scenario with several channels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channel: Option<usize>,
 }
 
 impl SweepMeta {
@@ -129,36 +180,21 @@ fn feedthrough_of(s: &str) -> Result<Feedthrough> {
     })
 }
 
-/// Computes the shard's points (index `I` mod `N`) and writes a shard folder.
-fn run_shard(
-    scenario: &dtfel::sim::Scenario,
+/// Writes the shard folder of the shard's points (index `I` mod `N`).
+fn write_shard(
     meta: &SweepMeta,
     sh: Shard,
-    pool: &rayon::ThreadPool,
+    kp: &GridAxis,
+    points: &[(u64, SweepPoint)],
     tx: output::OutputDir,
     json: bool,
 ) -> Result<()> {
     let dir = tx.dir().to_path_buf();
-    use rayon::prelude::*;
-    let (kp, kd) = meta.axes()?;
+    let (_, kd) = meta.axes()?;
     let total = (kp.n * kd.n) as u64;
-    let idx: Vec<u64> = (sh.index..total).step_by(sh.count as usize).collect();
-    let pb = progress::bar(idx.len() as u64, "sweeping");
-    let done = std::sync::atomic::AtomicU64::new(0);
-    let points: Vec<(u64, SweepPoint)> = pool.install(|| {
-        idx.par_iter()
-            .map(|&i| {
-                let (p, d) = (kp.value(i as usize % kp.n), kd.value(i as usize / kp.n));
-                let r = sweep_point(scenario, p, d, &rules_for(meta.tol));
-                pb.set_position(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                (i, r)
-            })
-            .collect()
-    });
-    pb.finish_and_clear();
     crate::cmd::merge::write_shard(&dir, "sweep", sh, meta, |w| {
         writeln!(w, "index,kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
-        for (i, p) in &points {
+        for (i, p) in points {
             let i = *i as usize;
             writeln!(
                 w,
@@ -191,11 +227,10 @@ fn run_shard(
 /// into `dir`; print them with [`print_outputs`] once they are in place.
 pub fn finish(dir: &Path, meta: &SweepMeta, points: Vec<SweepPoint>) -> Result<SweepMap> {
     let (kp, kd) = meta.axes()?;
-    let settings = SprSettings {
-        certificate: false,
-        ..SprSettings::default()
+    let regions = match &meta.d {
+        Some(d) => Some(exact_regions(&kp, &kd, feedthrough_of(d)?)),
+        None => None,
     };
-    let regions = classify_grid(&kp, &kd, feedthrough_of(&meta.d)?, &settings, &|_| {});
     let map = SweepMap {
         kp: kp.values(),
         kd: kd.values(),
@@ -211,20 +246,36 @@ fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap) -> Result<()> {
     write_map_csv(&dir.join("map.csv"), map)?;
     figures::region_figure(
         &dir.join("map"),
-        &map_figure(map, &crate::exit::echo(&meta.name), &meta.law),
+        &channel_map_figure(map, &crate::exit::echo(&meta.name), &meta.law, meta.channel),
     )?;
-    output::write_json(&dir.join("summary.json"), &map.counts())
+    output::write_json(&dir.join("summary.json"), &counts_json(map))
+}
+
+/// `summary.json`: the counts, without the two comparisons with the exact PR
+/// region where the map has none.
+fn counts_json(map: &SweepMap) -> serde_json::Value {
+    let mut v = serde_json::to_value(map.counts()).unwrap_or_default();
+    if map.regions.is_none() {
+        if let Some(o) = v.as_object_mut() {
+            o.remove("converged_outside_pr");
+            o.remove("diverged_inside_pr");
+        }
+    }
+    v
 }
 
 /// Prints a sweep's summary (text or `--json`); `dir` is where its files are.
 pub fn print_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -> Result<()> {
     let c = map.counts();
     if json {
-        println!("{}", serde_json::to_string_pretty(&c)?);
+        println!("{}", serde_json::to_string_pretty(&counts_json(map))?);
     } else {
         println!(
-            "{}: {} law, {} x {} = {} points; converged: RMS error of the last quarter <= {} x the reference's (rules: dtfel sweep --help)",
+            "{}{}: {} law, {} x {} = {} points; converged: RMS error of the last quarter <= {} x the reference's (rules: dtfel sweep --help)",
             crate::exit::echo(&meta.name),
+            meta.channel
+                .map(|i| format!(", channel {i}"))
+                .unwrap_or_default(),
             meta.law,
             map.kp.len(),
             map.kd.len(),
@@ -236,14 +287,16 @@ pub fn print_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -
         println!("growing    {}", c.growing);
         println!("diverged   {}", c.diverged);
         println!("undefined  {}", c.undefined);
-        println!(
-            "converged outside the exact PR region  {}",
-            c.converged_outside_pr
-        );
-        println!(
-            "diverged inside the exact PR region    {}",
-            c.diverged_inside_pr
-        );
+        if map.regions.is_some() {
+            println!(
+                "converged outside the exact PR region  {}",
+                c.converged_outside_pr
+            );
+            println!(
+                "diverged inside the exact PR region    {}",
+                c.diverged_inside_pr
+            );
+        }
         println!(
             "wrote {}/{{map.csv, map.svg, map.png, summary.json}}",
             dir.display()
@@ -274,6 +327,16 @@ pub fn write_map_csv(path: &Path, map: &SweepMap) -> Result<()> {
 
 /// The empirical map with the Schur and exact PR regions drawn over it.
 pub fn map_figure(map: &SweepMap, name: &str, law: &str) -> RegionFigure {
+    channel_map_figure(map, name, law, None)
+}
+
+/// [`map_figure`] of the gains of one channel (1-based) of several.
+fn channel_map_figure(
+    map: &SweepMap,
+    name: &str,
+    law: &str,
+    channel: Option<usize>,
+) -> RegionFigure {
     let of = |o: PointOutcome| {
         map.points
             .iter()
@@ -291,25 +354,36 @@ pub fn map_figure(map: &SweepMap, name: &str, law: &str) -> RegionFigure {
                 inside: of(b),
                 color: outcome_color(b),
             })
-            .chain([
-                RegionLayer {
-                    outline_only: true,
-                    name: "Schur (exact)".into(),
-                    inside: map.regions.cells.iter().map(|c| c.schur).collect(),
-                    color: (40, 80, 200),
-                },
-                RegionLayer {
-                    outline_only: true,
-                    name: format!("PR (exact, d = {})", map.regions.feedthrough.label()),
-                    inside: map.regions.cells.iter().map(|c| c.pr).collect(),
-                    color: (20, 20, 20),
-                },
-            ])
+            .chain(map.regions.iter().flat_map(|r| {
+                [
+                    RegionLayer {
+                        outline_only: true,
+                        name: "Schur (exact)".into(),
+                        inside: r.cells.iter().map(|c| c.schur).collect(),
+                        color: (40, 80, 200),
+                    },
+                    RegionLayer {
+                        outline_only: true,
+                        name: format!("PR (exact, d = {})", r.feedthrough.label()),
+                        inside: r.cells.iter().map(|c| c.pr).collect(),
+                        color: (20, 20, 20),
+                    },
+                ]
+            }))
             .collect(),
         markers: Vec::new(),
-        title: format!("{name}: {law} law over the (Kp, Kd) plane"),
-        x_label: "Kp = K1 (oldest error sample)".into(),
-        y_label: "Kd = K2".into(),
+        title: match channel {
+            None => format!("{name}: {law} law over the (Kp, Kd) plane"),
+            Some(i) => format!("{name}: {law} law over channel {i}'s (Kp, Kd) plane"),
+        },
+        x_label: match channel {
+            None => "Kp = K1 (oldest error sample)".into(),
+            Some(i) => format!("Kp = K1 of channel {i} (oldest error sample)"),
+        },
+        y_label: match channel {
+            None => "Kd = K2".into(),
+            Some(i) => format!("Kd = K2 of channel {i}"),
+        },
     }
 }
 

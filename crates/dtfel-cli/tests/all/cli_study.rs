@@ -375,3 +375,60 @@ fn merge_refuses_missing_duplicate_and_foreign_shards() {
     assert!(e.contains("not a shard folder"), "{e}");
     assert!(!t.join("m").exists());
 }
+
+/// A study of a continuous plant (the two-link arm) by a parameter path:
+/// each point is `simulate` of the file with that value; `max_abs_error` is
+/// the largest of the channels'.
+#[test]
+fn a_study_of_a_continuous_plant_is_the_simulation_at_each_point() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let arm = scenarios().join("two-link-arm.toml");
+    ok(
+        t,
+        &[
+            "study",
+            arm.to_str().unwrap(),
+            "--vary",
+            "plant.params.a1=3.0:3.6:2",
+            "--out",
+            "st",
+        ],
+    );
+    let rows = csv(&t.join("st/study.csv"));
+    assert_eq!(rows.len(), 3);
+    assert_eq!(rows[0][0], "plant.params.a1");
+    let text = std::fs::read_to_string(&arm).unwrap();
+    for (i, r) in rows[1..].iter().enumerate() {
+        let edited = text.replace("a1 = 3.34", &format!("a1 = {}", r[0]));
+        assert_ne!(edited, text);
+        let f = t.join(format!("p{i}.toml"));
+        std::fs::write(&f, edited).unwrap();
+        let out = ok(
+            t,
+            &[
+                "simulate",
+                f.to_str().unwrap(),
+                "--out",
+                &format!("sim{i}"),
+                "--json",
+            ],
+        );
+        let s: Value = serde_json::from_str(&out).unwrap();
+        let max = s["max_abs_error"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max);
+        assert_eq!(r[3].parse::<f64>().unwrap(), max, "{r:?}");
+        for j in 0..4 {
+            assert_eq!(
+                r[5 + j].parse::<f64>().unwrap(),
+                s["theta_hat_final"][j].as_f64().unwrap()
+            );
+        }
+        assert_eq!(r[1] == "diverged", s["outcome"] == "diverged", "{r:?}");
+        assert_eq!(r[4].is_empty(), s["diverged_at"].is_null(), "{r:?}");
+    }
+}

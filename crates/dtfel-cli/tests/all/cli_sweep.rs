@@ -171,3 +171,125 @@ fn refuses_scenarios_without_two_taps_and_bad_options() {
         assert!(!tmp.path().join("out").exists());
     }
 }
+
+fn arm() -> std::path::PathBuf {
+    scenarios().join("two-link-arm.toml")
+}
+
+/// `map.csv`'s rows after the header, split.
+fn rows(csv: &str) -> Vec<Vec<String>> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+fn sweep_file(cwd: &Path, file: &Path, args: &[&str], out: &str) -> (String, Value) {
+    let o = Command::cargo_bin("dtfel")
+        .unwrap()
+        .current_dir(cwd)
+        .arg("sweep")
+        .arg(file)
+        .args(args)
+        .args(["--out", out, "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let csv = std::fs::read_to_string(cwd.join(out).join("map.csv")).unwrap();
+    (csv, summary)
+}
+
+/// Issue 13: `sweep --channel I` on the two-link arm sets channel I's gains
+/// and nothing else: a point of channel 1's sweep is the run of the file
+/// with channel 1's gains edited, swept on channel 2 at channel 2's own gains.
+#[test]
+fn channel_sweep_sets_that_channel_s_gains_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let grid = ["--kp", "-9000:-6000:2", "--kd", "8000:9000:2"];
+    let mut args = vec!["--channel", "1", "--threads", "2"];
+    args.extend(grid);
+    let (csv, summary) = sweep_file(t, &arm(), &args, "ch1");
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "kp,kd,outcome,rms_tail,diverged_at,growth_rate"
+    );
+    let map = rows(&csv);
+    assert_eq!(map.len(), 4);
+    // No exact region for a continuous plant: no comparison with one.
+    assert_eq!(summary["points"], 4);
+    assert!(summary.get("converged_outside_pr").is_none(), "{summary}");
+    assert!(summary.get("diverged_inside_pr").is_none(), "{summary}");
+    for name in ["map.svg", "map.png", "summary.json"] {
+        assert!(t.join("ch1").join(name).is_file(), "{name}");
+    }
+    // The same on one thread.
+    args[3] = "1";
+    assert_eq!(sweep_file(t, &arm(), &args, "ch1-one").0, csv);
+    let text = std::fs::read_to_string(arm()).unwrap();
+    let line = "gains = [[-8000.0, 8400.0], [-8000.0, 8400.0]]";
+    assert!(text.contains(line));
+    for (i, r) in map.iter().enumerate() {
+        let edited = text.replace(
+            line,
+            &format!("gains = [[{}, {}], [-8000.0, 8400.0]]", r[0], r[1]),
+        );
+        let file = t.join(format!("edited{i}.toml"));
+        std::fs::write(&file, edited).unwrap();
+        let (one, _) = sweep_file(
+            t,
+            &file,
+            &[
+                "--channel",
+                "2",
+                "--kp",
+                "-8000:-8000:1",
+                "--kd",
+                "8400:8400:1",
+            ],
+            &format!("ch2-{i}"),
+        );
+        let got = &rows(&one)[0];
+        assert_eq!(got[2..], r[2..], "point {i}: {r:?}");
+    }
+}
+
+#[test]
+fn channel_is_refused_where_it_cannot_apply_naming_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (s1, arm) = (scenarios().join("s1.toml"), arm());
+    let cases: Vec<(&Path, Vec<&str>, &str)> = vec![
+        (&s1, vec!["--channel", "1"], "one channel"),
+        (&arm, vec![], "2 channels"),
+        (&arm, vec!["--channel", "0"], "1..2"),
+        (&arm, vec!["--channel", "3"], "1..2"),
+    ];
+    for (file, extra, needle) in cases {
+        let o = Command::cargo_bin("dtfel")
+            .unwrap()
+            .current_dir(tmp.path())
+            .arg("sweep")
+            .arg(file)
+            .args(["--kp", "0:1:2", "--kd", "0:1:2"])
+            .args(&extra)
+            .args(["--out", "out"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains("error: --channel:"), "{extra:?}: {err}");
+        assert!(err.contains(needle), "{extra:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1);
+        assert!(!tmp.path().join("out").exists());
+    }
+    // --help says what --channel does.
+    let o = Command::cargo_bin("dtfel")
+        .unwrap()
+        .args(["sweep", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(help.contains("--channel <I>"), "{help}");
+    assert!(help.contains("worst of its channels"), "{help}");
+}

@@ -18,7 +18,8 @@ pub use general::{
 };
 pub use outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 pub use run::{
-    NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, TraceRow, TraceSink, VecTrace, run,
+    NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, SummaryOnly, TraceRow, TraceSink, VecTrace,
+    run,
 };
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};

@@ -57,6 +57,28 @@ pub trait TraceSink {
     fn wants_rows(&self) -> bool {
         true
     }
+    /// Whether the run should keep the Lyapunov monitor (`V`, `dV` and the
+    /// summary's `lyapunov_increases`). Its set-up is a KYP analysis of the
+    /// error model, dearer than a short run: a caller that writes none of
+    /// them says no, and the run skips it (every other output is the same).
+    fn wants_monitor(&self) -> bool {
+        true
+    }
+}
+
+/// A sink that drops every row and asks for no Lyapunov monitor: the run
+/// keeps only its summary, with `lyapunov_increases` None (sweep and study
+/// points, which write neither `V` nor the increases).
+pub struct SummaryOnly;
+
+impl TraceSink for SummaryOnly {
+    fn record(&mut self, _row: &TraceRow<'_>) {}
+    fn wants_rows(&self) -> bool {
+        false
+    }
+    fn wants_monitor(&self) -> bool {
+        false
+    }
 }
 
 /// A sink that drops every row.
@@ -177,7 +199,7 @@ pub struct RunInfo {
     /// Whether the Lyapunov monitor ran (a KYP certificate exists and the
     /// controller's model matches the plant's).
     pub monitor: bool,
-    /// Why the monitor is off, if it is.
+    /// Why the monitor is off, if it is (None also when the sink asked for none).
     pub monitor_note: Option<String>,
     /// Residual of the certificate used by the monitor.
     pub certificate_residual: Option<f64>,
@@ -489,7 +511,11 @@ fn run_sized<const M: usize, const N: usize>(
         .max()
         .unwrap_or(0);
     let mut hist = History::new(n, py.max(cy), pu.max(cu), &s.initial);
-    let (monitor, monitor_note, certificate_residual) = monitor_for(s);
+    let (monitor, monitor_note, certificate_residual) = if sink.wants_monitor() {
+        monitor_for(s)
+    } else {
+        (None, None, None)
+    };
     let monitor = monitor.as_ref().map(SizedMonitor::<M, N>::new);
     let inverse = c.law == LawKind::InverseModel;
     let xd = |t: i64| s.reference.at(t);

@@ -334,6 +334,15 @@ impl Scenario {
     /// `d` undefined for a law that needs it, zero gains for a law that learns
     /// only from `K E`.
     pub fn with_gains(&self, gains: &[f64]) -> Result<Scenario> {
+        let mut s = self.clone();
+        s.set_gains(gains)?;
+        Ok(s)
+    }
+
+    /// [`with_gains`](Self::with_gains) in place (a study point reuses one
+    /// scenario per worker instead of cloning it); on an error the scenario
+    /// is unchanged.
+    pub fn set_gains(&mut self, gains: &[f64]) -> Result<()> {
         if gains.len() != self.controller.gains.len() {
             return Err(Error::invalid(
                 "controller.gains",
@@ -350,10 +359,9 @@ impl Scenario {
             self.order(),
             self.controller.d_choice,
         )?;
-        let mut s = self.clone();
-        s.controller.gains = gains.to_vec();
-        s.controller.d = d;
-        Ok(s)
+        self.controller.gains.copy_from_slice(gains);
+        self.controller.d = d;
+        Ok(())
     }
 }
 

@@ -1,14 +1,14 @@
 //! Empirical stability maps: the full simulation at every point of a
 //! `(Kp, Kd)` grid, in parallel, each point labelled by the outcome rules of
-//! [`outcome`](super::outcome) (docs/scenario-format.md, "Outcomes").
+//! [`outcome`](super::outcome) (docs/scenario-format.md, "Outcomes"). The
+//! two-gain special case of a study ([`crate::study`]), on its engine.
 
 use super::outcome::{Assessment, Behaviour, OutcomeRules};
-use super::run::{NoTrace, run};
 use super::scenario::Scenario;
 use crate::error::{Error, Result};
 use crate::gains::{GridAxis, RegionMap, classify_grid};
 use crate::passivity::SprSettings;
-use rayon::prelude::*;
+use crate::study::{Shard, Study, Target};
 
 /// What happened at one grid point: the shared outcome labels of
 /// [`outcome`](super::outcome).
@@ -39,7 +39,8 @@ impl From<Assessment> for SweepPoint {
     }
 }
 
-/// A swept grid with the exact regions for comparison; `points[i_kd * kp.len() + i_kp]`.
+/// A swept grid, with the exact regions for comparison where the theory
+/// gives them; `points[i_kd * kp.len() + i_kp]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepMap {
     /// `Kp = K1` values.
@@ -48,8 +49,10 @@ pub struct SweepMap {
     pub kd: Vec<f64>,
     /// Row-major results.
     pub points: Vec<SweepPoint>,
-    /// The exact analysis of the same grid with the scenario's `d` choice.
-    pub regions: RegionMap,
+    /// The exact analysis of the same grid with the scenario's `d` choice
+    /// (None for a `discrete` or `continuous` plant, whose measured-output
+    /// error has no exact region).
+    pub regions: Option<RegionMap>,
 }
 
 /// Counts (`summary.json` of `dtfel sweep`).
@@ -80,17 +83,19 @@ impl SweepMap {
             points: self.points.len(),
             ..Default::default()
         };
-        for (p, cell) in self.points.iter().zip(&self.regions.cells) {
+        let cells = self.regions.as_ref().map(|r| r.cells.as_slice());
+        for (i, p) in self.points.iter().enumerate() {
+            let pr = cells.map(|c| c[i].pr);
             match p.outcome {
                 PointOutcome::Diverged => {
                     c.diverged += 1;
-                    if cell.pr {
+                    if pr == Some(true) {
                         c.diverged_inside_pr += 1;
                     }
                 }
                 PointOutcome::Converged => {
                     c.converged += 1;
-                    if !cell.pr {
+                    if pr == Some(false) {
                         c.converged_outside_pr += 1;
                     }
                 }
@@ -103,21 +108,21 @@ impl SweepMap {
     }
 }
 
-/// Runs the scenario at one gain pair and labels it by `rules`.
+/// Runs the scenario at one gain pair and labels it by `rules` (one point of
+/// [`sweep`]).
 pub fn sweep_point(base: &Scenario, kp: f64, kd: f64, rules: &OutcomeRules) -> SweepPoint {
-    let Ok(mut s) = base.with_gains(&[kp, kd]) else {
+    let mut t = Target::Normal(Box::new(base.clone()));
+    t.every_row();
+    if t.set_gains(0, &[kp, kd]).is_err() {
         return Assessment::undefined().into();
-    };
-    s.every = 1;
-    match run(&s, &mut NoTrace) {
-        Ok(r) => super::outcome::assess(&r.summary.windows, r.summary.diverged_at, rules).into(),
-        Err(_) => Assessment::undefined().into(),
     }
+    t.run_point(rules, &mut Vec::new()).judged.into()
 }
 
 /// Sweeps a two-tap scenario over the grid (in parallel on the current rayon
 /// pool; the result does not depend on the number of threads). `progress` is
-/// called with the number of finished rows.
+/// called with the number of finished points. A front over the study engine:
+/// [`sweep_target`] of the only channel.
 pub fn sweep(
     base: &Scenario,
     kp: &GridAxis,
@@ -125,39 +130,74 @@ pub fn sweep(
     rules: &OutcomeRules,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SweepMap> {
-    if base.controller.gains.len() != 2 {
-        return Err(Error::invalid(
-            "controller.gains",
-            format!(
-                "a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {}",
-                base.controller.gains.len()
-            ),
-        ));
+    sweep_target(
+        Target::Normal(Box::new(base.clone())),
+        0,
+        kp,
+        kd,
+        rules,
+        Shard::ALL,
+        progress,
+    )
+    .map(|(map, _)| map)
+}
+
+/// Sweeps the two gains of `channel` (0-based) of a scenario of either
+/// family over the grid: the study of [`Study::gain_grid`], its points kept
+/// as [`SweepPoint`]s. With a shard other than [`Shard::ALL`] only the
+/// shard's points are computed: they are returned beside their indices and
+/// the map is empty. Normal-form plants get the exact regions of the same
+/// grid.
+pub fn sweep_target(
+    target: Target,
+    channel: usize,
+    kp: &GridAxis,
+    kd: &GridAxis,
+    rules: &OutcomeRules,
+    shard: Shard,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(SweepMap, Vec<(u64, SweepPoint)>)> {
+    let d_choice = match &target {
+        Target::Normal(s) => Some(s.controller.d_choice),
+        Target::General(_) => None,
+    };
+    let study = Study::gain_grid(target, channel, kp, kd, rules)?;
+    let no_csv = |_: &str, _: Option<&str>| -> Result<Vec<f64>> {
+        Err(Error::Infeasible("a sweep reads no files".into()))
+    };
+    let points = study.run_points(
+        shard,
+        &no_csv,
+        &|n| progress(n as usize),
+        &|| false,
+        &|i, r| (i, SweepPoint::from(r.judged)),
+    )?;
+    if shard != Shard::ALL {
+        let map = SweepMap {
+            kp: kp.values(),
+            kd: kd.values(),
+            points: Vec::new(),
+            regions: None,
+        };
+        return Ok((map, points));
     }
-    rules.check()?;
-    let kps = kp.values();
-    let kds = kd.values();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let rows: Vec<Vec<SweepPoint>> = kds
-        .par_iter()
-        .map(|&d| {
-            let row = kps
-                .iter()
-                .map(|&p| sweep_point(base, p, d, rules))
-                .collect();
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-            row
-        })
-        .collect();
+    let regions = d_choice.map(|d| exact_regions(kp, kd, d));
+    Ok((
+        SweepMap {
+            kp: kp.values(),
+            kd: kd.values(),
+            points: points.into_iter().map(|(_, p)| p).collect(),
+            regions,
+        },
+        Vec::new(),
+    ))
+}
+
+/// The exact Schur/PR/SPR regions of a sweep's grid (no certificates).
+pub fn exact_regions(kp: &GridAxis, kd: &GridAxis, d: crate::gains::Feedthrough) -> RegionMap {
     let settings = SprSettings {
         certificate: false,
         ..SprSettings::default()
     };
-    let regions = classify_grid(kp, kd, base.controller.d_choice, &settings, &|_| {});
-    Ok(SweepMap {
-        kp: kps,
-        kd: kds,
-        points: rows.into_iter().flatten().collect(),
-        regions,
-    })
+    classify_grid(kp, kd, d, &settings, &|_| {})
 }

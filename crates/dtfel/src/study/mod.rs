@@ -3,13 +3,17 @@
 //! point a full simulation, in parallel, the result independent of the number
 //! of threads and of how the points are split into shards.
 
+mod target;
 mod vary;
 
+pub use target::{PointRun, Target};
 pub use vary::{Vary, VaryKind, set_number};
 
 use crate::error::{Error, Result};
+use crate::gains::GridAxis;
+use crate::sim::outcome::ErrorWindows;
 use crate::sim::scenario::CsvLoader;
-use crate::sim::{NoTrace, OutcomeRules, PointOutcome, Scenario, ScenarioSpec, assess, run};
+use crate::sim::{OutcomeRules, PointOutcome};
 use rayon::prelude::*;
 
 /// A CSV loader shared by the threads of a study.
@@ -19,9 +23,23 @@ pub type SyncCsvLoader<'a> = dyn Fn(&str, Option<&str>) -> Result<Vec<f64>> + Sy
 pub const MAX_POINTS: u64 = 100_000_000;
 
 /// A study: the base scenario and the fields it varies.
+///
+/// A point sets its values on the scenario. Where every varied field is a
+/// gain (`controller.gains[j]`, or `controller.gains[i][j]` for channel `i`
+/// of a scenario with several), the points share one validated scenario and
+/// set the gains in place (what `dtfel sweep` does: the two gains of one
+/// channel); any other field is set in the scenario's TOML table, which is
+/// read and validated again at every point. Both give the same result.
 #[derive(Debug, Clone)]
 pub struct Study {
-    base: toml::Table,
+    /// The scenario's table (None: a study made from a validated scenario,
+    /// whose fields are all gains).
+    base: Option<toml::Table>,
+    /// The validated scenario, when it is known already.
+    target: Option<Target>,
+    /// How each varied field is set.
+    setters: Vec<Setter>,
+    rules: OutcomeRules,
     /// The varied fields, in the order given (the last varies fastest in a grid).
     pub vary: Vec<Vary>,
     /// Random samples (`None`: a full grid).
@@ -33,6 +51,53 @@ pub struct Study {
     /// Length of the final estimate `theta_hat` (the controller's basis).
     pub n_theta: usize,
     points: u64,
+}
+
+/// How a point sets one varied field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Setter {
+    /// Through the scenario's TOML table.
+    Path,
+    /// Tap `tap` of the gains of channel `channel` (0-based), in place.
+    Gain { channel: usize, tap: usize },
+}
+
+/// The gain a path names in `table`: `controller.gains[j]` (a flat list)
+/// or `controller.gains[i][j]` (one list per channel).
+fn gain_setter(table: &toml::Table, path: &str) -> Setter {
+    let Some(rest) = path.strip_prefix("controller.gains[") else {
+        return Setter::Path;
+    };
+    let idx: Vec<Option<usize>> = rest
+        .strip_suffix(']')
+        .map(|r| r.split("][").map(|t| t.trim().parse().ok()).collect())
+        .unwrap_or_default();
+    let gains = table
+        .get("controller")
+        .and_then(|c| c.get("gains"))
+        .and_then(|g| g.as_array());
+    let Some(gains) = gains else {
+        return Setter::Path;
+    };
+    let number = |v: Option<&toml::Value>| v.is_some_and(|v| v.is_float() || v.is_integer());
+    match idx.as_slice() {
+        [Some(j)] if number(gains.get(*j)) => Setter::Gain {
+            channel: 0,
+            tap: *j,
+        },
+        [Some(i), Some(j)] => {
+            let row = gains.get(*i).and_then(|r| r.as_array());
+            if number(row.and_then(|r| r.get(*j))) {
+                Setter::Gain {
+                    channel: *i,
+                    tap: *j,
+                }
+            } else {
+                Setter::Path
+            }
+        }
+        _ => Setter::Path,
+    }
 }
 
 /// One point's result.
@@ -180,19 +245,90 @@ impl Study {
             };
             vary::set_number(&mut probe, &v.path, x)?;
         }
-        let spec = ScenarioSpec::from_toml_table(probe)?;
-        let n_theta = spec
-            .controller
-            .basis
-            .as_ref()
-            .map(Vec::len)
-            .unwrap_or(spec.plant.basis.len());
+        let n_theta = target::probe(probe)?;
+        let setters = vary.iter().map(|v| gain_setter(&base, &v.path)).collect();
         Ok(Study {
-            base,
+            base: Some(base),
+            target: None,
+            setters,
+            rules: OutcomeRules {
+                converged_tol: tol,
+                ..OutcomeRules::default()
+            },
             vary,
             samples,
             seed,
             tol,
+            n_theta,
+            points,
+        })
+    }
+
+    /// The (Kp, Kd) grid of the two gains of `channel` (0-based) of a
+    /// validated scenario: `dtfel sweep`. Point `i` is `(kp[i % kp.n],
+    /// kd[i / kp.n])` (Kp fastest), labelled by `rules`. The fields are
+    /// named `controller.gains[0]`, `[1]` for one channel and
+    /// `controller.gains[i][0]`, `[i][1]` for several.
+    pub fn gain_grid(
+        target: Target,
+        channel: usize,
+        kp: &GridAxis,
+        kd: &GridAxis,
+        rules: &OutcomeRules,
+    ) -> Result<Study> {
+        rules.check()?;
+        let taps = target.gains(channel).map(<[f64]>::len);
+        if taps != Some(2) {
+            return Err(Error::invalid(
+                "controller.gains",
+                match taps {
+                    Some(m) => format!(
+                        "a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {m}"
+                    ),
+                    None => format!(
+                        "channel {} is not one of the scenario's {}",
+                        channel + 1,
+                        target.channels()
+                    ),
+                },
+            ));
+        }
+        let path = |tap: usize| {
+            if target.channels() == 1 {
+                format!("controller.gains[{tap}]")
+            } else {
+                format!("controller.gains[{channel}][{tap}]")
+            }
+        };
+        let grid = |a: &GridAxis| VaryKind::Grid {
+            lo: a.lo,
+            hi: a.hi,
+            n: a.n,
+        };
+        let vary = vec![
+            Vary {
+                path: path(1),
+                kind: grid(kd),
+            },
+            Vary {
+                path: path(0),
+                kind: grid(kp),
+            },
+        ];
+        let points = kp.n as u64 * kd.n as u64;
+        let n_theta = target.basis_len();
+        Ok(Study {
+            base: None,
+            target: Some(target),
+            setters: vec![
+                Setter::Gain { channel, tap: 1 },
+                Setter::Gain { channel, tap: 0 },
+            ],
+            rules: *rules,
+            vary,
+            samples: None,
+            seed: 0,
+            tol: rules.converged_tol,
             n_theta,
             points,
         })
@@ -234,52 +370,153 @@ impl Study {
         }
     }
 
-    /// The scenario at point `i` (an error if these values make it invalid).
-    pub fn scenario(&self, i: u64, load_csv: &CsvLoader<'_>) -> Result<Scenario> {
-        let mut t = self.base.clone();
+    /// The normal-form scenario at point `i` (an error if these values make
+    /// it invalid, or if the plant is `discrete` or `continuous`).
+    pub fn scenario(&self, i: u64, load_csv: &CsvLoader<'_>) -> Result<crate::sim::Scenario> {
+        match self.target_at(i, load_csv)? {
+            Target::Normal(s) => Ok(*s),
+            Target::General(_) => Err(Error::invalid(
+                "plant.kind",
+                "a discrete or continuous plant is read as a general scenario",
+            )),
+        }
+    }
+
+    /// The scenario at point `i`, of either family, through the TOML table
+    /// (an error if these values make it invalid).
+    pub fn target_at(&self, i: u64, load_csv: &CsvLoader<'_>) -> Result<Target> {
+        let mut t = self
+            .base
+            .clone()
+            .ok_or_else(|| Error::Infeasible("a study of gains has no scenario table".into()))?;
         for (v, x) in self.vary.iter().zip(self.values(i)) {
             vary::set_number(&mut t, &v.path, x)?;
         }
-        let spec = ScenarioSpec::from_toml_table(t)?;
-        Scenario::from_spec(&spec, load_csv)
+        let mut s = Target::from_table(t, load_csv)?;
+        s.every_row();
+        Ok(s)
+    }
+
+    /// Runs point `i`: in place on `scratch` (a copy of the validated
+    /// scenario) when every field is a gain, else from the TOML table.
+    fn run_at(&self, i: u64, scratch: &mut Scratch, load_csv: &CsvLoader<'_>) -> PointRun {
+        let Scratch {
+            target,
+            values,
+            gains,
+            windows,
+        } = scratch;
+        match target {
+            Some(t) => {
+                self.values_into(i, values);
+                // Start from the scenario's gains (the base's, except for the
+                // varied taps, which every point sets), then set the varied ones.
+                gains.clear();
+                for (s, &x) in self.setters.iter().zip(values.iter()) {
+                    let Setter::Gain { channel, tap } = *s else {
+                        unreachable!("a typed study varies gains only")
+                    };
+                    match gains.iter_mut().find(|(c, _, _)| *c == channel) {
+                        Some((_, m, g)) if tap < *m => g[tap] = x,
+                        Some(_) => return PointRun::undefined(),
+                        None => {
+                            let mut g = [0.0; crate::sim::general::MAX_TAPS];
+                            let now = t.gains(channel).unwrap_or(&[]);
+                            if tap >= now.len() || now.len() > g.len() {
+                                return PointRun::undefined();
+                            }
+                            g[..now.len()].copy_from_slice(now);
+                            g[tap] = x;
+                            gains.push((channel, now.len(), g));
+                        }
+                    }
+                }
+                for (channel, m, g) in gains.iter() {
+                    if t.set_gains(*channel, &g[..*m]).is_err() {
+                        return PointRun::undefined();
+                    }
+                }
+                t.run_point(&self.rules, windows)
+            }
+            None => match self.target_at(i, load_csv) {
+                Ok(t) => t.run_point(&self.rules, windows),
+                Err(_) => PointRun::undefined(),
+            },
+        }
+    }
+
+    /// The varied values of point `i` into `out` (no allocation once `out`
+    /// has room).
+    fn values_into(&self, i: u64, out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(self.vary.len(), 0.0);
+        match self.samples {
+            None => {
+                let mut rest = i;
+                for (j, v) in self.vary.iter().enumerate().rev() {
+                    if let VaryKind::Grid { lo, hi, n } = v.kind {
+                        out[j] = GridAxis { lo, hi, n }.value((rest % n as u64) as usize);
+                        rest /= n as u64;
+                    }
+                }
+            }
+            Some(_) => {
+                for (j, v) in self.vary.iter().enumerate() {
+                    out[j] = v.sample(self.seed, i, j as u64);
+                }
+            }
+        }
     }
 
     /// Simulates point `i`.
     pub fn point(&self, i: u64, load_csv: &CsvLoader<'_>) -> StudyPoint {
-        let values = self.values(i);
-        let undefined = |values: Vec<f64>| StudyPoint {
-            index: i,
-            values,
-            outcome: PointOutcome::Undefined,
-            rms_tail: None,
-            max_abs_error: None,
-            diverged_at: None,
-            theta_hat_final: Vec::new(),
-        };
-        let Ok(mut s) = self.scenario(i, load_csv) else {
-            return undefined(values);
-        };
-        s.every = 1;
-        let Ok(r) = run(&s, &mut NoTrace) else {
-            return undefined(values);
-        };
-        // The shared outcome rules, with `tol` as the converged tolerance.
-        let rules = OutcomeRules {
-            converged_tol: self.tol,
-            ..OutcomeRules::default()
-        };
-        let judged = assess(&r.summary.windows, r.summary.diverged_at, &rules);
-        let outcome = judged.behaviour;
-        let rms = judged.tail_rms_error;
-        let finite = |x: f64| Some(x).filter(|x| x.is_finite());
+        let mut scratch = self.scratch(load_csv);
+        self.study_point(i, &mut scratch, load_csv)
+    }
+
+    fn study_point(&self, i: u64, scratch: &mut Scratch, load_csv: &CsvLoader<'_>) -> StudyPoint {
+        let r = self.run_at(i, scratch, load_csv);
+        let outcome = r.judged.behaviour;
         StudyPoint {
             index: i,
-            values,
+            values: self.values(i),
             outcome,
-            rms_tail: rms.and_then(finite),
-            max_abs_error: finite(r.summary.max_abs_error),
-            diverged_at: r.summary.diverged_at,
-            theta_hat_final: r.summary.theta_hat_final.clone(),
+            rms_tail: r.judged.tail_rms_error.filter(|x| x.is_finite()),
+            max_abs_error: r.max_abs_error,
+            diverged_at: r.judged.diverged_at,
+            theta_hat_final: if outcome == PointOutcome::Undefined {
+                Vec::new()
+            } else {
+                r.theta_hat_final
+            },
+        }
+    }
+
+    /// A worker's scratch space: a copy of the validated scenario when every
+    /// field is a gain (built from the table once if the study has none).
+    fn scratch(&self, load_csv: &CsvLoader<'_>) -> Scratch {
+        let typed = self
+            .setters
+            .iter()
+            .all(|s| matches!(s, Setter::Gain { .. }));
+        let target = if !typed {
+            None
+        } else if let Some(t) = &self.target {
+            Some(t.clone())
+        } else {
+            self.base
+                .clone()
+                .and_then(|b| Target::from_table(b, load_csv).ok())
+        };
+        let target = target.map(|mut t| {
+            t.every_row();
+            t
+        });
+        Scratch {
+            target,
+            values: Vec::with_capacity(self.vary.len()),
+            gains: Vec::new(),
+            windows: Vec::new(),
         }
     }
 
@@ -292,25 +529,84 @@ impl Study {
         progress: &(dyn Fn(u64) + Sync),
         cancelled: &(dyn Fn() -> bool + Sync),
     ) -> Result<Vec<StudyPoint>> {
+        self.run_with(shard, load_csv, progress, cancelled, &|i, s| {
+            self.study_point(i, s, load_csv)
+        })
+    }
+
+    /// Runs the shard's points and keeps what `keep` makes of each run
+    /// (`dtfel sweep` keeps a [`SweepPoint`](crate::sim::SweepPoint)).
+    pub fn run_points<T: Send>(
+        &self,
+        shard: Shard,
+        load_csv: &SyncCsvLoader<'_>,
+        progress: &(dyn Fn(u64) + Sync),
+        cancelled: &(dyn Fn() -> bool + Sync),
+        keep: &(dyn Fn(u64, PointRun) -> T + Sync),
+    ) -> Result<Vec<T>> {
+        self.run_with(shard, load_csv, progress, cancelled, &|i, s| {
+            keep(i, self.run_at(i, s, load_csv))
+        })
+    }
+
+    /// The parallel loop: the shard's points in chunks of consecutive
+    /// indices, each worker with its own scratch scenario (no lock, no
+    /// allocation per point beyond what a run makes), progress counted once
+    /// a chunk. The result is in index order and does not depend on the
+    /// number of threads.
+    fn run_with<T: Send>(
+        &self,
+        shard: Shard,
+        load_csv: &SyncCsvLoader<'_>,
+        progress: &(dyn Fn(u64) + Sync),
+        cancelled: &(dyn Fn() -> bool + Sync),
+        point: &(dyn Fn(u64, &mut Scratch) -> T + Sync),
+    ) -> Result<Vec<T>> {
+        let todo = if shard.index >= self.points {
+            0
+        } else {
+            (self.points - shard.index).div_ceil(shard.count)
+        } as usize;
+        // Enough chunks to balance the threads' loads (a chunk's points can
+        // differ a lot in cost: a diverging run stops early), few enough that
+        // the per-chunk work (progress, scratch) does not show.
+        let threads = rayon::current_num_threads().max(1);
+        let chunk = (todo / (threads * 32)).clamp(1, 64);
         let done = std::sync::atomic::AtomicU64::new(0);
-        let idx: Vec<u64> = (shard.index..self.points)
-            .step_by(shard.count as usize)
-            .collect();
-        let out: Vec<Option<StudyPoint>> = idx
-            .par_iter()
-            .map(|&i| {
+        let mut out: Vec<Option<T>> = Vec::with_capacity(todo);
+        out.resize_with(todo, || None);
+        let stopped = std::sync::atomic::AtomicBool::new(false);
+        out.par_chunks_mut(chunk).enumerate().for_each_init(
+            || self.scratch(load_csv),
+            |scratch, (c, slots)| {
                 if cancelled() {
-                    return None;
+                    stopped.store(true, std::sync::atomic::Ordering::Relaxed);
+                    return;
                 }
-                let p = self.point(i, load_csv);
-                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                Some(p)
-            })
-            .collect();
+                for (j, slot) in slots.iter_mut().enumerate() {
+                    let i = shard.index + (c * chunk + j) as u64 * shard.count;
+                    *slot = Some(point(i, scratch));
+                }
+                let n = slots.len() as u64;
+                progress(done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n);
+            },
+        );
+        if stopped.into_inner() {
+            return Err(Error::Infeasible("the study was interrupted".into()));
+        }
         out.into_iter()
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| Error::Infeasible("the study was interrupted".into()))
     }
+}
+
+/// A worker's scratch space (see [`Study::run`]).
+struct Scratch {
+    target: Option<Target>,
+    values: Vec<f64>,
+    /// The gains being set, per channel: (channel, taps, gains).
+    gains: Vec<(usize, usize, [f64; crate::sim::general::MAX_TAPS])>,
+    windows: Vec<ErrorWindows>,
 }
 
 /// `summary.json` of a study.

@@ -25,4 +25,5 @@ mod sim_paper;
 mod spec_facts;
 mod spr_exact;
 mod study;
+mod study_engine;
 mod trust;

@@ -1,0 +1,265 @@
+//! The validated scenario a study point runs, of either plant family, and
+//! what one point's run gives the study.
+
+use crate::error::{Error, Result, check_finite};
+use crate::sim::general::{GeneralRow, GeneralScenario, GeneralSink, RegressorLaw, run_general};
+use crate::sim::outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
+use crate::sim::scenario::CsvLoader;
+use crate::sim::spec::{GainsLike, GeneralScenarioSpec};
+use crate::sim::{Scenario, ScenarioSpec, SummaryOnly, run};
+
+/// A validated scenario a study can run.
+#[derive(Debug, Clone)]
+pub enum Target {
+    /// A one-channel normal-form plant.
+    Normal(Box<Scenario>),
+    /// A `discrete` or `continuous` plant, with one or more channels.
+    General(Box<GeneralScenario>),
+}
+
+/// Whether a scenario table declares a `discrete` or `continuous` plant.
+pub(crate) fn is_general(t: &toml::Table) -> bool {
+    let kind = t
+        .get("plant")
+        .and_then(|p| p.as_table())
+        .and_then(|p| p.get("kind"))
+        .and_then(|k| k.as_str());
+    matches!(kind, Some("discrete" | "continuous"))
+}
+
+/// The general scenario spec of a table (through its text: one parser, one
+/// set of messages for files and studies).
+fn general_spec(t: &toml::Table) -> Result<GeneralScenarioSpec> {
+    GeneralScenarioSpec::from_toml_str(&t.to_string())
+}
+
+/// Checks that a scenario table reads as a scenario of its family (values
+/// not yet validated) and returns the length of its estimate `theta^`.
+pub(crate) fn probe(t: toml::Table) -> Result<usize> {
+    if is_general(&t) {
+        let spec = general_spec(&t)?;
+        Ok(match &spec.controller.regressor {
+            None => 0,
+            Some(GainsLike::Row(r)) => r.len(),
+            Some(GainsLike::Rows(r)) => r.first().map_or(0, Vec::len),
+        })
+    } else {
+        let spec = ScenarioSpec::from_toml_table(t)?;
+        Ok(spec
+            .controller
+            .basis
+            .as_ref()
+            .map(Vec::len)
+            .unwrap_or(spec.plant.basis.len()))
+    }
+}
+
+/// What one point's run gives a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointRun {
+    /// The outcome label and the error statistics it was judged on (of the
+    /// worst channel when there are several).
+    pub judged: Assessment,
+    /// `max |e|` over the run (over every channel), if finite.
+    pub max_abs_error: Option<f64>,
+    /// The final estimate (empty if the point is undefined).
+    pub theta_hat_final: Vec<f64>,
+}
+
+impl PointRun {
+    /// A point whose scenario is undefined at its values.
+    pub fn undefined() -> Self {
+        Self {
+            judged: Assessment::undefined(),
+            max_abs_error: None,
+            theta_hat_final: Vec::new(),
+        }
+    }
+}
+
+/// How bad an outcome is, for the label of a run with several channels:
+/// converged < bounded < growing < undefined < diverged.
+fn rank(b: Behaviour) -> u8 {
+    match b {
+        Behaviour::Converged => 0,
+        Behaviour::Bounded => 1,
+        Behaviour::Growing => 2,
+        Behaviour::Undefined => 3,
+        Behaviour::Diverged => 4,
+    }
+}
+
+/// Collects every channel's error windows from a general run's rows.
+struct WindowSink<'a>(&'a mut [ErrorWindows]);
+
+impl GeneralSink for WindowSink<'_> {
+    fn record(&mut self, row: &GeneralRow<'_>) {
+        for (w, c) in self.0.iter_mut().zip(row.channels) {
+            w.push(row.k, c.e, c.xd);
+        }
+    }
+}
+
+impl Target {
+    /// Validates a scenario table of either family; `load_csv` reads a `csv` reference.
+    pub fn from_table(table: toml::Table, load_csv: &CsvLoader<'_>) -> Result<Target> {
+        if is_general(&table) {
+            let spec = general_spec(&table)?;
+            Ok(Target::General(Box::new(GeneralScenario::from_spec(
+                &spec, load_csv,
+            )?)))
+        } else {
+            let spec = ScenarioSpec::from_toml_table(table)?;
+            Ok(Target::Normal(Box::new(Scenario::from_spec(
+                &spec, load_csv,
+            )?)))
+        }
+    }
+
+    /// Channels `p`.
+    pub fn channels(&self) -> usize {
+        match self {
+            Target::Normal(_) => 1,
+            Target::General(s) => s.channels(),
+        }
+    }
+
+    /// Length of the estimate `theta^`.
+    pub fn basis_len(&self) -> usize {
+        match self {
+            Target::Normal(s) => s.controller.basis.len(),
+            Target::General(s) => s.controller.basis_len(),
+        }
+    }
+
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Target::Normal(s) => &s.name,
+            Target::General(s) => &s.name,
+        }
+    }
+
+    /// The controller law's name.
+    pub fn law_name(&self) -> &'static str {
+        match self {
+            Target::Normal(s) => s.controller.law.name(),
+            Target::General(s) => s.controller.law.name(),
+        }
+    }
+
+    /// The gains `K1..Km` of `channel` (0-based).
+    pub fn gains(&self, channel: usize) -> Option<&[f64]> {
+        match self {
+            Target::Normal(s) => (channel == 0).then_some(s.controller.gains.as_slice()),
+            Target::General(s) => s.controller.gains.get(channel).map(Vec::as_slice),
+        }
+    }
+
+    /// Sets the gains of `channel` (0-based), refusing what the scenario
+    /// file would refuse with these gains (fewer than the order, `d`
+    /// undefined for a law that needs it, all zero for a law that learns
+    /// from the feedback only); on an error the scenario is unchanged.
+    pub fn set_gains(&mut self, channel: usize, gains: &[f64]) -> Result<()> {
+        match self {
+            Target::Normal(s) if channel == 0 => s.set_gains(gains),
+            Target::General(s) if channel < s.controller.gains.len() => {
+                let field = "controller.gains";
+                let c = &mut s.controller;
+                if gains.len() != c.gains[channel].len() {
+                    return Err(Error::invalid(
+                        field,
+                        format!(
+                            "{} gains given, channel {} has {}",
+                            gains.len(),
+                            channel + 1,
+                            c.gains[channel].len()
+                        ),
+                    ));
+                }
+                check_finite(field, gains)?;
+                // As the scenario file's check: a learning law needs some
+                // nonzero gain to learn from u_fb.
+                let learns = !matches!(c.law, RegressorLaw::Fixed);
+                let others_zero = c
+                    .gains
+                    .iter()
+                    .enumerate()
+                    .all(|(i, g)| i == channel || g.iter().all(|&k| k == 0.0));
+                if learns && others_zero && gains.iter().all(|&k| k == 0.0) {
+                    return Err(Error::invalid(
+                        field,
+                        format!(
+                            "all zero: the {} law learns only from the feedback command u_fb, which is then always 0",
+                            c.law.name()
+                        ),
+                    ));
+                }
+                c.gains[channel].copy_from_slice(gains);
+                Ok(())
+            }
+            _ => Err(Error::invalid(
+                "controller.gains",
+                format!(
+                    "channel {} is not one of the scenario's {}",
+                    channel + 1,
+                    self.channels()
+                ),
+            )),
+        }
+    }
+
+    /// Writes every row to the run's sinks (a study keeps none, but the
+    /// outcome rules read every step's error).
+    pub fn every_row(&mut self) {
+        match self {
+            Target::Normal(s) => s.every = 1,
+            Target::General(s) => s.every = 1,
+        }
+    }
+
+    /// Runs the scenario (no trace, no Lyapunov monitor) and judges it by
+    /// `rules`; `windows` is scratch space for a general plant's channels.
+    /// With several channels the label is the worst channel's (converged <
+    /// bounded < growing < undefined < diverged; the first such channel),
+    /// and so are the tail RMS and growth rate.
+    pub fn run_point(&self, rules: &OutcomeRules, windows: &mut Vec<ErrorWindows>) -> PointRun {
+        let finite = |x: f64| Some(x).filter(|x| x.is_finite());
+        match self {
+            Target::Normal(s) => match run(s, &mut SummaryOnly) {
+                Ok(r) => PointRun {
+                    judged: assess(&r.summary.windows, r.summary.diverged_at, rules),
+                    max_abs_error: finite(r.summary.max_abs_error),
+                    theta_hat_final: r.summary.theta_hat_final,
+                },
+                Err(_) => PointRun::undefined(),
+            },
+            Target::General(s) => {
+                let p = s.channels();
+                windows.clear();
+                windows.resize(p, ErrorWindows::new(s.steps));
+                let Ok(r) = run_general(s, &mut WindowSink(windows)) else {
+                    return PointRun::undefined();
+                };
+                let mut judged: Option<Assessment> = None;
+                for w in windows.iter() {
+                    let a = assess(w, r.summary.diverged_at, rules);
+                    if judged.is_none_or(|j| rank(a.behaviour) > rank(j.behaviour)) {
+                        judged = Some(a);
+                    }
+                }
+                let max = r
+                    .summary
+                    .max_abs_error
+                    .to_vec()
+                    .into_iter()
+                    .fold(0.0_f64, f64::max);
+                PointRun {
+                    judged: judged.unwrap_or_else(Assessment::undefined),
+                    max_abs_error: finite(max),
+                    theta_hat_final: r.summary.theta_hat_final,
+                }
+            }
+        }
+    }
+}
