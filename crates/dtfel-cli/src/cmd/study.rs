@@ -71,7 +71,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     let shown = args.scenario.display().to_string();
     let text = scenario_file::read_text(&args.scenario)?;
     let loaded = scenario_file::load_any(&args.scenario)?;
-    let loader: Box<dyn Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync> = match &loaded {
+    let loader: Box<dtfel::study::SyncCsvLoader<'static>> = match &loaded {
         scenario_file::Loaded::Normal(_) => {
             let spec = scenario_file::parse_spec(&shown, &text)?;
             Box::new(scenario_file::csv_loader(&args.scenario, &spec))
