@@ -26,4 +26,5 @@ mod spec_facts;
 mod spr_exact;
 mod study;
 mod study_engine;
+mod text;
 mod trust;
