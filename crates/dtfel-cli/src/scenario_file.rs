@@ -75,9 +75,8 @@ pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
 pub fn general_csv_loader(
     path: &Path,
 ) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
-    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
-        let bytes = read_csv_bytes(&dir, file)?;
-        dtfel::sim::csv_ref::column(file, &bytes, column, None)
-    }
+    dtfel_files::csv_loader(
+        path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        None,
+    )
 }

@@ -19,12 +19,7 @@ pub enum Target {
 
 /// Whether a scenario table declares a `discrete` or `continuous` plant.
 pub(crate) fn is_general(t: &toml::Table) -> bool {
-    let kind = t
-        .get("plant")
-        .and_then(|p| p.as_table())
-        .and_then(|p| p.get("kind"))
-        .and_then(|k| k.as_str());
-    matches!(kind, Some("discrete" | "continuous"))
+    crate::sim::plant_kind_of_table(t) != crate::sim::spec::PlantKindSpec::NormalForm
 }
 
 /// The general scenario spec of a table (through its text: one parser, one
