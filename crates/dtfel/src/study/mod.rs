@@ -40,6 +40,8 @@ pub struct Study {
     /// How each varied field is set.
     setters: Vec<Setter>,
     rules: OutcomeRules,
+    /// Each grid field's values, computed once (empty for a random field).
+    axes: Vec<Vec<f64>>,
     /// The varied fields, in the order given (the last varies fastest in a grid).
     pub vary: Vec<Vary>,
     /// Random samples (`None`: a full grid).
@@ -51,6 +53,16 @@ pub struct Study {
     /// Length of the final estimate `theta_hat` (the controller's basis).
     pub n_theta: usize,
     points: u64,
+}
+
+/// Each grid field's values ([`GridAxis::values`]; empty for a random field).
+fn axes_of(vary: &[Vary]) -> Vec<Vec<f64>> {
+    vary.iter()
+        .map(|v| match v.kind {
+            VaryKind::Grid { lo, hi, n } => GridAxis { lo, hi, n }.values(),
+            _ => Vec::new(),
+        })
+        .collect()
 }
 
 /// How a point sets one varied field.
@@ -248,6 +260,7 @@ impl Study {
         let n_theta = target::probe(probe)?;
         let setters = vary.iter().map(|v| gain_setter(&base, &v.path)).collect();
         Ok(Study {
+            axes: axes_of(&vary),
             base: Some(base),
             target: None,
             setters,
@@ -318,6 +331,7 @@ impl Study {
         let points = kp.n as u64 * kd.n as u64;
         let n_theta = target.basis_len();
         Ok(Study {
+            axes: axes_of(&vary),
             base: None,
             target: Some(target),
             setters: vec![
@@ -348,26 +362,9 @@ impl Study {
     /// field fastest), or the `i`-th seeded sample (a function of
     /// `(seed, i, field)` only, so any point can be computed alone).
     pub fn values(&self, i: u64) -> Vec<f64> {
-        match self.samples {
-            None => {
-                let mut rest = i;
-                let mut out = vec![0.0; self.vary.len()];
-                for (j, v) in self.vary.iter().enumerate().rev() {
-                    if let VaryKind::Grid { lo, hi, n } = v.kind {
-                        let axis = crate::gains::GridAxis { lo, hi, n };
-                        out[j] = axis.value((rest % n as u64) as usize);
-                        rest /= n as u64;
-                    }
-                }
-                out
-            }
-            Some(_) => self
-                .vary
-                .iter()
-                .enumerate()
-                .map(|(j, v)| v.sample(self.seed, i, j as u64))
-                .collect(),
-        }
+        let mut out = Vec::with_capacity(self.vary.len());
+        self.values_into(i, &mut out);
+        out
     }
 
     /// The normal-form scenario at point `i` (an error if these values make
@@ -453,10 +450,11 @@ impl Study {
         match self.samples {
             None => {
                 let mut rest = i;
-                for (j, v) in self.vary.iter().enumerate().rev() {
-                    if let VaryKind::Grid { lo, hi, n } = v.kind {
-                        out[j] = GridAxis { lo, hi, n }.value((rest % n as u64) as usize);
-                        rest /= n as u64;
+                for (j, axis) in self.axes.iter().enumerate().rev() {
+                    let n = axis.len() as u64;
+                    if n > 0 {
+                        out[j] = axis[(rest % n) as usize];
+                        rest /= n;
                     }
                 }
             }
