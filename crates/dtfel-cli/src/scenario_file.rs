@@ -87,3 +87,14 @@ pub fn csv_loader(
 pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
     ScenarioSpec::from_toml_str(text).map_err(|e| usage(format!("{shown}: {e}")))
 }
+
+/// The CSV reference loader of a `discrete` or `continuous` plant's scenario
+/// file (files relative to its folder, as [`load_any`] reads them).
+pub fn general_csv_loader(
+    path: &Path,
+) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
+    dtfel_files::csv_loader(
+        path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        None,
+    )
+}

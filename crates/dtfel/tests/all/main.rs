@@ -27,5 +27,6 @@ mod sim_paper;
 mod spec_facts;
 mod spr_exact;
 mod study;
+mod study_engine;
 mod text;
 mod trust;
