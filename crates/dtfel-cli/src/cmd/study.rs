@@ -71,18 +71,23 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     let shown = args.scenario.display().to_string();
     let text = scenario_file::read_text(&args.scenario)?;
     let loaded = scenario_file::load_any(&args.scenario)?;
-    let loader: Box<dtfel::study::SyncCsvLoader<'static>> = match &loaded {
-        scenario_file::Loaded::Normal(_) => {
+    let (loader, name, law): (Box<dtfel::study::SyncCsvLoader<'static>>, _, _) = match &loaded {
+        scenario_file::Loaded::Normal(s) => {
             let spec = scenario_file::parse_spec(&shown, &text)?;
-            Box::new(scenario_file::csv_loader(&args.scenario, &spec))
+            (
+                Box::new(scenario_file::csv_loader(&args.scenario, &spec)),
+                s.name.clone(),
+                s.controller.law.name(),
+            )
         }
-        scenario_file::Loaded::General(_) => {
-            Box::new(scenario_file::general_csv_loader(&args.scenario))
+        scenario_file::Loaded::General(s) => (
+            Box::new(scenario_file::general_csv_loader(&args.scenario)),
+            s.name.clone(),
+            s.controller.law.name(),
+        ),
+        scenario_file::Loaded::Channels(_) => {
+            return Err(super::sweep::channels_refused(&args.scenario, "study"));
         }
-    };
-    let (name, law) = match &loaded {
-        scenario_file::Loaded::Normal(s) => (s.name.clone(), s.controller.law.name()),
-        scenario_file::Loaded::General(s) => (s.name.clone(), s.controller.law.name()),
     };
     let table = parse_toml_table(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
     let vary = parse_vary(&args.vary)?;

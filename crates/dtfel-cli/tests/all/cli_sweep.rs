@@ -293,3 +293,38 @@ fn channel_is_refused_where_it_cannot_apply_naming_the_flag() {
     assert!(help.contains("--channel <I>"), "{help}");
     assert!(help.contains("worst of its channels"), "{help}");
 }
+
+#[test]
+fn multi_channel_normal_form_is_refused_by_sweep_and_study_naming_the_field() {
+    // A multi-channel normal-form file has no sweep/study target yet: both
+    // commands must refuse it up front (exit 2, one line, no output folder)
+    // instead of sweeping some other channel's gains.
+    let tmp = tempfile::tempdir().unwrap();
+    let mimo = scenarios().join("mimo-normal-form.toml");
+    let runs: [&[&str]; 2] = [
+        &["sweep", "--kp", "0:1:2", "--kd", "0:1:2", "--out", "out"],
+        &[
+            "study",
+            "--vary",
+            "controller.gamma=0.1:0.2:2",
+            "--out",
+            "out",
+        ],
+    ];
+    for words in runs {
+        let o = Command::cargo_bin("dtfel")
+            .unwrap()
+            .current_dir(tmp.path())
+            .arg(words[0])
+            .arg(&mimo)
+            .args(&words[1..])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{words:?}: {err}");
+        assert!(err.contains("plant.order"), "{words:?}: {err}");
+        assert!(err.contains("multi-channel"), "{words:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!tmp.path().join("out").exists());
+    }
+}
