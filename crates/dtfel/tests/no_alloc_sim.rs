@@ -7,8 +7,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use dtfel::sim::spec::PlantKindSpec;
-use dtfel::sim::{NoTrace, Scenario, ScenarioSpec, TraceRow, TraceSink, plant_kind_of, run};
+use dtfel::sim::{
+    NoTrace, Scenario, ScenarioFamily, ScenarioSpec, TraceRow, TraceSink, run, scenario_family,
+};
 
 struct Counting;
 
@@ -85,7 +86,9 @@ fn simulation_steps_allocate_nothing() {
     names.sort();
     for path in names {
         let text = std::fs::read_to_string(&path).unwrap();
-        if plant_kind_of(&text) != PlantKindSpec::NormalForm {
+        // The one-channel normal-form loop (multi-channel files run through
+        // the regressor controller, whose step has its own no-alloc test).
+        if scenario_family(&text) != ScenarioFamily::NormalForm {
             continue;
         }
         let mut spec = ScenarioSpec::from_toml_str(&text).unwrap();
