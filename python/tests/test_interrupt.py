@@ -54,7 +54,9 @@ def test_a_long_call_releases_the_gil():
     t.start()
     try:
         start = time.perf_counter()
-        dtfel.study(LONG, {"controller.gamma": "0.01:0.5:8"})
+        # 64 points of 2e5 steps: long enough (a few tenths of a second) on a fast
+        # machine for the ticking thread to be seen running beside it.
+        dtfel.study(LONG, {"controller.gamma": "0.01:0.5:64"})
         end = time.perf_counter()
     finally:
         stop.set()
