@@ -137,11 +137,10 @@ pub fn design_json(
         "d_choice": choice.label(),
         "d": found.d,
         "margin": found.margin,
-        "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement; the reported margin is never larger unless margin_kind is ray_estimate",
+        "margin_definition": "radius of the largest ball in gain space around the gains whose points all satisfy the requirement; the reported margin is a proven lower bound of it, never larger",
         "margin_kind": match found.margin_kind {
             MarginKind::SchurDistance => "schur_distance",
             MarginKind::ProvenLowerBound => "proven_lower_bound",
-            MarginKind::RayEstimate => "ray_estimate",
         },
         "margin_covers": found.margin_kind.describe(choice, require),
         "verified": verified,

@@ -4,6 +4,7 @@
 
 pub mod design;
 mod grid;
+mod margin;
 
 pub use grid::{GridAxis, RegionCell, RegionCounts, RegionMap, classify_grid, classify_point};
 
@@ -198,28 +199,6 @@ impl ErrorModel {
         passivity::exact::ExactTf {
             num,
             den: cst(b.abs()).mul(&dc),
-            exp: 0,
-        }
-    }
-
-    /// `H = G + d` for a fixed `d`, exactly: `N = P + d D` in integers
-    /// (`P = Km z^(m-1) + .. + K1`, `D` the characteristic polynomial).
-    pub(crate) fn exact_model(&self, d: f64) -> passivity::exact::ExactTf {
-        use passivity::exact::{IntPoly, dyadic_ints};
-        let mut v = vec![1.0, d];
-        v.extend(&self.gains);
-        let (c, _) = dyadic_ints(&v);
-        let p = IntPoly::new(c[2..].to_vec());
-        let mut dc = c[2..].to_vec();
-        dc.push(c[0].clone());
-        let dc = IntPoly::new(dc);
-        // c[1] / c[0] = d exactly, so N = P + d D = (c0 P + c1 D) / c0.
-        let num = IntPoly::new(vec![c[0].clone()])
-            .mul(&p)
-            .add(&IntPoly::new(vec![c[1].clone()]).mul(&dc));
-        passivity::exact::ExactTf {
-            num,
-            den: IntPoly::new(vec![c[0].clone()]).mul(&dc),
             exp: 0,
         }
     }

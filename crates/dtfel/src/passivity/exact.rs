@@ -404,31 +404,6 @@ impl ExactTf {
     }
 }
 
-impl ExactTf {
-    /// Whether `Re H(e^{j theta}) > c` at every angle, decided exactly
-    /// (`None` when the Sturm budget runs out). `D` must be Schur.
-    pub(crate) fn re_exceeds(&self, c: f64) -> Option<bool> {
-        let (cm, ce) = f64_parts(c);
-        let (r, q) = (self.re_numerator(), self.re_denominator());
-        // 2^exp R - cm 2^ce Q > 0, both sides times 2^-min(exp, ce).
-        let e0 = self.exp.min(ce);
-        let rs = IntPoly::new(
-            r.0.iter()
-                .map(|v| v << ((self.exp - e0) as usize))
-                .collect(),
-        );
-        let qs = IntPoly::new(
-            q.0.iter()
-                .map(|v| (v * &cm) << ((ce - e0) as usize))
-                .collect(),
-        );
-        let mut budget = Budget {
-            evaluations: 20_000,
-        };
-        sign_on_unit_interval(&rs.sub(&qs), &mut budget).map(|s| s == SignOnInterval::Positive)
-    }
-}
-
 /// The sign of a polynomial on `[-1, 1]`.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum SignOnInterval {

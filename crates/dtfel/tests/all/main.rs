@@ -7,6 +7,7 @@ mod augmented_fel;
 mod basis_families;
 mod channels;
 mod common;
+mod design_margins;
 mod exact_check;
 mod exact_property;
 mod expr_crosscheck;
