@@ -182,7 +182,7 @@ fn load(v: Var, s: &impl Signals) -> f64 {
 
 /// A binary operator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Bin {
+pub(super) enum Bin {
     Add,
     Sub,
     Mul,
@@ -192,7 +192,7 @@ enum Bin {
 
 impl Bin {
     #[inline(always)]
-    fn apply(self, a: f64, b: f64) -> f64 {
+    pub(super) fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             Bin::Add => a + b,
             Bin::Sub => a - b,
@@ -215,7 +215,7 @@ impl Bin {
 
 /// A function of [`FUNCTIONS`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Func {
+pub(super) enum Func {
     Sin,
     Cos,
     Tan,
@@ -242,7 +242,7 @@ impl Func {
     }
 
     #[inline(always)]
-    fn apply(self, x: f64) -> f64 {
+    pub(super) fn apply(self, x: f64) -> f64 {
         match self {
             Func::Sin => libm::sin(x),
             Func::Cos => libm::cos(x),
@@ -258,7 +258,7 @@ impl Func {
 
 /// One instruction of the postfix program; `top` is the top of the stack.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Op {
+pub(super) enum Op {
     /// Push a constant.
     Const(f64),
     /// Push a variable.
@@ -287,7 +287,11 @@ enum Shape {
     Const(f64),
     /// `v`.
     Load(Var),
-    /// `f(v)`, e.g. `sin(u1)`.
+    /// `sin(v)`, e.g. `sin(u1)` (one dispatch fewer than [`Shape::CallLoad`]).
+    SinLoad(Var),
+    /// `c * v`, e.g. `-0.5*x1` (one dispatch fewer than [`Shape::KBinLoad`]).
+    MulKLoad(f64, Var),
+    /// `f(v)`, e.g. `cos(u1)`.
     CallLoad(Func, Var),
     /// `v op c`, e.g. `x1 / 2`.
     LoadBinK(Bin, Var, f64),
@@ -304,6 +308,10 @@ impl Shape {
         match *ops {
             [Op::Const(c)] => Shape::Const(c),
             [Op::Load(v)] => Shape::Load(v),
+            [Op::Load(v), Op::Call(Func::Sin)] => Shape::SinLoad(v),
+            [Op::Load(v), Op::KBin(Bin::Mul, c)] | [Op::Const(c), Op::BinV(Bin::Mul, v)] => {
+                Shape::MulKLoad(c, v)
+            }
             [Op::Load(v), Op::Call(f)] => Shape::CallLoad(f, v),
             [Op::Load(v), Op::BinK(b, c)] => Shape::LoadBinK(b, v, c),
             [Op::Load(v), Op::KBin(b, c)] | [Op::Const(c), Op::BinV(b, v)] => {
@@ -406,6 +414,11 @@ impl Expr {
         self.eval(&OnlyK(k))
     }
 
+    /// The postfix program (for [`super::tape`]).
+    pub(super) fn ops(&self) -> &[Op] {
+        &self.ops
+    }
+
     /// The source text.
     pub fn text(&self) -> &str {
         &self.text
@@ -451,6 +464,8 @@ impl Expr {
             // The commonest shapes, without the interpreter loop.
             Shape::Const(c) => c,
             Shape::Load(v) => load(v, s),
+            Shape::SinLoad(v) => Func::Sin.apply(load(v, s)),
+            Shape::MulKLoad(c, v) => Bin::Mul.apply(c, load(v, s)),
             Shape::CallLoad(f, v) => f.apply(load(v, s)),
             Shape::LoadBinK(b, v, c) => b.apply(load(v, s), c),
             Shape::KBinLoad(b, c, v) => b.apply(c, load(v, s)),

@@ -10,6 +10,7 @@
 
 use super::expr::{Expr, FUNCTIONS, FnNames, SlotSignals, Var};
 use super::ode::{self, OdeFailure, Workspace};
+use super::tape::{Registers, Tape, TapeBuilder};
 use crate::error::{Error, Result, check_finite};
 
 /// Most states a plant may have.
@@ -111,6 +112,66 @@ pub struct GeneralPlant {
     mass: Option<Vec<Expr>>,
     dynamics: Vec<Expr>,
     outputs: Vec<Expr>,
+    /// The bindings, dynamics and mass matrix as one program (None if they
+    /// do not fit in a tape's registers: then each expression is evaluated
+    /// on its own, with the same result).
+    compiled: Option<Compiled>,
+}
+
+/// [`GeneralPlant`]'s right-hand side compiled into one [`Tape`].
+#[derive(Debug, Clone)]
+struct Compiled {
+    tape: Tape,
+    /// Register of each state's rate (or next value).
+    dynamics: Vec<u8>,
+    /// Registers of the mass matrix's entries, row-major (empty: identity).
+    mass: Vec<u8>,
+    /// The slot (and register) of `t`.
+    slot_t: usize,
+}
+
+impl Compiled {
+    /// The tape of the bindings (slots `n_par..`), then the dynamics, then the
+    /// mass matrix: the order in which the expressions are evaluated one by one.
+    fn new(
+        slots: usize,
+        fixed: &[(usize, f64)],
+        n_par: usize,
+        lets: &[Expr],
+        dynamics: &[Expr],
+        mass: Option<&[Expr]>,
+    ) -> Option<Self> {
+        let mut b = TapeBuilder::new(slots, fixed)?;
+        for (i, e) in lets.iter().enumerate() {
+            b.bind(n_par + i, e)?;
+        }
+        let dynamics = dynamics
+            .iter()
+            .map(|e| b.output(e))
+            .collect::<Option<Vec<_>>>()?;
+        let mass = match mass {
+            Some(m) => m.iter().map(|e| b.output(e)).collect::<Option<Vec<_>>>()?,
+            None => Vec::new(),
+        };
+        Some(Self {
+            tape: b.finish(),
+            dynamics,
+            mass,
+            slot_t: slots - 1,
+        })
+    }
+
+    /// Runs the tape on `x`, `u`, `t` and `k` (the parameters are in the
+    /// registers already).
+    #[inline]
+    fn run(&self, r: &mut Registers, t: f64, k: f64, x: &[f64], u: &[f64]) {
+        let ns = x.len();
+        r[..ns].copy_from_slice(x);
+        r[ns..ns + u.len()].copy_from_slice(u);
+        r[self.slot_t] = t;
+        self.tape.set_k(r, k);
+        self.tape.run(r);
+    }
 }
 
 /// Scratch for one run of a [`GeneralPlant`] (made once; no allocation per step).
@@ -124,6 +185,8 @@ pub struct PlantWork {
 #[derive(Debug, Clone)]
 struct EvalWork {
     slots: Vec<f64>,
+    /// The compiled tape's registers (when the plant has one).
+    regs: Option<Box<Registers>>,
     mass: Vec<f64>,
     evaluations: u64,
 }
@@ -313,6 +376,13 @@ impl GeneralPlant {
             .enumerate()
             .map(|(i, s)| compile(&format!("plant.outputs[{}]", i + 1), s, n_par, false))
             .collect::<Result<Vec<_>>>()?;
+        let fixed: Vec<(usize, f64)> = text
+            .params
+            .iter()
+            .enumerate()
+            .map(|(i, (_, v))| (n_in + i, *v))
+            .collect();
+        let compiled = Compiled::new(slot_t + 1, &fixed, n_par, &lets, &dynamics, mass.as_deref());
         Ok(Self {
             kind,
             states: text.states.to_vec(),
@@ -322,6 +392,7 @@ impl GeneralPlant {
             mass,
             dynamics,
             outputs,
+            compiled,
         })
     }
 
@@ -365,6 +436,7 @@ impl GeneralPlant {
         PlantWork {
             eval: EvalWork {
                 slots,
+                regs: self.compiled.as_ref().map(|c| c.tape.registers()),
                 mass: vec![0.0; ns * ns],
                 evaluations: 0,
             },
@@ -414,19 +486,31 @@ impl GeneralPlant {
         dx: &mut [f64],
     ) -> core::result::Result<(), OdeFailure> {
         w.evaluations += 1;
-        self.load(w, t, x, u);
-        self.eval_lets(w, 0.0);
-        let sig = SlotSignals {
-            slots: &w.slots,
-            k: 0.0,
-        };
-        for (d, e) in dx.iter_mut().zip(&self.dynamics) {
-            *d = e.eval(&sig);
-        }
-        if let Some(m) = &self.mass {
-            for (v, e) in w.mass.iter_mut().zip(m) {
-                *v = e.eval(&sig);
+        if let (Some(c), Some(r)) = (&self.compiled, &mut w.regs) {
+            c.run(r, t, 0.0, x, u);
+            for (d, &i) in dx.iter_mut().zip(&c.dynamics) {
+                *d = r[i as usize];
             }
+            for (v, &i) in w.mass.iter_mut().zip(&c.mass) {
+                *v = r[i as usize];
+            }
+        } else {
+            self.load(w, t, x, u);
+            self.eval_lets(w, 0.0);
+            let sig = SlotSignals {
+                slots: &w.slots,
+                k: 0.0,
+            };
+            for (d, e) in dx.iter_mut().zip(&self.dynamics) {
+                *d = e.eval(&sig);
+            }
+            if let Some(m) = &self.mass {
+                for (v, e) in w.mass.iter_mut().zip(m) {
+                    *v = e.eval(&sig);
+                }
+            }
+        }
+        if self.mass.is_some() {
             if !ode::lu_solve(&mut w.mass, dx) {
                 // (lu_solve overwrote M: a non-finite entry shows as a
                 // non-finite right-hand side or scale, a singular M as a pivot.)
@@ -455,14 +539,21 @@ impl GeneralPlant {
             GeneralKind::Discrete { dt } => {
                 let t = dt.map_or(0.0, |dt| k as f64 * dt);
                 let PlantWork { eval, next, .. } = w;
-                self.load(eval, t, x, u);
-                self.eval_lets(eval, k as f64);
-                let sig = SlotSignals {
-                    slots: &eval.slots,
-                    k: k as f64,
-                };
-                for (n, e) in next.iter_mut().zip(&self.dynamics) {
-                    *n = e.eval(&sig);
+                if let (Some(c), Some(r)) = (&self.compiled, &mut eval.regs) {
+                    c.run(r, t, k as f64, x, u);
+                    for (n, &i) in next.iter_mut().zip(&c.dynamics) {
+                        *n = r[i as usize];
+                    }
+                } else {
+                    self.load(eval, t, x, u);
+                    self.eval_lets(eval, k as f64);
+                    let sig = SlotSignals {
+                        slots: &eval.slots,
+                        k: k as f64,
+                    };
+                    for (n, e) in next.iter_mut().zip(&self.dynamics) {
+                        *n = e.eval(&sig);
+                    }
                 }
                 if !w.next.iter().all(|v| v.is_finite()) {
                     return Err(OdeFailure::NonFinite {

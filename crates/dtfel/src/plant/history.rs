@@ -2,21 +2,30 @@
 
 use super::expr::Signals;
 
+/// Values a [`Ring`] holds: enough for the deepest history an expression may
+/// read (order 16 plus [`MAX_LAG`](super::expr::MAX_LAG) 64, plus the newest
+/// values).
+pub const RING_CAPACITY: usize = 128;
+
 /// A ring buffer of the most recent values of a signal, indexed by absolute
-/// time; times before 0 (and older than the capacity) read as zero.
+/// time; times before 0 read as zero. Its capacity is fixed, a power of two,
+/// so that an index masked to it needs no bounds check (the simulation loop
+/// reads and writes these at every step).
 #[derive(Debug, Clone)]
 pub struct Ring {
-    buf: Vec<f64>,
-    mask: usize,
+    buf: Box<[f64; RING_CAPACITY]>,
 }
 
 impl Ring {
-    /// Room for at least `len` values.
+    /// Room for `len <= RING_CAPACITY` values (every caller's length is bounded
+    /// by the expression limits; more would be a programming error).
     pub fn new(len: usize) -> Self {
-        let cap = len.max(1).next_power_of_two();
+        assert!(
+            len <= RING_CAPACITY,
+            "a ring holds at most {RING_CAPACITY} values"
+        );
         Self {
-            buf: vec![0.0; cap],
-            mask: cap - 1,
+            buf: Box::new([0.0; RING_CAPACITY]),
         }
     }
 
@@ -26,7 +35,7 @@ impl Ring {
         if t < 0 {
             0.0
         } else {
-            self.buf[(t as usize) & self.mask]
+            self.buf[(t as usize) & (RING_CAPACITY - 1)]
         }
     }
 
@@ -34,7 +43,7 @@ impl Ring {
     #[inline(always)]
     pub fn set(&mut self, t: i64, v: f64) {
         debug_assert!(t >= 0);
-        self.buf[(t as usize) & self.mask] = v;
+        self.buf[(t as usize) & (RING_CAPACITY - 1)] = v;
     }
 
     /// Zeroes everything.

@@ -12,6 +12,7 @@ pub mod expr;
 pub mod general;
 mod history;
 pub mod ode;
+pub mod tape;
 
 pub use expr::{Expr, FnNames, Names, OrderNames, Signals, SlotSignals, Var};
 pub use general::{GeneralKind, GeneralPlant, GeneralPlantText, Integrator};

@@ -4,10 +4,11 @@
 use super::laws::AnyLaw;
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{LawKind, Scenario, finite_signal};
+use super::signal::{Disturbance, Reference};
 use crate::error::{Error, Result};
 use crate::gains::ErrorModel;
 use crate::passivity::{self, SprSettings};
-use crate::plant::{DesiredSignals, Expr, History, Plant, Ring, Signals};
+use crate::plant::{DesiredSignals, Expr, History, Plant, Signals};
 use dtfel_core::nalgebra::{SMatrix, SVector};
 use dtfel_core::{AdaptationGain, Controller, Law, Safeguards, StepInput};
 use nalgebra::DMatrix;
@@ -467,13 +468,67 @@ fn keep_row<const M: usize, const N: usize>(
     p.lyapunov = v;
 }
 
+/// Values of the disturbance evaluated at a time ([`Disturbance::fill`]).
+const W_BLOCK: usize = 64;
+
+/// `w(k .. k + W_BLOCK)` (as far as the run goes) into `out`.
+#[inline(never)]
+fn fill_disturbance(d: &Disturbance, k: u64, steps: u64, out: &mut [f64; W_BLOCK]) {
+    let len = (steps - k).min(W_BLOCK as u64) as usize;
+    d.fill(k, &mut out[..len]);
+}
+
+/// `x_d(t)` for the times the loop reads (`k ..= k + n`), evaluated a block at
+/// a time ([`Reference::fill`]: the kind dispatched once a block) into a ring
+/// whose indices are masked to its length (no bounds checks).
+struct Ahead {
+    buf: [f64; Self::CAP],
+    /// `x_d(t)` is held for `filled - CAP <= t < filled`.
+    filled: i64,
+    /// One past the last time the run reads.
+    end: i64,
+}
+
+impl Ahead {
+    const CAP: usize = 128;
+    /// Values per refill; the window `k ..= k + n` (`n <= 16`) stays inside
+    /// the ring across a refill.
+    const BLOCK: i64 = 64;
+
+    fn new(r: &Reference, end: i64) -> Self {
+        let mut a = Self {
+            buf: [0.0; Self::CAP],
+            filled: 0,
+            end,
+        };
+        a.refill(r);
+        a
+    }
+
+    /// The next block (`filled` is a multiple of `BLOCK` before the last one,
+    /// so a block never wraps around the ring).
+    #[inline(never)]
+    fn refill(&mut self, r: &Reference) {
+        let from = self.filled;
+        let to = (from + Self::BLOCK).min(self.end.max(from + 1));
+        let i = (from as usize) & (Self::CAP - 1);
+        r.fill(from, &mut self.buf[i..i + (to - from) as usize]);
+        self.filled = to;
+    }
+
+    #[inline(always)]
+    fn get(&self, t: i64) -> f64 {
+        self.buf[(t as usize) & (Self::CAP - 1)]
+    }
+}
+
 /// The controller's model on the desired trajectory (`inverse-model`), out of
 /// the loop's common path.
 #[inline(never)]
 fn eval_on_reference<const N: usize>(
     c: &super::scenario::ControllerConfig,
     hist: &History,
-    reference: &super::signal::Reference,
+    reference: &Reference,
 ) -> (f64, SVector<f64, N>) {
     eval_model::<N>(
         &c.known,
@@ -622,10 +677,11 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
     // when the scenario was read (`Scenario::from_spec`), so the loop does not
     // check them again; in a scenario built by hand, a non-finite value shows
     // as a divergence (it reaches `u` or `y`).
-    let mut xd_win = Ring::new(n + 1);
     for t in 0..ni {
-        xd_win.set(t, finite_signal("reference.expr", xd(t), t)?);
+        finite_signal("reference.expr", xd(t), t)?;
     }
+    let mut xd_win = Ahead::new(&s.reference, s.steps as i64 + ni);
+    let mut w_block = [0.0; W_BLOCK];
 
     let mut stats = Stats {
         rows: 0,
@@ -659,7 +715,12 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
     let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
     for k in 0..s.steps {
         let ki = k as i64;
-        xd_win.set(ki + ni, s.reference.at(ki + ni));
+        if ki + ni >= xd_win.filled {
+            xd_win.refill(&s.reference);
+        }
+        if k % W_BLOCK as u64 == 0 {
+            fill_disturbance(&s.disturbance, k, s.steps, &mut w_block);
+        }
         let (f0, phi) = if inverse {
             eval_on_reference::<N>(c, &hist, &s.reference)
         } else {
@@ -693,7 +754,7 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
             break;
         }
         last_theta = rep.theta_hat;
-        let w = s.disturbance.at(k);
+        let w = w_block[(k % W_BLOCK as u64) as usize];
         let y_next = if shared {
             model_output(f0, &phi, &theta_true, u, w)
         } else {

@@ -158,6 +158,70 @@ impl Reference {
     }
 }
 
+impl Reference {
+    /// `out[i] = x_d(start + i)`, the same values as [`at`](Self::at) bit for
+    /// bit, with the kind dispatched once for the whole block instead of
+    /// once a value (the simulation loop fills its reference a block at a time).
+    pub fn fill(&self, start: i64, out: &mut [f64]) {
+        macro_rules! each {
+            (|$k:ident| $f:expr) => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    let $k = start + i as i64;
+                    *o = if $k < 0 { 0.0 } else { $f };
+                }
+            };
+        }
+        match self {
+            Reference::Constant { value } => each!(|k| *value),
+            Reference::Step {
+                amplitude,
+                start: s,
+                initial,
+            } => each!(|k| if k as u64 >= *s {
+                initial + amplitude
+            } else {
+                *initial
+            }),
+            Reference::Sine {
+                amplitude,
+                period,
+                phase,
+                offset,
+            } => each!(|k| offset + amplitude * sine_at(k as f64, *period, *phase)),
+            Reference::Square { .. } | Reference::Expr(_) => each!(|k| self.at(k)),
+            Reference::Samples(v) => each!(|k| v[(k as usize).min(v.len() - 1)]),
+        }
+    }
+}
+
+impl Disturbance {
+    /// `out[i] = w(start + i)`, the same values as [`at`](Self::at) bit for
+    /// bit, the kind dispatched once for the block.
+    pub fn fill(&self, start: u64, out: &mut [f64]) {
+        macro_rules! each {
+            (|$k:ident| $f:expr) => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    let $k = start + i as u64;
+                    *o = $f;
+                }
+            };
+        }
+        match self {
+            Disturbance::None => out.fill(0.0),
+            Disturbance::Constant { amplitude } => out.fill(*amplitude),
+            Disturbance::Pulse {
+                amplitude,
+                start: s,
+                end,
+            } => each!(|k| if k >= *s && k < *end { *amplitude } else { 0.0 }),
+            Disturbance::Sine { amplitude, period } => {
+                each!(|k| amplitude * sine_at(k as f64, *period, 0.0))
+            }
+            Disturbance::Noise { .. } | Disturbance::Expr(_) => each!(|k| self.at(k)),
+        }
+    }
+}
+
 /// A disturbance `w(k)` entering the plant (docs/theory.md).
 #[derive(Debug, Clone)]
 pub enum Disturbance {
@@ -369,6 +433,66 @@ mod tests {
         }
         assert!(differs);
         assert!(mean.abs() < 0.01);
+    }
+
+    /// The block evaluation the simulation loop uses gives `at`'s values bit
+    /// for bit, for every kind, across the start (negative times) and a step.
+    #[test]
+    fn fill_equals_at_for_every_kind() {
+        let e = |t: &str| Box::new(Expr::compile_in_k("r", t).unwrap());
+        let refs = [
+            Reference::Constant { value: 0.3 },
+            Reference::Step {
+                amplitude: 2.0,
+                start: 5,
+                initial: -1.0,
+            },
+            Reference::Sine {
+                amplitude: 1.5,
+                period: 7.3,
+                phase: 0.4,
+                offset: 0.1,
+            },
+            Reference::Square {
+                amplitude: 1.0,
+                period: 9.0,
+                offset: 0.2,
+            },
+            Reference::Expr(e("sin(k/3) + k^0.5")),
+            Reference::Samples((0..20).map(|i| i as f64 * 0.37).collect()),
+        ];
+        for r in &refs {
+            let mut out = [0.0; 40];
+            r.fill(-3, &mut out);
+            for (i, v) in out.iter().enumerate() {
+                assert_eq!(v.to_bits(), r.at(i as i64 - 3).to_bits(), "{r:?} at {i}");
+            }
+        }
+        let dists = [
+            Disturbance::None,
+            Disturbance::Constant { amplitude: 0.2 },
+            Disturbance::Pulse {
+                amplitude: 0.5,
+                start: 4,
+                end: 9,
+            },
+            Disturbance::Sine {
+                amplitude: 0.3,
+                period: 6.5,
+            },
+            Disturbance::Noise {
+                amplitude: 0.2,
+                seed: 3,
+            },
+            Disturbance::Expr(e("cos(k)")),
+        ];
+        for d in &dists {
+            let mut out = [0.0; 30];
+            d.fill(2, &mut out);
+            for (i, v) in out.iter().enumerate() {
+                assert_eq!(v.to_bits(), d.at(i as u64 + 2).to_bits(), "{d:?} at {i}");
+            }
+        }
     }
 
     #[test]
