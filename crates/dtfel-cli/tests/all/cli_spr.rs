@@ -689,3 +689,52 @@ fn batch_missing_file_is_refused() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--batch"));
 }
+
+/// `--batch` reads each coefficient as the f64 nearest its decimal, as
+/// `--num`/`--den` do, so a verdict "exact for the input" is for the same
+/// input in both modes. JSON's fast float parsing can miss by one unit in the
+/// last place (this system's `min_re` differed in its last digits, and a
+/// verdict near the boundary could differ); each line here must give exactly
+/// what the single-system command gives.
+#[test]
+fn batch_reads_coefficients_as_the_nearest_f64_like_the_arguments() {
+    let mut systems = vec![(
+        "0.9641532750770685 0.5410462796616011 0.07923489689955754".to_string(),
+        "1.0 0.008382927321899878 0.35522371695606736".to_string(),
+    )];
+    // 17-significant-digit decimals, where a best-effort parser rounds wrongly most often.
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        format!("0.{:017}", state % 100_000_000_000_000_000)
+    };
+    for _ in 0..24 {
+        let num = format!("{} {} {}", next(), next(), next());
+        let den = format!("1 {} {}", next(), next());
+        systems.push((num, den));
+    }
+    let as_json = |s: &str| format!("[{}]", s.split(' ').collect::<Vec<_>>().join(", "));
+    let input: String = systems
+        .iter()
+        .map(|(n, d)| format!("{{\"num\": {}, \"den\": {}}}\n", as_json(n), as_json(d)))
+        .collect();
+    let out = dtfel()
+        .args(["spr", "--batch", "-"])
+        .write_stdin(input)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let lines: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), systems.len());
+    for (v, (n, d)) in lines.iter().zip(&systems) {
+        let mut single = spr_json(n, d);
+        single["line"] = v["line"].clone();
+        assert_eq!(*v, single, "num {n} den {d}");
+    }
+}
