@@ -111,7 +111,7 @@ fn margins_hold_on_their_sphere_and_are_not_absurdly_small() {
                 continue;
             }
             let r = margin(&k, choice, req);
-            if !(r > 1e-6) {
+            if r <= 1e-6 {
                 continue;
             }
             tested += 1;
