@@ -10,7 +10,7 @@
 
 use super::expr::{Expr, FUNCTIONS, FnNames, SlotSignals, Var};
 use super::ode::{self, OdeFailure, Workspace};
-use super::tape::{Registers, Tape, TapeBuilder};
+use super::tape::{REGISTERS, Registers, Tape, TapeBuilder};
 use crate::error::{Error, Result, check_finite};
 
 /// Most states a plant may have.
@@ -165,9 +165,15 @@ impl Compiled {
     /// registers already).
     #[inline]
     fn run(&self, r: &mut Registers, t: f64, k: f64, x: &[f64], u: &[f64]) {
+        // Element by element (a few values: a call to memcpy costs more);
+        // the indices masked to the registers (in range by construction).
         let ns = x.len();
-        r[..ns].copy_from_slice(x);
-        r[ns..ns + u.len()].copy_from_slice(u);
+        for (i, v) in x.iter().enumerate() {
+            r[i & (REGISTERS - 1)] = *v;
+        }
+        for (i, v) in u.iter().enumerate() {
+            r[(ns + i) & (REGISTERS - 1)] = *v;
+        }
         r[self.slot_t] = t;
         self.tape.set_k(r, k);
         self.tape.run(r);

@@ -334,7 +334,66 @@ fn lu_fixed<const N: usize>(m: &mut [f64], b: &mut [f64]) -> bool {
     if m.len() != N * N || b.len() != N {
         return lu_in_place(m, b, b.len());
     }
-    lu_in_place(m, b, N)
+    // On arrays (in registers, no bounds checks), written back on every
+    // path: the caller reads `b` after a failure.
+    let mut a = [[0.0; N]; N];
+    for (r, row) in a.iter_mut().enumerate() {
+        row.copy_from_slice(&m[r * N..(r + 1) * N]);
+    }
+    let mut x = [0.0; N];
+    x.copy_from_slice(b);
+    let ok = lu_array(&mut a, &mut x);
+    for (r, row) in a.iter().enumerate() {
+        m[r * N..(r + 1) * N].copy_from_slice(row);
+    }
+    b.copy_from_slice(&x);
+    ok
+}
+
+/// [`lu_in_place`] on arrays: the same operations in the same order.
+#[inline(always)]
+fn lu_array<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
+    let scale = m.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
+    if !scale.is_finite() || scale == 0.0 {
+        return false;
+    }
+    let tol = N as f64 * f64::EPSILON * scale;
+    for col in 0..N {
+        let mut piv = col;
+        let mut best = m[col][col].abs();
+        for r in col + 1..N {
+            let v = m[r][col].abs();
+            if v > best {
+                best = v;
+                piv = r;
+            }
+        }
+        if !(best > tol) {
+            return false;
+        }
+        if piv != col {
+            m.swap(col, piv);
+            b.swap(col, piv);
+        }
+        let d = m[col][col];
+        for r in col + 1..N {
+            let f = m[r][col] / d;
+            if f != 0.0 {
+                for c in col + 1..N {
+                    m[r][c] -= f * m[col][c];
+                }
+                b[r] -= f * b[col];
+            }
+        }
+    }
+    for r in (0..N).rev() {
+        let mut acc = b[r];
+        for c in r + 1..N {
+            acc -= m[r][c] * b[c];
+        }
+        b[r] = acc / m[r][r];
+    }
+    b.iter().all(|v| v.is_finite())
 }
 
 #[inline(always)]
@@ -382,4 +441,60 @@ fn lu_in_place(m: &mut [f64], b: &mut [f64], n: usize) -> bool {
         b[r] = acc / m[r * n + r];
     }
     b.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fixed-size solve gives the general one's bits (solution, factors
+    /// and verdict), on random, structured and singular matrices.
+    #[test]
+    fn fixed_size_lu_equals_the_general_one_bit_for_bit() {
+        let mut seed = 0x1234_5678_9abc_def0_u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+        };
+        for n in 1..=6 {
+            for case in 0..400 {
+                let mut m: Vec<f64> = (0..n * n).map(|_| next()).collect();
+                let b: Vec<f64> = (0..n).map(|_| next()).collect();
+                match case % 5 {
+                    // An identity block (a mass matrix's kinematic rows).
+                    1 => {
+                        for i in 0..n / 2 {
+                            for j in 0..n {
+                                m[i * n + j] = if i == j { 1.0 } else { 0.0 };
+                                m[j * n + i] = if i == j { 1.0 } else { 0.0 };
+                            }
+                        }
+                    }
+                    // Singular: two equal rows.
+                    2 if n > 1 => {
+                        for j in 0..n {
+                            m[n + j] = m[j];
+                        }
+                    }
+                    // Non-finite entries and zeros.
+                    3 => m[case % (n * n)] = [f64::NAN, f64::INFINITY, 0.0][case % 3],
+                    _ => {}
+                }
+                let (mut m1, mut b1) = (m.clone(), b.clone());
+                let (mut m2, mut b2) = (m.clone(), b.clone());
+                let ok1 = lu_solve(&mut m1, &mut b1);
+                let ok2 = lu_in_place(&mut m2, &mut b2, n);
+                assert_eq!(ok1, ok2, "n = {n}, case {case}");
+                let bits = |v: &[f64]| {
+                    v.iter()
+                        .map(|x| if x.is_nan() { 1 } else { x.to_bits() })
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&b1), bits(&b2), "n = {n}, case {case}");
+                assert_eq!(bits(&m1), bits(&m2), "n = {n}, case {case}");
+            }
+        }
+    }
 }

@@ -172,7 +172,18 @@ impl Reference {
             };
         }
         match self {
+            Reference::Constant { value } if start >= 0 => out.fill(*value),
             Reference::Constant { value } => each!(|k| *value),
+            Reference::Step {
+                amplitude,
+                start: s,
+                initial,
+            } if start >= 0 => {
+                let len = out.len() as u64;
+                let at = s.saturating_sub(start as u64).min(len) as usize;
+                out[..at].fill(*initial);
+                out[at..].fill(initial + amplitude);
+            }
             Reference::Step {
                 amplitude,
                 start: s,
@@ -213,7 +224,16 @@ impl Disturbance {
                 amplitude,
                 start: s,
                 end,
-            } => each!(|k| if k >= *s && k < *end { *amplitude } else { 0.0 }),
+            } => {
+                // The block's part of [start, end) is amplitude, the rest 0.
+                out.fill(0.0);
+                let len = out.len() as u64;
+                let lo = s.saturating_sub(start).min(len) as usize;
+                let hi = end.saturating_sub(start).min(len) as usize;
+                if lo < hi {
+                    out[lo..hi].fill(*amplitude);
+                }
+            }
             Disturbance::Sine { amplitude, period } => {
                 each!(|k| amplitude * sine_at(k as f64, *period, 0.0))
             }
@@ -462,10 +482,13 @@ mod tests {
             Reference::Samples((0..20).map(|i| i as f64 * 0.37).collect()),
         ];
         for r in &refs {
-            let mut out = [0.0; 40];
-            r.fill(-3, &mut out);
-            for (i, v) in out.iter().enumerate() {
-                assert_eq!(v.to_bits(), r.at(i as i64 - 3).to_bits(), "{r:?} at {i}");
+            for start in [-3i64, 0, 2, 5, 9, 30] {
+                let mut out = [7.0; 40];
+                r.fill(start, &mut out);
+                for (i, v) in out.iter().enumerate() {
+                    let k = i as i64 + start;
+                    assert_eq!(v.to_bits(), r.at(k).to_bits(), "{r:?} at {k}");
+                }
             }
         }
         let dists = [
@@ -487,10 +510,13 @@ mod tests {
             Disturbance::Expr(e("cos(k)")),
         ];
         for d in &dists {
-            let mut out = [0.0; 30];
-            d.fill(2, &mut out);
-            for (i, v) in out.iter().enumerate() {
-                assert_eq!(v.to_bits(), d.at(i as u64 + 2).to_bits(), "{d:?} at {i}");
+            for start in [0u64, 2, 5, 7, 12, 40] {
+                let mut out = [7.0; 30];
+                d.fill(start, &mut out);
+                for (i, v) in out.iter().enumerate() {
+                    let k = i as u64 + start;
+                    assert_eq!(v.to_bits(), d.at(k).to_bits(), "{d:?} at {k}");
+                }
             }
         }
     }
