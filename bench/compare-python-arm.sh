@@ -12,7 +12,10 @@
 # a 10 s run, which must agree (the same closed loop). Nothing is enforced.
 #
 # Usage: bench/compare-python-arm.sh   (STEPS=200000, PY_STEPS=2000,
-#                                       VENV=/tmp/dtfel-bench-venv, CARGO_TARGET_DIR honoured)
+#                                       VENV=/tmp/dtfel-bench-venv, CARGO_TARGET_DIR honoured,
+#                                       NO_BUILD=1 takes the binary as it is, DTFEL_BIN=PATH
+#                                       another binary; COUNT=1 also counts instructions a
+#                                       sample with callgrind: (2001 - 1 samples) / 2000)
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -20,7 +23,7 @@ steps=${STEPS:-200000}
 py_steps=${PY_STEPS:-2000}
 venv=${VENV:-${TMPDIR:-/tmp}/dtfel-bench-venv}
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$root/target}
-bin=$CARGO_TARGET_DIR/release/dtfel
+bin=${DTFEL_BIN:-$CARGO_TARGET_DIR/release/dtfel}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 load() { uptime | sed 's/.*load average: //'; }
@@ -30,12 +33,22 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/pip" install --quiet --disable-pip-version-check numpy scipy
 "$venv/bin/python" -c 'import sys, numpy, scipy; print("python", sys.version.split()[0], "| numpy", numpy.__version__, "| scipy", scipy.__version__)'
-cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+[ -n "${NO_BUILD:-}" ] || cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
 
 arm=$root/scenarios/two-link-arm.toml
 sed -e "s/^steps = .*/steps = $steps/" "$arm" >"$tmp/rk4.toml"
 printf '\n[output]\nevery = 1000\n' >>"$tmp/rk4.toml"
 sed -e 's/^integrator = .*/integrator = { method = "dopri5", rtol = 1e-9, atol = 1e-12 }/' "$tmp/rk4.toml" >"$tmp/dp.toml"
+if [ -n "${COUNT:-}" ]; then
+    count() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$@" 2>&1 >/dev/null | sed -n 's/.*refs: *//p' | tr -d ,; }
+    for n in 1 2001; do
+        sed -e "s/^steps = .*/steps = $n/" "$arm" >"$tmp/count-$n.toml"
+        printf '\n[output]\nevery = 1000000000\n' >>"$tmp/count-$n.toml"
+    done
+    a=$(count "$bin" simulate "$tmp/count-1.toml" --out "$tmp/c1" --force)
+    b=$(count "$bin" simulate "$tmp/count-2001.toml" --out "$tmp/c2" --force)
+    echo "ours rk4 instructions a sample (callgrind): $(( (b - a) / 2000 ))"
+fi
 for m in rk4 dp; do
     t0=$(date +%s.%N)
     "$bin" simulate "$tmp/$m.toml" --json --out "$tmp/out-$m" >/dev/null
