@@ -158,13 +158,15 @@ pub const SWEEP_HELP: &str = concat!(
     outcome_rules!(),
     "
 
-Channels: on a scenario with p >= 2 channels (a discrete or continuous plant),
---channel I sweeps channel I's gains [K1, K2] = [Kp, Kd] with the other channels
-as the file gives them; a point's outcome is the worst of its channels'
-(converged < bounded < growing < undefined < diverged), its rms_tail and
-growth_rate that channel's. No exact region is drawn for these plants (their
-errors are measured outputs, not the normal form's error model), and
-summary.json leaves out the two counts against the PR region."
+Channels: on a scenario with p >= 2 channels (a normal-form plant with order a
+list, or a discrete or continuous plant), --channel I sweeps channel I's gains
+[K1, K2] = [Kp, Kd] with the other channels as the file gives them; a point's
+outcome is the worst of its channels' (converged < bounded < growing <
+undefined < diverged), its rms_tail and growth_rate that channel's. A
+normal-form channel's exact regions are drawn with its own d; a discrete or
+continuous plant gets none (its errors are measured outputs, not the normal
+form's error model), and summary.json leaves out the two counts against the
+PR region."
 );
 
 /// `dtfel sweep`.

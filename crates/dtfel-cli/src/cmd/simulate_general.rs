@@ -187,8 +187,12 @@ fn print_summary(s: Channels<'_>, sm: &GeneralSummary, dir: &Path) {
         ),
     }
     println!("behaviour   {}", sm.behaviour);
-    println!("rms error   [{}]", list(&sm.rms_error.to_vec()));
-    println!("max |e|     [{}]", list(&sm.max_abs_error.to_vec()));
+    let stat = |v: &Option<dtfel::sim::general::PerChannel>| match v {
+        Some(v) => format!("[{}]", list(&v.to_vec())),
+        None => "none (no step before the divergence)".to_string(),
+    };
+    println!("rms error   {}", stat(&sm.rms_error));
+    println!("max |e|     {}", stat(&sm.max_abs_error));
     if !sm.theta_hat_final.is_empty() {
         println!("theta^      [{}]", list(&sm.theta_hat_final));
     }
@@ -336,6 +340,7 @@ impl GeneralPlot {
                 .iter()
                 .map(|&(a, b)| (a as f64 * self.dt, b as f64 * self.dt))
                 .collect(),
+            shaded_label: "disturbance on".into(),
             ..TimeSeriesFigure::default()
         }
     }

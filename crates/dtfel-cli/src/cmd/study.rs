@@ -85,9 +85,11 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
             s.name.clone(),
             s.controller.law.name(),
         ),
-        scenario_file::Loaded::Channels(_) => {
-            return Err(super::sweep::channels_refused(&args.scenario, "study"));
-        }
+        scenario_file::Loaded::Channels(s) => (
+            Box::new(scenario_file::general_csv_loader(&args.scenario)),
+            s.name.clone(),
+            s.controller.law.name(),
+        ),
     };
     let table = parse_toml_table(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
     let vary = parse_vary(&args.vary)?;

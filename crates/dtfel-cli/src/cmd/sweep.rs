@@ -24,9 +24,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     let target = match scenario_file::load_any(&args.scenario)? {
         scenario_file::Loaded::Normal(s) => Target::Normal(s),
         scenario_file::Loaded::General(s) => Target::General(s),
-        scenario_file::Loaded::Channels(_) => {
-            return Err(channels_refused(&args.scenario, "sweep"));
-        }
+        scenario_file::Loaded::Channels(s) => Target::Channels(s),
     };
     let kp = GridAxis::parse("--kp", &args.kp).map_err(from_lib)?;
     let kd = GridAxis::parse("--kd", &args.kd).map_err(from_lib)?;
@@ -94,6 +92,7 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         tol,
         d: match &target {
             Target::Normal(s) => Some(feedthrough_text(s.controller.d_choice)),
+            Target::Channels(s) => Some(feedthrough_text(s.controller.d_choice[ch])),
             Target::General(_) => None,
         },
         channel,
@@ -404,14 +403,4 @@ pub fn outcome_color(b: Behaviour) -> (u8, u8, u8) {
         Behaviour::Diverged => (200, 60, 60),
         Behaviour::Undefined => (150, 150, 150),
     }
-}
-
-/// Multi-channel normal-form scenarios have no sweep or study target yet:
-/// refused up front (exit 2) rather than run with the gains of the wrong
-/// channel.
-pub(crate) fn channels_refused(path: &Path, command: &str) -> anyhow::Error {
-    usage(format!(
-        "{}: plant.order: a multi-channel normal-form scenario cannot be used with `{command}` yet (one-channel normal-form, discrete and continuous plants can)",
-        crate::exit::shown_path(path)
-    ))
 }

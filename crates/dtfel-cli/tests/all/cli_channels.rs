@@ -127,3 +127,117 @@ fn one_channel_in_the_channel_loop_gives_the_same_trace() {
     }
     assert!(compared >= 8, "only {compared} scenarios compared");
 }
+
+/// A one-channel file with `n` RBF centres on `u(k-1)` (`order` as given).
+fn rbf(n: usize, order: &str) -> String {
+    let theta: Vec<String> = (0..n)
+        .map(|i| format!("{}", 0.05 * (i as f64 + 1.0) / n as f64))
+        .collect();
+    format!(
+        r#"name = "rbf-{n}"
+steps = 400
+[plant]
+order = {order}
+known = "-0.5*x1"
+basis = [{{ rbf = {{ inputs = ["u1"], lo = [-1.0], hi = [1.0], n = [{n}], width = 0.5 }} }}]
+theta = [{theta}]
+[reference]
+kind = "sine"
+amplitude = 1.0
+period = 100
+[controller]
+law = "composite"
+gains = [0.8, 1.0]
+d = "spr"
+gamma = 0.1
+"#,
+        theta = theta.join(", ")
+    )
+}
+
+/// One-channel files with 7 to 64 basis functions (more than the one-channel
+/// loop's 6) run, with `order = 1` giving the trace and summary of
+/// `order = [1]` byte for byte and the one-channel columns; 65 are refused
+/// (exit 2) naming the basis.
+#[test]
+fn one_channel_files_take_up_to_64_basis_functions() {
+    let dir = tempfile::tempdir().unwrap();
+    for n in [7, 20] {
+        let bare = dir.path().join(format!("bare{n}.toml"));
+        let listed = dir.path().join(format!("listed{n}.toml"));
+        fs::write(&bare, rbf(n, "1")).unwrap();
+        fs::write(&listed, rbf(n, "[1]")).unwrap();
+        let (a, sa) = simulate(&bare, &dir.path().join(format!("bare{n}")));
+        let (b, sb) = simulate(&listed, &dir.path().join(format!("listed{n}")));
+        assert_eq!(a, b, "{n}");
+        assert_eq!(sa, sb, "{n}");
+        let mut want: Vec<String> = ["k", "xd", "y", "e", "u", "u_ff", "u_fb", "u_ad", "e1", "v"]
+            .map(String::from)
+            .to_vec();
+        want.extend((1..=n).map(|i| format!("theta_hat_{i}")));
+        want.extend(["V", "dV"].map(String::from));
+        assert_eq!(a.lines().next().unwrap(), want.join(","), "{n}");
+        assert_eq!(a.lines().count(), 401);
+        assert_eq!(sa["outcome"], "completed", "{n}");
+        assert!(sa["rms_error"].is_f64(), "{sa}");
+        assert_eq!(sa["theta_hat_final"].as_array().unwrap().len(), n);
+        // The Lyapunov monitor runs (the model is the plant's, d = "spr").
+        assert!(sa["lyapunov_increases"].is_u64(), "{sa}");
+    }
+    let f = dir.path().join("wide.toml");
+    fs::write(&f, rbf(65, "1")).unwrap();
+    let o = Command::cargo_bin("dtfel")
+        .unwrap()
+        .arg("simulate")
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.path().join("wide"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("plant.basis"), "{err}");
+    assert!(err.contains("64"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!dir.path().join("wide").exists());
+}
+
+/// A run with channels that diverged at its first step (a non-finite input
+/// at k = 0) reported `"rms_error": [0, 0]`, numbers that claim perfect
+/// tracking; with no step before the divergence they are null, as for one
+/// channel.
+#[test]
+fn a_channel_run_diverged_at_its_first_step_reports_no_error_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(scenarios().join("mimo-normal-form.toml")).unwrap();
+    let edited = text
+        .replacen(
+            "theta = [0.1, 0.2]",
+            "theta = [0.1, 0.2]\ninitial = [[1000.0], [0.0]]",
+            1,
+        )
+        .replacen("[[0.8, 1.0], [0.5, 0.6]]", "[[1e306, 1e306], [0.5, 0.6]]", 1)
+        .replacen("d = \"spr\"", "d = 1.0", 1);
+    let f = dir.path().join("d0.toml");
+    fs::write(&f, edited).unwrap();
+    let (trace, s) = simulate(&f, &dir.path().join("d0"));
+    assert_eq!(s["outcome"], "diverged", "{s}");
+    assert_eq!(s["diverged_at"], 0, "{s}");
+    assert_eq!(s["steps"], 0, "{s}");
+    assert!(s["rms_error"].is_null(), "{s}");
+    assert!(s["max_abs_error"].is_null(), "{s}");
+    assert_eq!(trace.lines().count(), 1, "{trace}");
+}
+
+/// The plot of a run with channels labelled its disturbance windows
+/// "shaded", where the one-channel plot says "disturbance on": the same words
+/// now, for channel 1's pulse of the shipped two-channel file.
+#[test]
+fn the_channel_plot_names_the_disturbance_window_as_the_one_channel_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    simulate(&scenarios().join("mimo-normal-form.toml"), &out);
+    let svg = fs::read_to_string(out.join("plot.svg")).unwrap();
+    assert!(svg.contains(">\ndisturbance on\n<"), "no legend entry");
+    assert!(!svg.contains(">\nshaded\n<"));
+}

@@ -432,3 +432,87 @@ fn a_study_of_a_continuous_plant_is_the_simulation_at_each_point() {
         assert_eq!(r[4].is_empty(), s["diverged_at"].is_null(), "{r:?}");
     }
 }
+
+/// A study of the shipped two-channel normal-form file over a gain of
+/// channel 2 and channel 1's disturbance: every point is `dtfel simulate` of
+/// the file edited to its values (outcome, max |e| over the channels, the
+/// final estimate), and the files are the same for 1 and 2 threads.
+#[test]
+fn a_study_of_a_two_channel_normal_form_file_is_the_simulation_at_each_point() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let mimo = scenarios().join("mimo-normal-form.toml");
+    let args = |threads: &str, out: &str| {
+        vec![
+            "study".to_string(),
+            mimo.display().to_string(),
+            "--vary".into(),
+            "controller.gains[1][1]=0.6:1.4:3".into(),
+            "--vary".into(),
+            "disturbance[0].amplitude=0.5:2.5:3".into(),
+            "--threads".into(),
+            threads.into(),
+            "--out".into(),
+            out.into(),
+        ]
+    };
+    ok(t, &args("1", "one"));
+    ok(t, &args("2", "two"));
+    for f in ["study.csv", "summary.json"] {
+        assert_eq!(
+            std::fs::read(t.join("one").join(f)).unwrap(),
+            std::fs::read(t.join("two").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let rows = csv(&t.join("one/study.csv"));
+    assert_eq!(rows.len(), 10);
+    assert_eq!(rows[0][7], "theta_hat_1");
+    assert_eq!(rows[0][8], "theta_hat_2");
+    let text = std::fs::read_to_string(&mimo).unwrap();
+    let mut maxima = std::collections::HashSet::new();
+    for (i, r) in rows[1..].iter().enumerate() {
+        let edited = text
+            .replace(
+                "gains = [[0.8, 1.0], [0.5, 0.6]]",
+                &format!("gains = [[0.8, 1.0], [0.5, {}]]", r[0]),
+            )
+            .replace(
+                "kind = \"pulse\"\namplitude = 0.5",
+                &format!("kind = \"pulse\"\namplitude = {}", r[1]),
+            );
+        assert_eq!(edited == text, i == 0, "{r:?}");
+        let f = t.join(format!("p{i}.toml"));
+        std::fs::write(&f, edited).unwrap();
+        let out = ok(
+            t,
+            &[
+                "simulate",
+                f.to_str().unwrap(),
+                "--out",
+                &format!("sim{i}"),
+                "--json",
+            ],
+        );
+        let s: Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(r[2], s["behaviour"].as_str().unwrap(), "{r:?}");
+        let max = s["max_abs_error"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max);
+        assert_eq!(r[4].parse::<f64>().unwrap(), max, "{r:?}");
+        for j in 0..2 {
+            assert_eq!(
+                r[7 + j].parse::<f64>().unwrap(),
+                s["theta_hat_final"][j].as_f64().unwrap(),
+                "{r:?}"
+            );
+        }
+        assert_eq!(r[5].is_empty(), s["diverged_at"].is_null(), "{r:?}");
+        maxima.insert(r[4].clone());
+    }
+    // The values change the runs.
+    assert!(maxima.len() > 1);
+}

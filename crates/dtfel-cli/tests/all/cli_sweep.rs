@@ -294,37 +294,70 @@ fn channel_is_refused_where_it_cannot_apply_naming_the_flag() {
     assert!(help.contains("worst of its channels"), "{help}");
 }
 
+/// `--channel i` of the shipped two-channel normal-form file: the grid's
+/// first point is the file's gains of channel i, and its outcome and
+/// divergence are `dtfel simulate`'s on the file; the swept channel's exact
+/// PR region is drawn (summary.json has the two counts against it), and the
+/// map differs between the channels.
 #[test]
-fn multi_channel_normal_form_is_refused_by_sweep_and_study_naming_the_field() {
-    // A multi-channel normal-form file has no sweep/study target yet: both
-    // commands must refuse it up front (exit 2, one line, no output folder)
-    // instead of sweeping some other channel's gains.
+fn a_sweep_of_one_channel_of_a_normal_form_file_is_simulate_at_its_gains() {
     let tmp = tempfile::tempdir().unwrap();
     let mimo = scenarios().join("mimo-normal-form.toml");
-    let runs: [&[&str]; 2] = [
-        &["sweep", "--kp", "0:1:2", "--kd", "0:1:2", "--out", "out"],
-        &[
-            "study",
-            "--vary",
-            "controller.gamma=0.1:0.2:2",
-            "--out",
-            "out",
-        ],
-    ];
-    for words in runs {
+    let o = Command::cargo_bin("dtfel")
+        .unwrap()
+        .current_dir(tmp.path())
+        .arg("simulate")
+        .arg(&mimo)
+        .args(["--out", "sim", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sim: Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The tail RMS of the worst channel (the first with the overall label),
+    // from the trace: over the last quarter of the rows, summed in order.
+    let trace = std::fs::read_to_string(tmp.path().join("sim/trace.csv")).unwrap();
+    let head: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let worst = sim["channel_behaviour"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|b| *b == sim["behaviour"])
+        .unwrap();
+    let col = head
+        .iter()
+        .position(|c| *c == format!("e_{}", worst + 1))
+        .unwrap();
+    let errors: Vec<f64> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    let w = errors.len() / 4;
+    let sum: f64 = errors[errors.len() - w..].iter().map(|e| e * e).sum();
+    let tail = (sum / w as f64).sqrt();
+    for (ch, kp, kd) in [("1", "0.8:1.2:3", "1:1.4:3"), ("2", "0.5:0.9:3", "0.6:1:3")] {
+        let out = format!("ch{ch}");
         let o = Command::cargo_bin("dtfel")
             .unwrap()
             .current_dir(tmp.path())
-            .arg(words[0])
+            .arg("sweep")
             .arg(&mimo)
-            .args(&words[1..])
+            .args(["--channel", ch, "--kp", kp, "--kd", kd, "--out", &out, "--json"])
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{words:?}: {err}");
-        assert!(err.contains("plant.order"), "{words:?}: {err}");
-        assert!(err.contains("multi-channel"), "{words:?}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(!tmp.path().join("out").exists());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let counts: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(counts["points"], 9);
+        assert!(counts["converged_outside_pr"].is_u64(), "{counts}");
+        assert!(counts["diverged_inside_pr"].is_u64(), "{counts}");
+        let map = std::fs::read_to_string(tmp.path().join(&out).join("map.csv")).unwrap();
+        let first: Vec<&str> = map.lines().nth(1).unwrap().split(',').collect();
+        let lo = |g: &str| g.split(':').next().unwrap().parse::<f64>().unwrap();
+        assert_eq!(first[0].parse::<f64>().unwrap(), lo(kp));
+        assert_eq!(first[1].parse::<f64>().unwrap(), lo(kd));
+        assert_eq!(first[2], sim["behaviour"].as_str().unwrap(), "channel {ch}");
+        assert_eq!(first[3].parse::<f64>().unwrap(), tail, "channel {ch}");
+        assert_eq!(first[4].is_empty(), sim["diverged_at"].is_null());
+        assert!(tmp.path().join(&out).join("map.svg").is_file());
     }
 }

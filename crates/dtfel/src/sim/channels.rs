@@ -528,6 +528,50 @@ impl ChannelScenario {
         self.matched
     }
 
+    /// Sets the gains of `channel` (0-based) in place, re-deriving its `d`
+    /// from its choice, with the scenario file's checks (the same length as
+    /// before, fewer than the order, `d` undefined for a law that needs it,
+    /// every channel zero for a law that learns from `K E` only). On an
+    /// error the scenario is unchanged.
+    pub fn set_gains(&mut self, channel: usize, gains: &[f64]) -> Result<()> {
+        let p = self.channels();
+        let c = &mut self.controller;
+        let Some(now) = c.gains.get(channel) else {
+            return Err(Error::invalid(
+                "controller.gains",
+                format!("channel {} is not one of the scenario's {p}", channel + 1),
+            ));
+        };
+        if gains.len() != now.len() {
+            return Err(Error::invalid(
+                chan_field("controller.gains", channel, p),
+                format!(
+                    "{} gains given, channel {} has {}",
+                    gains.len(),
+                    channel + 1,
+                    now.len()
+                ),
+            ));
+        }
+        let d = channel_gains(
+            c.law,
+            gains,
+            self.plant[channel].order,
+            c.d_choice[channel],
+            channel,
+            p,
+        )?;
+        let others_zero = c
+            .gains
+            .iter()
+            .enumerate()
+            .all(|(i, g)| i == channel || g.iter().all(|&k| k == 0.0));
+        feedback_gains(c.law, others_zero && gains.iter().all(|&k| k == 0.0))?;
+        c.gains[channel].copy_from_slice(gains);
+        c.d[channel] = d;
+        Ok(())
+    }
+
     /// The trace's column names: `k`, per channel
     /// `xd_i,y_i,e_i,u_i,u_ff_i,u_fb_i,u_ad_i,e1_i,v_i` (docs/scenario-format.md's
     /// one-channel names when `p = 1`), `theta_hat_1..N`, `V`, `dV`.
@@ -605,28 +649,10 @@ fn channel_controller(
             ));
         }
         let choice = feedthrough_choice(d_specs[i].as_ref(), c.spr_margin, &df)?;
-        // The one check of a channel's gains and d (as for one channel);
-        // all-zero gains are refused below for every channel together, since
-        // a law learns from every channel's K E.
-        let probe = if law.uses_d() {
-            LawKind::Composite { aux: false }
-        } else {
-            LawKind::Fixed
-        };
-        let di = gains_and_feedthrough(probe, &gains[i], namer.orders[i], choice)
-            .map_err(|e| rename(e, &gf, &df))?;
+        d.push(channel_gains(law, &gains[i], namer.orders[i], choice, i, p)?);
         d_choice.push(choice);
-        d.push(di);
     }
-    if law.needs_feedback() && gains.iter().all(|g| g.iter().all(|&k| k == 0.0)) {
-        return Err(Error::invalid(
-            "controller.gains",
-            format!(
-                "all zero: the {} law learns only from the feedback error K E, which is then always 0",
-                law.name()
-            ),
-        ));
-    }
+    feedback_gains(law, gains.iter().all(|g| g.iter().all(|&k| k == 0.0)))?;
     let alpha = c.alpha.unwrap_or(-1.0);
     check_finite("controller.alpha", &[alpha])?;
     if c.alpha.is_some() && !law.uses_alpha() {
@@ -736,6 +762,48 @@ fn channel_controller(
         },
         matched,
     ))
+}
+
+/// The one check of channel `i`'s gains and `d_i` (as for one channel:
+/// at least `n_i` and at most the core's taps, `d_i` defined for a law that
+/// needs it); errors name the channel's own fields. All-zero gains are
+/// refused by [`feedback_gains`] for every channel together, since a law
+/// learns from every channel's `K E`.
+fn channel_gains(
+    law: LawKind,
+    gains: &[f64],
+    order: usize,
+    choice: Feedthrough,
+    i: usize,
+    p: usize,
+) -> Result<Option<f64>> {
+    let probe = if law.uses_d() {
+        LawKind::Composite { aux: false }
+    } else {
+        LawKind::Fixed
+    };
+    gains_and_feedthrough(probe, gains, order, choice).map_err(|e| {
+        rename(
+            e,
+            &chan_field("controller.gains", i, p),
+            &chan_field("controller.d", i, p),
+        )
+    })
+}
+
+/// Refuses gains that are all zero in every channel for a law that learns
+/// only from the feedback error `K E`.
+fn feedback_gains(law: LawKind, all_zero: bool) -> Result<()> {
+    if law.needs_feedback() && all_zero {
+        return Err(Error::invalid(
+            "controller.gains",
+            format!(
+                "all zero: the {} law learns only from the feedback error K E, which is then always 0",
+                law.name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A one-channel check's error about a channel's own field.
@@ -908,6 +976,9 @@ pub struct ChannelRun {
     pub summary: GeneralSummary,
     /// The rest.
     pub info: ChannelRunInfo,
+    /// Each channel's windowed error sums, which its label was judged on
+    /// (other rules: [`assess`] on them).
+    pub windows: Vec<ErrorWindows>,
 }
 
 struct Pending {
@@ -990,9 +1061,13 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
     let mut slots = vec![0.0; s.sources.len().max(1)];
     let mut ctl = core_controller(s)?;
     let mut input = Box::new(CoreInput::zeros());
-    let (monitor, monitor_note) = match monitor_for(s) {
-        Ok(m) => (Some(m), None),
-        Err(why) => (None, Some(why)),
+    let (monitor, monitor_note) = if !sink.wants_monitor() {
+        (None, None)
+    } else {
+        match monitor_for(s) {
+            Ok(m) => (Some(m), None),
+            Err(why) => (None, Some(why)),
+        }
     };
     let mut stats = Stats {
         rows: 0,
@@ -1188,8 +1263,10 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
             steps: stats.rows,
             diverged_at,
             reason,
-            rms_error: PerChannel::of(stats.sum_sq.iter().map(|s| (s / rows).sqrt()).collect()),
-            max_abs_error: PerChannel::of(stats.max_abs.clone()),
+            rms_error: (stats.rows > 0).then(|| {
+                PerChannel::of(stats.sum_sq.iter().map(|s| (s / rows).sqrt()).collect())
+            }),
+            max_abs_error: (stats.rows > 0).then(|| PerChannel::of(stats.max_abs.clone())),
             theta_hat_final: last_theta,
             lyapunov_increases: monitor.as_ref().map(|_| stats.increases),
         },
@@ -1197,5 +1274,6 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
             monitor: monitor.is_some(),
             monitor_note,
         },
+        windows: stats.windows,
     })
 }

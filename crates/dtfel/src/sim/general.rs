@@ -864,6 +864,26 @@ impl GeneralRow<'_> {
 pub trait GeneralSink {
     /// One row.
     fn record(&mut self, row: &GeneralRow<'_>);
+    /// Whether the run should keep the Lyapunov monitor of normal-form
+    /// channels (`V`, `dV` and the summary's `lyapunov_increases`). Its
+    /// set-up is a KYP analysis per channel, dearer than a short run: a
+    /// caller that writes none of them says no, and the run skips it (every
+    /// other output is the same). Discrete and continuous plants have none.
+    fn wants_monitor(&self) -> bool {
+        true
+    }
+}
+
+/// A sink that drops every row and asks for no Lyapunov monitor: the run
+/// keeps only its summary, with `lyapunov_increases` None (sweep and study
+/// points, which write neither `V` nor the increases).
+pub struct GeneralSummaryOnly;
+
+impl GeneralSink for GeneralSummaryOnly {
+    fn record(&mut self, _row: &GeneralRow<'_>) {}
+    fn wants_monitor(&self) -> bool {
+        false
+    }
 }
 
 /// An owned general row: `(k, channels, theta_hat, states)`.
@@ -939,10 +959,12 @@ pub struct GeneralSummary {
     /// Why it diverged.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
-    /// `sqrt(mean e_i^2)` per channel.
-    pub rms_error: PerChannel,
-    /// `max |e_i|` per channel.
-    pub max_abs_error: PerChannel,
+    /// `sqrt(mean e_i^2)` per channel, over the steps before a divergence
+    /// (None, `null` in summary.json, when there is none: a run that
+    /// diverged at its first step has no error to report, not an error of 0).
+    pub rms_error: Option<PerChannel>,
+    /// `max |e_i|` per channel (None as `rms_error`).
+    pub max_abs_error: Option<PerChannel>,
     /// The last `theta^`.
     pub theta_hat_final: Vec<f64>,
     /// How many steps had `dV > 1e-12 max(1, V)` (null without a monitor:
@@ -1171,8 +1193,9 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             steps: rows,
             diverged_at,
             reason,
-            rms_error: PerChannel::of(sum_sq.iter().map(|s| (s / r).sqrt()).collect()),
-            max_abs_error: PerChannel::of(max_abs),
+            rms_error: (rows > 0)
+                .then(|| PerChannel::of(sum_sq.iter().map(|s| (s / r).sqrt()).collect())),
+            max_abs_error: (rows > 0).then(|| PerChannel::of(max_abs)),
             theta_hat_final: last_theta,
             lyapunov_increases: None,
         },

@@ -16,8 +16,8 @@ pub mod sweep;
 
 pub use channels::{ChannelRun, ChannelScenario, run_channels};
 pub use general::{
-    GeneralRow, GeneralRun, GeneralScenario, GeneralSink, GeneralSummary, GeneralVecTrace,
-    NoGeneralTrace, run_general,
+    GeneralRow, GeneralRun, GeneralScenario, GeneralSink, GeneralSummary, GeneralSummaryOnly,
+    GeneralVecTrace, NoGeneralTrace, run_general,
 };
 pub use outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 pub use run::{

@@ -14,7 +14,10 @@ use nalgebra::DMatrix;
 
 /// Most error taps a scenario may use.
 pub const MAX_TAPS: usize = 8;
-/// Most basis functions a controller may use.
+/// Most basis functions of the one-channel loop (its sizes are const
+/// generics); a one-channel file with more is read as a scenario with
+/// channels ([`ScenarioFamily::Channels`](super::ScenarioFamily::Channels)),
+/// whose loop takes up to 64 with the same trace.
 pub const MAX_BASIS: usize = 6;
 pub use super::settings::MAX_STEPS;
 

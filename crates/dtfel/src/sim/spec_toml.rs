@@ -67,8 +67,12 @@ impl super::spec::ChannelScenarioSpec {
 pub enum ScenarioFamily {
     /// A one-channel normal-form plant (`order` a number): [`ScenarioSpec`].
     NormalForm,
-    /// A normal-form plant with `order` a list (one entry per channel):
-    /// [`ChannelScenarioSpec`](super::spec::ChannelScenarioSpec).
+    /// A normal-form plant with `order` a list (one entry per channel), or
+    /// a one-channel one whose plant or controller basis has more functions
+    /// than the one-channel loop's [`MAX_BASIS`](super::scenario::MAX_BASIS)
+    /// (the loop with channels takes up to
+    /// [`channels::MAX_BASIS`](super::channels::MAX_BASIS), with the same
+    /// trace): [`ChannelScenarioSpec`](super::spec::ChannelScenarioSpec).
     Channels,
     /// A `discrete` or `continuous` plant:
     /// [`GeneralScenarioSpec`](super::spec::GeneralScenarioSpec).
@@ -92,14 +96,28 @@ pub fn scenario_family_of_table(table: &toml::Table) -> ScenarioFamily {
         Some("normal-form") | None => {}
         Some(_) => return ScenarioFamily::NormalForm,
     }
-    if plant
+    let listed = plant
         .and_then(|p| p.get("order"))
-        .is_some_and(|o| o.is_array())
-    {
+        .is_some_and(|o| o.is_array());
+    let controller = table.get("controller").and_then(|c| c.as_table());
+    let wide = [plant, controller]
+        .into_iter()
+        .filter_map(|t| t?.get("basis"))
+        .any(|b| basis_functions(b).is_some_and(|n| n > super::scenario::MAX_BASIS));
+    if listed || wide {
         ScenarioFamily::Channels
     } else {
         ScenarioFamily::NormalForm
     }
+}
+
+/// How many functions a one-channel `basis` list expands to (None when it
+/// does not read as one: the scenario's parser then says why).
+fn basis_functions(v: &toml::Value) -> Option<usize> {
+    let entries: Vec<super::spec::BasisEntry> = v.clone().try_into().ok()?;
+    crate::plant::basis::expand("basis", &entries)
+        .ok()
+        .map(|f| f.len())
 }
 
 /// The plant kind a scenario text declares (`[plant] kind`; the normal form

@@ -146,8 +146,8 @@ pub fn sweep(
 /// family over the grid: the study of [`Study::gain_grid`], its points kept
 /// as [`SweepPoint`]s. With a shard other than [`Shard::ALL`] only the
 /// shard's points are computed: they are returned beside their indices and
-/// the map is empty. Normal-form plants get the exact regions of the same
-/// grid.
+/// the map is empty. Normal-form plants (one channel or several) get the
+/// exact regions of the same grid, with the swept channel's `d` choice.
 pub fn sweep_target(
     target: Target,
     channel: usize,
@@ -157,8 +157,11 @@ pub fn sweep_target(
     shard: Shard,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(SweepMap, Vec<(u64, SweepPoint)>)> {
+    // A normal-form channel's error model is the one-channel model of its
+    // own gains: its exact regions apply channel by channel.
     let d_choice = match &target {
         Target::Normal(s) => Some(s.controller.d_choice),
+        Target::Channels(s) => s.controller.d_choice.get(channel).copied(),
         Target::General(_) => None,
     };
     let study = Study::gain_grid(target, channel, kp, kd, rules)?;

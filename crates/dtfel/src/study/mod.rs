@@ -376,6 +376,10 @@ impl Study {
                 "plant.kind",
                 "a discrete or continuous plant is read as a general scenario",
             )),
+            Target::Channels(_) => Err(Error::invalid(
+                "plant.order",
+                "a normal-form plant with order a list is read as a scenario with channels",
+            )),
         }
     }
 

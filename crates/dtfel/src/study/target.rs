@@ -2,11 +2,16 @@
 //! what one point's run gives the study.
 
 use crate::error::{Error, Result, check_finite};
-use crate::sim::general::{GeneralRow, GeneralScenario, GeneralSink, RegressorLaw, run_general};
+use crate::sim::general::{
+    GeneralRow, GeneralScenario, GeneralSink, GeneralSummaryOnly, RegressorLaw, run_general,
+};
 use crate::sim::outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 use crate::sim::scenario::CsvLoader;
-use crate::sim::spec::{GainsLike, GeneralScenarioSpec};
-use crate::sim::{Scenario, ScenarioSpec, SummaryOnly, run};
+use crate::sim::spec::{BasisEntry, ChannelScenarioSpec, GainsLike, GeneralScenarioSpec};
+use crate::sim::{
+    ChannelScenario, Scenario, ScenarioFamily, ScenarioSpec, SummaryOnly, run, run_channels,
+    scenario_family_of_table,
+};
 
 /// A validated scenario a study can run.
 #[derive(Debug, Clone)]
@@ -15,11 +20,8 @@ pub enum Target {
     Normal(Box<Scenario>),
     /// A `discrete` or `continuous` plant, with one or more channels.
     General(Box<GeneralScenario>),
-}
-
-/// Whether a scenario table declares a `discrete` or `continuous` plant.
-pub(crate) fn is_general(t: &toml::Table) -> bool {
-    crate::sim::plant_kind_of_table(t) != crate::sim::spec::PlantKindSpec::NormalForm
+    /// A normal-form plant with `order` a list (one entry per channel).
+    Channels(Box<ChannelScenario>),
 }
 
 /// The general scenario spec of a table (through its text: one parser, one
@@ -29,23 +31,42 @@ fn general_spec(t: &toml::Table) -> Result<GeneralScenarioSpec> {
 }
 
 /// Checks that a scenario table reads as a scenario of its family (values
-/// not yet validated) and returns the length of its estimate `theta^`.
+/// not yet validated) and returns the length of its estimate `theta^`
+/// (basis families counted by the functions they expand to).
 pub(crate) fn probe(t: toml::Table) -> Result<usize> {
-    if is_general(&t) {
-        let spec = general_spec(&t)?;
-        Ok(match &spec.controller.regressor {
-            None => 0,
-            Some(GainsLike::Row(r)) => r.len(),
-            Some(GainsLike::Rows(r)) => r.first().map_or(0, Vec::len),
-        })
-    } else {
-        let spec = ScenarioSpec::from_toml_table(t)?;
-        Ok(spec
-            .controller
-            .basis
-            .as_ref()
-            .map(Vec::len)
-            .unwrap_or(spec.plant.basis.len()))
+    // A family that does not expand is refused when the scenario is validated;
+    // here it counts as one entry.
+    let count = |field: &str, entries: &[BasisEntry]| {
+        crate::plant::basis::expand(field, entries).map_or(entries.len(), |v| v.len())
+    };
+    let first_row = |field: &str, b: &GainsLike<BasisEntry>| match b {
+        GainsLike::Row(r) => count(field, r),
+        GainsLike::Rows(r) => r.first().map_or(0, |r| count(field, r)),
+    };
+    match scenario_family_of_table(&t) {
+        ScenarioFamily::General => {
+            let spec = general_spec(&t)?;
+            Ok(match &spec.controller.regressor {
+                None => 0,
+                Some(GainsLike::Row(r)) => r.len(),
+                Some(GainsLike::Rows(r)) => r.first().map_or(0, Vec::len),
+            })
+        }
+        ScenarioFamily::Channels => {
+            let spec = ChannelScenarioSpec::from_toml_table(t)?;
+            Ok(match (&spec.controller.basis, &spec.plant.basis) {
+                (Some(b), _) => first_row("controller.basis", b),
+                (None, Some(b)) => first_row("plant.basis", b),
+                (None, None) => 0,
+            })
+        }
+        ScenarioFamily::NormalForm => {
+            let spec = ScenarioSpec::from_toml_table(t)?;
+            Ok(match &spec.controller.basis {
+                Some(b) => count("controller.basis", b),
+                None => count("plant.basis", &spec.plant.basis),
+            })
+        }
     }
 }
 
@@ -84,6 +105,29 @@ fn rank(b: Behaviour) -> u8 {
     }
 }
 
+/// The judgement of a run with several channels: the worst channel's label
+/// (the first such channel), with its tail RMS and growth rate.
+fn worst_channel(
+    windows: &[ErrorWindows],
+    diverged_at: Option<u64>,
+    rules: &OutcomeRules,
+) -> Assessment {
+    let mut judged: Option<Assessment> = None;
+    for w in windows {
+        let a = assess(w, diverged_at, rules);
+        if judged.is_none_or(|j| rank(a.behaviour) > rank(j.behaviour)) {
+            judged = Some(a);
+        }
+    }
+    judged.unwrap_or_else(Assessment::undefined)
+}
+
+/// `max |e|` over every channel, if some step ran and it is finite.
+fn max_over(v: &Option<crate::sim::general::PerChannel>) -> Option<f64> {
+    let v = v.as_ref()?.to_vec();
+    Some(v.into_iter().fold(0.0_f64, f64::max)).filter(|x| x.is_finite())
+}
+
 /// Collects every channel's error windows from a general run's rows.
 struct WindowSink<'a>(&'a mut [ErrorWindows]);
 
@@ -98,16 +142,25 @@ impl GeneralSink for WindowSink<'_> {
 impl Target {
     /// Validates a scenario table of either family; `load_csv` reads a `csv` reference.
     pub fn from_table(table: toml::Table, load_csv: &CsvLoader<'_>) -> Result<Target> {
-        if is_general(&table) {
-            let spec = general_spec(&table)?;
-            Ok(Target::General(Box::new(GeneralScenario::from_spec(
-                &spec, load_csv,
-            )?)))
-        } else {
-            let spec = ScenarioSpec::from_toml_table(table)?;
-            Ok(Target::Normal(Box::new(Scenario::from_spec(
-                &spec, load_csv,
-            )?)))
+        match scenario_family_of_table(&table) {
+            ScenarioFamily::General => {
+                let spec = general_spec(&table)?;
+                Ok(Target::General(Box::new(GeneralScenario::from_spec(
+                    &spec, load_csv,
+                )?)))
+            }
+            ScenarioFamily::Channels => {
+                let spec = ChannelScenarioSpec::from_toml_table(table)?;
+                Ok(Target::Channels(Box::new(ChannelScenario::from_spec(
+                    &spec, load_csv,
+                )?)))
+            }
+            ScenarioFamily::NormalForm => {
+                let spec = ScenarioSpec::from_toml_table(table)?;
+                Ok(Target::Normal(Box::new(Scenario::from_spec(
+                    &spec, load_csv,
+                )?)))
+            }
         }
     }
 
@@ -116,6 +169,7 @@ impl Target {
         match self {
             Target::Normal(_) => 1,
             Target::General(s) => s.channels(),
+            Target::Channels(s) => s.channels(),
         }
     }
 
@@ -124,6 +178,7 @@ impl Target {
         match self {
             Target::Normal(s) => s.controller.basis.len(),
             Target::General(s) => s.controller.basis_len(),
+            Target::Channels(s) => s.controller.basis_len(),
         }
     }
 
@@ -132,6 +187,7 @@ impl Target {
         match self {
             Target::Normal(s) => &s.name,
             Target::General(s) => &s.name,
+            Target::Channels(s) => &s.name,
         }
     }
 
@@ -140,6 +196,7 @@ impl Target {
         match self {
             Target::Normal(s) => s.controller.law.name(),
             Target::General(s) => s.controller.law.name(),
+            Target::Channels(s) => s.controller.law.name(),
         }
     }
 
@@ -148,6 +205,7 @@ impl Target {
         match self {
             Target::Normal(s) => (channel == 0).then_some(s.controller.gains.as_slice()),
             Target::General(s) => s.controller.gains.get(channel).map(Vec::as_slice),
+            Target::Channels(s) => s.controller.gains.get(channel).map(Vec::as_slice),
         }
     }
 
@@ -158,6 +216,7 @@ impl Target {
     pub fn set_gains(&mut self, channel: usize, gains: &[f64]) -> Result<()> {
         match self {
             Target::Normal(s) if channel == 0 => s.set_gains(gains),
+            Target::Channels(s) => s.set_gains(channel, gains),
             Target::General(s) if channel < s.controller.gains.len() => {
                 let field = "controller.gains";
                 let c = &mut s.controller;
@@ -210,6 +269,7 @@ impl Target {
         match self {
             Target::Normal(s) => s.every = 1,
             Target::General(s) => s.every = 1,
+            Target::Channels(s) => s.every = 1,
         }
     }
 
@@ -224,7 +284,9 @@ impl Target {
             Target::Normal(s) => match run(s, &mut SummaryOnly) {
                 Ok(r) => PointRun {
                     judged: assess(&r.summary.windows, r.summary.diverged_at, rules),
-                    max_abs_error: finite(r.summary.max_abs_error),
+                    // Statistics cover the steps before a divergence: none at step 0.
+                    max_abs_error: finite(r.summary.max_abs_error)
+                        .filter(|_| r.summary.steps > 0),
                     theta_hat_final: r.summary.theta_hat_final,
                 },
                 Err(_) => PointRun::undefined(),
@@ -236,25 +298,20 @@ impl Target {
                 let Ok(r) = run_general(s, &mut WindowSink(windows)) else {
                     return PointRun::undefined();
                 };
-                let mut judged: Option<Assessment> = None;
-                for w in windows.iter() {
-                    let a = assess(w, r.summary.diverged_at, rules);
-                    if judged.is_none_or(|j| rank(a.behaviour) > rank(j.behaviour)) {
-                        judged = Some(a);
-                    }
-                }
-                let max = r
-                    .summary
-                    .max_abs_error
-                    .to_vec()
-                    .into_iter()
-                    .fold(0.0_f64, f64::max);
                 PointRun {
-                    judged: judged.unwrap_or_else(Assessment::undefined),
-                    max_abs_error: finite(max),
+                    judged: worst_channel(windows, r.summary.diverged_at, rules),
+                    max_abs_error: max_over(&r.summary.max_abs_error),
                     theta_hat_final: r.summary.theta_hat_final,
                 }
             }
+            Target::Channels(s) => match run_channels(s, &mut GeneralSummaryOnly) {
+                Ok(r) => PointRun {
+                    judged: worst_channel(&r.windows, r.summary.diverged_at, rules),
+                    max_abs_error: max_over(&r.summary.max_abs_error),
+                    theta_hat_final: r.summary.theta_hat_final,
+                },
+                Err(_) => PointRun::undefined(),
+            },
         }
     }
 }

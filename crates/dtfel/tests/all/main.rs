@@ -27,6 +27,7 @@ mod sim_paper;
 mod spec_facts;
 mod spr_exact;
 mod study;
+mod study_channels;
 mod study_engine;
 mod text;
 mod trust;
