@@ -216,8 +216,13 @@ fn a_channel_run_diverged_at_its_first_step_reports_no_error_statistics() {
             "theta = [0.1, 0.2]\ninitial = [[1000.0], [0.0]]",
             1,
         )
-        .replacen("[[0.8, 1.0], [0.5, 0.6]]", "[[1e306, 1e306], [0.5, 0.6]]", 1)
-        .replacen("d = \"spr\"", "d = 1.0", 1);
+        .replacen(
+            "[[0.8, 1.0], [0.5, 0.6]]",
+            "[[1e306, 1e306], [0.5, 0.6]]",
+            1,
+        )
+        .replacen("\nd = \"spr\"\n", "\nd = 1.0\n", 1);
+    assert!(edited.contains("\nd = 1.0\n"));
     let f = dir.path().join("d0.toml");
     fs::write(&f, edited).unwrap();
     let (trace, s) = simulate(&f, &dir.path().join("d0"));

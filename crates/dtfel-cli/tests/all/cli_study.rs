@@ -433,6 +433,18 @@ fn a_study_of_a_continuous_plant_is_the_simulation_at_each_point() {
     }
 }
 
+/// The numbers of a JSON list `"key": [..]` read from the text with Rust's
+/// exact parser (serde_json's default float parsing may be off by an ulp).
+fn raw_numbers(json: &str, key: &str) -> Vec<f64> {
+    let at = json.find(&format!("\"{key}\"")).unwrap();
+    let open = at + json[at..].find('[').unwrap();
+    let close = open + json[open..].find(']').unwrap();
+    json[open + 1..close]
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect()
+}
+
 /// A study of the shipped two-channel normal-form file over a gain of
 /// channel 2 and channel 1's disturbance: every point is `dtfel simulate` of
 /// the file edited to its values (outcome, max |e| over the channels, the
@@ -467,8 +479,8 @@ fn a_study_of_a_two_channel_normal_form_file_is_the_simulation_at_each_point() {
     }
     let rows = csv(&t.join("one/study.csv"));
     assert_eq!(rows.len(), 10);
-    assert_eq!(rows[0][7], "theta_hat_1");
-    assert_eq!(rows[0][8], "theta_hat_2");
+    assert_eq!(rows[0][6], "theta_hat_1");
+    assert_eq!(rows[0][7], "theta_hat_2");
     let text = std::fs::read_to_string(&mimo).unwrap();
     let mut maxima = std::collections::HashSet::new();
     for (i, r) in rows[1..].iter().enumerate() {
@@ -496,19 +508,14 @@ fn a_study_of_a_two_channel_normal_form_file_is_the_simulation_at_each_point() {
         );
         let s: Value = serde_json::from_str(&out).unwrap();
         assert_eq!(r[2], s["behaviour"].as_str().unwrap(), "{r:?}");
-        let max = s["max_abs_error"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
+        let max = raw_numbers(&out, "max_abs_error")
+            .into_iter()
             .fold(0.0, f64::max);
         assert_eq!(r[4].parse::<f64>().unwrap(), max, "{r:?}");
+        let theta = raw_numbers(&out, "theta_hat_final");
+        assert_eq!(theta.len(), 2);
         for j in 0..2 {
-            assert_eq!(
-                r[7 + j].parse::<f64>().unwrap(),
-                s["theta_hat_final"][j].as_f64().unwrap(),
-                "{r:?}"
-            );
+            assert_eq!(r[6 + j].parse::<f64>().unwrap(), theta[j], "{r:?}");
         }
         assert_eq!(r[5].is_empty(), s["diverged_at"].is_null(), "{r:?}");
         maxima.insert(r[4].clone());

@@ -342,7 +342,17 @@ fn a_sweep_of_one_channel_of_a_normal_form_file_is_simulate_at_its_gains() {
             .current_dir(tmp.path())
             .arg("sweep")
             .arg(&mimo)
-            .args(["--channel", ch, "--kp", kp, "--kd", kd, "--out", &out, "--json"])
+            .args([
+                "--channel",
+                ch,
+                "--kp",
+                kp,
+                "--kd",
+                kd,
+                "--out",
+                &out,
+                "--json",
+            ])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

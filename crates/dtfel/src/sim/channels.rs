@@ -649,7 +649,14 @@ fn channel_controller(
             ));
         }
         let choice = feedthrough_choice(d_specs[i].as_ref(), c.spr_margin, &df)?;
-        d.push(channel_gains(law, &gains[i], namer.orders[i], choice, i, p)?);
+        d.push(channel_gains(
+            law,
+            &gains[i],
+            namer.orders[i],
+            choice,
+            i,
+            p,
+        )?);
         d_choice.push(choice);
     }
     feedback_gains(law, gains.iter().all(|g| g.iter().all(|&k| k == 0.0)))?;
@@ -1263,9 +1270,8 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
             steps: stats.rows,
             diverged_at,
             reason,
-            rms_error: (stats.rows > 0).then(|| {
-                PerChannel::of(stats.sum_sq.iter().map(|s| (s / rows).sqrt()).collect())
-            }),
+            rms_error: (stats.rows > 0)
+                .then(|| PerChannel::of(stats.sum_sq.iter().map(|s| (s / rows).sqrt()).collect())),
             max_abs_error: (stats.rows > 0).then(|| PerChannel::of(stats.max_abs.clone())),
             theta_hat_final: last_theta,
             lyapunov_increases: monitor.as_ref().map(|_| stats.increases),

@@ -285,8 +285,7 @@ impl Target {
                 Ok(r) => PointRun {
                     judged: assess(&r.summary.windows, r.summary.diverged_at, rules),
                     // Statistics cover the steps before a divergence: none at step 0.
-                    max_abs_error: finite(r.summary.max_abs_error)
-                        .filter(|_| r.summary.steps > 0),
+                    max_abs_error: finite(r.summary.max_abs_error).filter(|_| r.summary.steps > 0),
                     theta_hat_final: r.summary.theta_hat_final,
                 },
                 Err(_) => PointRun::undefined(),

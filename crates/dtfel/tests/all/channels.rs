@@ -180,7 +180,10 @@ fn decoupled_channels_equal_two_one_channel_runs() {
                 assert_eq!(a.e1, c.e1, "{what}: e1");
                 assert_eq!(a.v, c.v, "{what}: v");
             }
-            assert_eq!(r1.summary.rms_error, r2.summary.rms_error.as_ref().unwrap().to_vec()[ch]);
+            assert_eq!(
+                r1.summary.rms_error,
+                r2.summary.rms_error.as_ref().unwrap().to_vec()[ch]
+            );
             assert_eq!(
                 r1.summary.behaviour,
                 r2.summary.channel_behaviour.as_ref().unwrap()[ch]

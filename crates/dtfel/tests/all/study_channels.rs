@@ -107,7 +107,10 @@ fn a_channel_sweep_at_the_files_gains_is_the_files_run() {
             "channel {}",
             ch + 1
         );
-        let regions = map.regions.as_ref().expect("normal-form channels have regions");
+        let regions = map
+            .regions
+            .as_ref()
+            .expect("normal-form channels have regions");
         assert_eq!(
             regions.feedthrough,
             s.controller.d_choice[ch],
