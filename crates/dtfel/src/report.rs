@@ -25,7 +25,8 @@ pub fn complex_list_json(zs: &[Complex64]) -> Value {
 
 /// Adds how a verdict is proven to a JSON object: `certified` (`exact`,
 /// `tolerance`, `undecided`), `tolerance` (with `tolerance`) and
-/// `undecided_reason` (with `undecided`); `positive_real` and
+/// `undecided_reason` (with `undecided`), `min_re_unproven` (why `min_re`
+/// is only an upper bound, or null when it is proven); `positive_real` and
 /// `strictly_positive_real` become null when undecided, so no unproven
 /// verdict is ever read as one. A value that is not an object is left alone.
 pub fn add_certified_json(obj: &mut Value, v: &Verdict) {
@@ -46,6 +47,10 @@ pub fn add_certified_json(obj: &mut Value, v: &Verdict) {
             Certified::Undecided(r) => r.clone().into(),
             _ => Value::Null,
         },
+    );
+    o.insert(
+        "min_re_unproven".into(),
+        v.min_re_unproven.clone().map_or(Value::Null, Value::from),
     );
     if !v.certified.is_proven() {
         o.insert("positive_real".into(), Value::Null);

@@ -51,6 +51,7 @@ fn check_shape(v: &Value) {
         "certified",
         "tolerance",
         "undecided_reason",
+        "min_re_unproven",
     ];
     want.sort_unstable();
     assert_eq!(keys, want, "{v}");
@@ -71,6 +72,10 @@ fn check_shape(v: &Value) {
         assert_eq!(v[k].is_boolean(), certified != "undecided", "{k}: {v}");
     }
     assert!(v["spectral_radius"].as_f64().is_some(), "{v}");
+    assert!(
+        v["min_re_unproven"].is_null() || v["min_re_unproven"].is_string(),
+        "{v}"
+    );
     for k in ["min_re", "theta_at_min"] {
         assert!(v[k].is_null() || v[k].is_f64(), "{k}: {v}");
     }

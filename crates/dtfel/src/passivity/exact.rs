@@ -23,6 +23,7 @@ use num_bigint::{BigInt, Sign};
 use num_integer::Integer;
 use num_rational::BigRational;
 use num_traits::{One, Signed, ToPrimitive, Zero};
+use std::time::Instant;
 
 /// An integer polynomial, ascending powers, without trailing zeros (the
 /// zero polynomial is empty).
@@ -488,6 +489,9 @@ impl Sturm {
     }
 }
 
+/// Subdivisions [`sign_on_unit_interval`] tries before its Sturm sequence.
+const QUICK_SIGN_STEPS: usize = 4_000;
+
 /// The sign of `r` on `[-1, 1]`, exactly; `None` when `budget` runs out
 /// (roots so close that separating them would take more bisections).
 pub(crate) fn sign_on_unit_interval(r: &IntPoly, budget: &mut Budget) -> Option<SignOnInterval> {
@@ -503,6 +507,19 @@ pub(crate) fn sign_on_unit_interval(r: &IntPoly, budget: &mut Budget) -> Option<
     }
     if r.degree() == 0 {
         return Some(SignOnInterval::Positive);
+    }
+    // Bernstein subdivision settles "positive" and "negative somewhere" in
+    // O(n^2) per step, much faster than a Sturm sequence at high degree; a
+    // root of r (touching or crossing) is left to the Sturm count below.
+    let mut quick = Budget {
+        evaluations: budget.evaluations.min(QUICK_SIGN_STEPS),
+    };
+    match positive_on_unit_interval(r, &mut quick, None) {
+        Some(Positivity::Positive) => return Some(SignOnInterval::Positive),
+        Some(Positivity::NotAt(w)) if r.sign_at(&w) == Sign::Minus => {
+            return Some(SignOnInterval::Negative { at: w });
+        }
+        _ => {}
     }
     let g = r.gcd(&r.derivative());
     let sq = r.div_exact(&g);
@@ -776,6 +793,7 @@ pub(crate) fn isolate_roots(p: &IntPoly, budget: &mut Budget) -> Option<Vec<Isol
 
 /// Narrows an isolating interval of a root of `p` by bisection on the sign
 /// of `p` until its width is at most `2^-bits` (or the root is hit).
+#[allow(dead_code)]
 fn refine(p: &IntPoly, root: Isolated, bits: u32, budget: &mut Budget) -> Option<Isolated> {
     let Isolated::In(mut a, mut b) = root else {
         return Some(root);
@@ -852,8 +870,9 @@ pub(crate) enum Infimum {
 /// `Q` (`R`, `Q` of [`ExactTf::re_numerator`] and
 /// [`ExactTf::re_denominator`], `Q >= 0` there), decided in big integers.
 ///
-/// With `g = gcd(R, Q)`, `R1 = R / g` and `Q1 = Q / g` (coprime, `R1 / Q1 =
-/// R / Q` times a positive constant), the poles of `Re H` on the circle are
+/// With `g = gcd(R, Q)`, `R1 = R / g` and `Q1 = Q / g` (coprime, scaled so
+/// that `R1 / Q1 = R / Q` exactly, which also fills in the removable points
+/// where `R = Q = 0`), the poles of `Re H` on the circle are
 /// the roots of `Q1` in `[-1, 1]`; beside each, `Re H` tends to infinity
 /// with the sign of `R1(x0) Q1(x)`: `-inf` on some side makes the infimum
 /// `-inf`. Otherwise the infimum is attained at `x = +-1` or at a real root
@@ -861,49 +880,234 @@ pub(crate) enum Infimum {
 /// points, the factor vanishing at multiple roots of `Q1` divided out):
 /// those are isolated by a Sturm sequence and narrowed to `2^-64`, and
 /// `Re H` is evaluated exactly there. `None` when `budget` runs out.
+// (The design margins call it; the verdicts use `infimum_within`, and the
+// tests check the two against each other.)
+#[allow(dead_code)]
 pub(crate) fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -> Option<Infimum> {
-    let value = |x: &Dyadic| -> f64 {
-        if let Some(v) = re_h_at(r, q, exp, x) {
-            return v;
-        }
-        // A common root of R and Q (a removable point): the limit, from
-        // points beside it.
-        let e = Dyadic {
-            m: BigInt::one(),
-            k: x.k.max(1) + 64,
-        };
-        let shift = |s: i64| {
-            let k = x.k.max(e.k);
-            Dyadic {
-                m: (&x.m << ((k - x.k) as usize)) + s * (&e.m << ((k - e.k) as usize)),
-                k,
-            }
-        };
-        [shift(1), shift(-1)]
-            .iter()
-            .filter_map(|y| re_h_at(r, q, exp, y))
-            .fold(f64::INFINITY, f64::min)
-    };
-    let one = Dyadic::int(1);
-    let minus_one = Dyadic::int(-1);
     if r.is_zero() {
         // Re H = 0 wherever it is defined.
-        let x = [
-            Dyadic::int(0),
-            Dyadic::from_f64(0.5),
-            Dyadic::from_f64(-0.5),
-        ]
-        .into_iter()
-        .find(|x| q.sign_at(x) != Sign::NoSign)
-        .unwrap_or(Dyadic::int(0));
         return Some(Infimum::Finite {
             value: 0.0,
-            x: x.to_f64(),
+            x: nonroot(q).to_f64(),
         });
     }
+    let (r1, q1) = match structure(r, q, budget)? {
+        Structure::NegInfinity => return Some(Infimum::NegInfinity),
+        Structure::Bounded(a, b) => (a, b),
+    };
+    // Candidates: x = +-1 (unless poles) and the critical points.
+    let mut best: Option<(f64, f64)> = None;
+    let mut consider = |x: &Dyadic| {
+        // -inf: a value below -f64::MAX (the coefficients near overflow).
+        if let Some(v) = re_h_at(&r1, &q1, exp, x) {
+            if v < f64::INFINITY && best.is_none_or(|(b, _)| v < b) {
+                best = Some((v, x.to_f64()));
+            }
+        }
+    };
+    for x in [Dyadic::int(-1), Dyadic::int(1)] {
+        consider(&x);
+    }
+    let w1 = r1.derivative().mul(&q1).sub(&r1.mul(&q1.derivative()));
+    if !w1.is_zero() {
+        let w2 = w1.div_exact(&w1.gcd(&q1));
+        let ws = square_free(&w2);
+        if ws.degree() > 0 {
+            for root in isolate_roots(&ws, budget)? {
+                match refine(&ws, root, 64, budget)? {
+                    Isolated::At(x) => consider(&x),
+                    Isolated::In(a, b) => {
+                        consider(&a);
+                        consider(&b);
+                    }
+                }
+            }
+        }
+    }
+    // No finite value found (only poles): cannot happen for a nonconstant
+    // Q1 on an interval, but never guess.
+    best.map(|(value, x)| Infimum::Finite { value, x })
+}
+
+/// `c(x) -> c(x + 1)` in place (ascending coefficients): `n^2 / 2` additions.
+fn taylor_shift_one(c: &mut [BigInt]) {
+    let n = c.len();
+    for i in 0..n.saturating_sub(1) {
+        for j in (i..n - 1).rev() {
+            let (lo, hi) = c.split_at_mut(j + 1);
+            lo[j] += &hi[0];
+        }
+    }
+}
+
+/// Divides every coefficient by their common power of two (a positive
+/// factor: no sign changes).
+fn strip_twos(c: &mut [BigInt]) {
+    let t = c
+        .iter()
+        .filter_map(|v| v.trailing_zeros())
+        .min()
+        .unwrap_or(0);
+    if t > 0 {
+        for v in c.iter_mut() {
+            *v >>= t as usize;
+        }
+    }
+}
+
+/// Integer multiples (one positive factor for all) of the Bernstein
+/// coefficients of `p` on `[-1, 1]`, degree `n = deg p`.
+///
+/// With `q(y) = p(2y - 1) = sum_j a_j y^j` and `q = sum_i b_i C(n, i) y^i
+/// (1 - y)^(n - i)`, the coefficient of `t^(n - i)` in `(1 + t)^n q(1 / (1 +
+/// t))`, which is `rev(a)(t + 1)`, is `C(n, i) b_i`; times `lcm_i C(n, i)`
+/// every `b_i` is an integer.
+fn bernstein_on_unit_interval(p: &IntPoly) -> Vec<BigInt> {
+    let n = p.degree();
+    // p(x - 1): negate the odd coefficients, shift by one, negate again.
+    let mut a = p.0.clone();
+    let negate_odd = |a: &mut [BigInt]| {
+        for (i, v) in a.iter_mut().enumerate() {
+            if i % 2 == 1 {
+                *v = -std::mem::take(v);
+            }
+        }
+    };
+    negate_odd(&mut a);
+    taylor_shift_one(&mut a);
+    negate_odd(&mut a);
+    // p(2y - 1): a_i 2^i.
+    for (i, v) in a.iter_mut().enumerate() {
+        *v <<= i;
+    }
+    a.reverse();
+    taylor_shift_one(&mut a);
+    let mut binom = vec![BigInt::one(); n + 1];
+    for i in 1..=n {
+        binom[i] = &binom[i - 1] * BigInt::from(n + 1 - i) / BigInt::from(i);
+    }
+    let l = binom.iter().fold(BigInt::one(), |acc, c| acc.lcm(c));
+    let mut b: Vec<BigInt> = (0..=n).map(|i| &a[n - i] * (&l / &binom[i])).collect();
+    strip_twos(&mut b);
+    b
+}
+
+/// Whether a polynomial is positive on `[-1, 1]`.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Positivity {
+    /// Positive at every point of `[-1, 1]`.
+    Positive,
+    /// Zero or negative at this dyadic point of `[-1, 1]`.
+    NotAt(Dyadic),
+}
+
+/// Decides `p > 0` on `[-1, 1]` exactly by Bernstein subdivision (the
+/// Descartes / Vincent–Collins–Akritas bisection in the Bernstein basis):
+/// on an interval where every Bernstein coefficient is positive, so is `p`
+/// (a convex combination); otherwise the interval is halved by de
+/// Casteljau's scheme (in integers: each half's coefficients times `2^n`),
+/// and `p` at the midpoint, which that scheme gives, is checked. Every
+/// interval end is a point where `p > 0` was verified. A positive `p`
+/// whose nearest complex roots are `delta` from `[-1, 1]` needs intervals
+/// of about that width near them (Obreshkoff's lens), so about
+/// `log2(1 / delta)` levels per cluster, each `O(n^2)` additions.
+///
+/// `None` when `budget` (one evaluation per subdivision) or `deadline`
+/// runs out.
+pub(crate) fn positive_on_unit_interval(
+    p: &IntPoly,
+    budget: &mut Budget,
+    deadline: Option<Instant>,
+) -> Option<Positivity> {
+    let (lo, hi) = (Dyadic::int(-1), Dyadic::int(1));
+    for x in [&lo, &hi] {
+        if p.sign_at(x) != Sign::Plus {
+            return Some(Positivity::NotAt(x.clone()));
+        }
+    }
+    let n = p.degree();
+    if n == 0 {
+        return Some(Positivity::Positive);
+    }
+    let mut stack = vec![(bernstein_on_unit_interval(p), lo, hi)];
+    let mut work: Vec<BigInt> = Vec::with_capacity(n + 1);
+    while let Some((b, a, c)) = stack.pop() {
+        if b.iter().all(|v| !v.is_negative()) {
+            // b_0, b_n > 0 (p > 0 at both ends): p > 0 on [a, c].
+            continue;
+        }
+        if budget.evaluations == 0 || deadline.is_some_and(|d| Instant::now() >= d) {
+            return None;
+        }
+        budget.evaluations -= 1;
+        // de Casteljau at 1/2 with sums: level k holds 2^k times the
+        // averages; the halves' coefficients are scaled to 2^n.
+        work.clear();
+        work.extend(b.iter().cloned());
+        let mut left = vec![BigInt::zero(); n + 1];
+        let mut right = vec![BigInt::zero(); n + 1];
+        for k in 0..=n {
+            left[k] = &work[0] << (n - k);
+            right[n - k] = &work[n - k] << (n - k);
+            for i in 0..n - k {
+                let (l, h) = work.split_at_mut(i + 1);
+                l[i] += &h[0];
+            }
+        }
+        let m = a.mid(&c);
+        if !work[0].is_positive() {
+            return Some(Positivity::NotAt(m));
+        }
+        strip_twos(&mut left);
+        strip_twos(&mut right);
+        stack.push((right, m.clone(), c));
+        stack.push((left, a, m));
+    }
+    Some(Positivity::Positive)
+}
+
+/// `min_re` proven to a stated accuracy, or why not.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Within {
+    /// The infimum: `NegInfinity`, or `Finite { value, x }` with `value`
+    /// within `max(rel |value|, floor)` of it (proven) and the exact `Re H`
+    /// at `x` rounded to `value`.
+    Proven(Infimum),
+    /// Not proven within the limits: `best` is the least value `Re H` was
+    /// found to take (an upper bound of the infimum), if any.
+    Unproven {
+        best: Option<(f64, f64)>,
+        reason: String,
+    },
+}
+
+/// What [`infimum_within`] may spend and must reach.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Accuracy {
+    /// Relative accuracy of the reported value.
+    pub(crate) rel: f64,
+    /// Absolute accuracy where `rel |value|` is smaller (`min_re` near 0).
+    pub(crate) floor: f64,
+    /// Wall-clock limit.
+    pub(crate) deadline: Option<Instant>,
+}
+
+/// `(r~, q~)` with `r / q = r~ / q~` and no common factor vanishing on
+/// `[-1, 1]`; `NegInfinity` when `r / q` tends to `-inf` beside a pole.
+enum Structure {
+    NegInfinity,
+    Bounded(IntPoly, IntPoly),
+}
+
+/// The poles of `r / q` on `[-1, 1]` and whether it is bounded below there
+/// (see [`infimum`]); for a bounded one, the reduced pair scaled so that
+/// `r / q = r~ / q~` exactly: with `g = gcd(r, q)`, `r1 = c_r r / g`,
+/// `q1 = c_q q / g`, `r / q = (r1 lead(r) lead(q1)) / (q1 lead(q) lead(r1))`.
+fn structure(r: &IntPoly, q: &IntPoly, budget: &mut Budget) -> Option<Structure> {
+    let one = Dyadic::int(1);
+    let minus_one = Dyadic::int(-1);
     let g = r.gcd(q);
     let (r1, q1) = (r.div_exact(&g), q.div_exact(&g));
-    // Poles: the roots of Q1 in [-1, 1].
     let poles = if q1.degree() == 0 {
         Vec::new()
     } else {
@@ -911,7 +1115,6 @@ pub(crate) fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -
     };
     let r1s = square_free(&r1);
     let r1_sturm = (r1s.degree() > 0).then(|| Sturm::new(&r1s));
-    let mut pole_points: Vec<Dyadic> = Vec::new();
     for pole in poles {
         let (sr, left, right, at) = match pole {
             Isolated::At(x0) => {
@@ -962,49 +1165,128 @@ pub(crate) fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -
         let has_right = dy_lt(&at, &one);
         let down = |s: Sign| s != Sign::NoSign && sr != Sign::NoSign && s != sr;
         if (has_left && down(left)) || (has_right && down(right)) {
-            return Some(Infimum::NegInfinity);
+            return Some(Structure::NegInfinity);
         }
-        pole_points.push(at);
     }
-    // Candidates: x = +-1 (unless poles) and the critical points.
-    let mut best: Option<(f64, f64)> = None;
-    let mut consider = |v: f64, x: &Dyadic| {
-        // -inf: a value below -f64::MAX (the coefficients near overflow).
-        if v < f64::INFINITY && best.is_none_or(|(b, _)| v < b) {
-            best = Some((v, x.to_f64()));
+    let cr = r.lead() * q1.lead();
+    let cq = q.lead() * r1.lead();
+    let scale = |p: &IntPoly, c: &BigInt| IntPoly::new(p.0.iter().map(|v| v * c).collect());
+    Some(Structure::Bounded(scale(&r1, &cr), scale(&q1, &cq)))
+}
+
+/// A point of `[-1, 1]` where `p` (not zero) does not vanish.
+fn nonroot(p: &IntPoly) -> Dyadic {
+    let mut k = 0u32;
+    loop {
+        // 0, then the odd multiples of 2^-k: more than deg p points in all.
+        for i in 0..(1i64 << k.min(20)) {
+            let x = if k == 0 {
+                Dyadic::int(0)
+            } else {
+                Dyadic {
+                    m: BigInt::from(2 * i + 1 - (1i64 << k)),
+                    k,
+                }
+            };
+            if p.sign_at(&x) != Sign::NoSign {
+                return x;
+            }
+        }
+        k += 1;
+    }
+}
+
+/// The infimum of `Re H = 2^exp r(x) / q(x)` on `[-1, 1]` minus the poles,
+/// proven to `acc` (any degree; the limits are `budget` and the deadline).
+///
+/// An upper bound `U` is a value `Re H` takes: Newton's method on exact
+/// values ([`minimise`]) from `seeds`. With `L = U - max(rel |U|, floor)`
+/// the claim `Re H > L` everywhere is the positivity on `[-1, 1]` of the
+/// integer polynomial `s (2^exp r~ - L q~)` (`r~ / q~ = r / q` reduced,
+/// `s` the constant sign of `q~` there: an odd root of `q~` inside would
+/// make `Re H` unbounded below), decided by [`positive_on_unit_interval`].
+/// Where it fails, the point it returns has `Re H <= L`: Newton's method
+/// from there lowers `U`, and the test is repeated. So the value returned
+/// is within the accuracy of the infimum whatever the seeds missed.
+/// `no_poles`: the caller knows `q > 0` on `[-1, 1]` (a Schur `D`).
+pub(crate) fn infimum_within(
+    r: &IntPoly,
+    q: &IntPoly,
+    exp: i64,
+    seeds: &[f64],
+    no_poles: bool,
+    acc: Accuracy,
+    budget: &mut Budget,
+) -> Within {
+    let out_of = |best: Option<(f64, f64)>| Within::Unproven {
+        best,
+        reason: "the proof of min Re H's accuracy ran out of time".into(),
+    };
+    if r.is_zero() {
+        let x = nonroot(q);
+        return Within::Proven(Infimum::Finite {
+            value: 0.0,
+            x: x.to_f64(),
+        });
+    }
+    // Q > 0 on [-1, 1] (no pole on the circle): Q itself, no reduction.
+    let no_poles = no_poles
+        || positive_on_unit_interval(q, budget, acc.deadline) == Some(Positivity::Positive);
+    let (rt, qt) = if no_poles {
+        (r.clone(), q.clone())
+    } else {
+        match structure(r, q, budget) {
+            None => return out_of(None),
+            Some(Structure::NegInfinity) => return Within::Proven(Infimum::NegInfinity),
+            Some(Structure::Bounded(a, b)) => (a, b),
         }
     };
-    for x in [&minus_one, &one] {
-        if q1.sign_at(x) != Sign::NoSign {
-            consider(value(x), x);
+    let sigma = qt.sign_at(&nonroot(&qt));
+    let mut all: Vec<f64> = seeds.to_vec();
+    all.extend([-1.0, 1.0, 0.0]);
+    let (mut u, mut xu) = minimise(&rt, &qt, exp, &all);
+    for _ in 0..64 {
+        if !u.is_finite() {
+            return out_of(None);
         }
-    }
-    let w1 = r1.derivative().mul(&q1).sub(&r1.mul(&q1.derivative()));
-    if !w1.is_zero() {
-        let w2 = w1.div_exact(&w1.gcd(&q1));
-        let ws = square_free(&w2);
-        if ws.degree() > 0 {
-            for root in isolate_roots(&ws, budget)? {
-                match refine(&ws, root, 64, budget)? {
-                    Isolated::At(x) => {
-                        if q1.sign_at(&x) != Sign::NoSign {
-                            consider(value(&x), &x);
-                        }
-                    }
-                    Isolated::In(a, b) => {
-                        for x in [a, b] {
-                            if q1.sign_at(&x) != Sign::NoSign {
-                                consider(value(&x), &x);
-                            }
-                        }
-                    }
+        let tol = (acc.rel * u.abs()).max(acc.floor);
+        let l = u - tol;
+        if !l.is_finite() || !(l < u) {
+            return out_of(Some((u, xu)));
+        }
+        // s (2^exp r~ - L q~), both sides times 2^-min(exp, e_L).
+        let (lm, le) = f64_parts(l);
+        let e0 = exp.min(le);
+        let a = IntPoly::new(rt.0.iter().map(|v| v << ((exp - e0) as usize)).collect());
+        let b = IntPoly::new(
+            qt.0.iter()
+                .map(|v| (v * &lm) << ((le - e0) as usize))
+                .collect(),
+        );
+        let mut p = a.sub(&b);
+        if sigma == Sign::Minus {
+            p = p.neg();
+        }
+        match positive_on_unit_interval(&p, budget, acc.deadline) {
+            None => return out_of(Some((u, xu))),
+            Some(Positivity::Positive) => {
+                return Within::Proven(Infimum::Finite { value: u, x: xu });
+            }
+            Some(Positivity::NotAt(w)) => {
+                // Re H(w) <= L < U: a lower value; Newton's method from it.
+                let vw = re_h_at(&rt, &qt, exp, &w).unwrap_or(f64::INFINITY);
+                let (mut nu, mut nx) = minimise(&rt, &qt, exp, &[w.to_f64(), xu]);
+                if vw < nu {
+                    (nu, nx) = (vw, w.to_f64());
                 }
+                if !(nu < u) {
+                    return out_of(Some((u, xu)));
+                }
+                (u, xu) = (nu, nx);
             }
         }
     }
-    // No finite value found (only poles): cannot happen for a nonconstant
-    // Q1 on an interval, but never guess.
-    best.map(|(value, x)| Infimum::Finite { value, x })
+    out_of(Some((u, xu)))
 }
 
 #[cfg(test)]
@@ -1036,6 +1318,94 @@ mod tests {
         let p = ip(&[-1, 1]).mul(&ip(&[7, 8])).mul(&ip(&[5, 8]));
         assert!(!schur(&p));
         assert!(has_reciprocal_roots(&p));
+    }
+
+    #[test]
+    fn positivity_examples() {
+        let mut b = Budget {
+            evaluations: 10_000,
+        };
+        let pos = |p: &IntPoly, b: &mut Budget| positive_on_unit_interval(p, b, None).unwrap();
+        // 2 + x, 1 + x^2 / 4: positive; 1 + x: zero at -1.
+        assert_eq!(pos(&ip(&[2, 1]), &mut b), Positivity::Positive);
+        assert_eq!(pos(&ip(&[4, 0, 1]), &mut b), Positivity::Positive);
+        assert_eq!(
+            pos(&ip(&[1, 1]), &mut b),
+            Positivity::NotAt(Dyadic::int(-1))
+        );
+        // (2x - 1)^2 + 2^-40: a complex pair 2^-21 from the segment.
+        let p = ip(&[1, -4, 4])
+            .mul(&ip(&[1 << 20]))
+            .mul(&ip(&[1 << 20]))
+            .add(&ip(&[1]));
+        assert_eq!(pos(&p, &mut b), Positivity::Positive);
+        // (2x - 1)^2 - 2^-40: negative near 1/2, found.
+        let p = ip(&[1, -4, 4])
+            .mul(&ip(&[1 << 20]))
+            .mul(&ip(&[1 << 20]))
+            .sub(&ip(&[1]));
+        let Positivity::NotAt(w) = pos(&p, &mut b) else {
+            panic!("negative near 1/2")
+        };
+        assert_ne!(p.sign_at(&w), Sign::Plus);
+        // (3x - 1)^2: zero at 1/3 (not dyadic); the subdivision cannot end
+        // (every dyadic point is positive): the budget says so.
+        let p = ip(&[1, -6, 9]);
+        let mut small = Budget { evaluations: 200 };
+        assert_eq!(positive_on_unit_interval(&p, &mut small, None), None);
+    }
+
+    /// The two exact minima (critical points isolated by Sturm sequences,
+    /// and the bound proven by positivity) agree on random integer systems
+    /// with all poles inside the circle.
+    #[test]
+    fn infimum_within_agrees_with_the_sturm_infimum() {
+        let mut seed = 5u64;
+        let mut next = |m: i64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as i64 % (2 * m + 1)) - m
+        };
+        let mut checked = 0;
+        for case in 0..60 {
+            let n = 1 + case % 6;
+            // D = c z^n + lower terms with sum |d_i| < c: Schur (Rouché).
+            let mut d: Vec<BigInt> = (0..n).map(|_| BigInt::from(next(7))).collect();
+            d.push(BigInt::from(8 * n as i64 + 8));
+            let num: Vec<BigInt> = (0..=n).map(|_| BigInt::from(next(50))).collect();
+            let den = IntPoly::new(d);
+            if !schur(&den) {
+                continue;
+            }
+            let tf = ExactTf {
+                num: IntPoly::new(num),
+                den,
+                exp: 0,
+            };
+            let (r, q) = (tf.re_numerator(), tf.re_denominator());
+            let mut b = Budget {
+                evaluations: 20_000,
+            };
+            let Some(Infimum::Finite { value: v0, .. }) = infimum(&r, &q, 0, &mut b) else {
+                panic!("case {case}: Sturm infimum")
+            };
+            let acc = Accuracy {
+                rel: 1e-10,
+                floor: 1e-20,
+                deadline: None,
+            };
+            let w = infimum_within(&r, &q, 0, &[0.3], true, acc, &mut b);
+            let Within::Proven(Infimum::Finite { value: v1, .. }) = w else {
+                panic!("case {case}: {w:?}")
+            };
+            assert!(
+                (v0 - v1).abs() <= 1e-10 * v0.abs().max(1e-10),
+                "case {case}: {v0} vs {v1}"
+            );
+            checked += 1;
+        }
+        assert!(checked >= 30, "{checked}");
     }
 
     #[test]

@@ -71,6 +71,10 @@ pub struct Verdict {
     /// An angle in `[0, pi]` attaining `min_re`, or the angle of a pole on
     /// the circle beside which `Re H` tends to it.
     pub theta_at_min: Option<f64>,
+    /// `None` when `min_re` is proven to its stated accuracy; otherwise why
+    /// not (e.g. the time limit), and `min_re` is then only a value `Re H`
+    /// takes (an upper bound of the infimum), never a guess.
+    pub min_re_unproven: Option<String>,
     /// The tolerance used for "touches zero".
     pub tolerance: f64,
     /// How the PR and SPR verdicts are proven (`stable` is always exact).
@@ -172,6 +176,7 @@ pub(crate) fn analyse_with(
         strictly_positive_real: d.strictly_positive_real,
         min_re: d.min_re,
         theta_at_min: d.theta_at_min,
+        min_re_unproven: d.min_re_unproven,
         tolerance: d.tolerance,
         certified: d.certified,
         poles,
@@ -283,6 +288,7 @@ pub(crate) struct Decision {
     pub(crate) strictly_positive_real: bool,
     pub(crate) min_re: Option<f64>,
     pub(crate) theta_at_min: Option<f64>,
+    pub(crate) min_re_unproven: Option<String>,
     pub(crate) tolerance: f64,
     pub(crate) certified: Certified,
     pub(crate) unit_circle_poles: Vec<Complex64>,
@@ -303,7 +309,7 @@ pub(crate) struct ExactInput<'a> {
     /// Whether `min_re` must be the true infimum to `1e-10` relative (what
     /// [`analyse`] reports): where the floating-point value's rounding bound
     /// is wider, or poles on the circle make it unbounded, it is computed
-    /// exactly by [`exact::infimum`]. The gain grid does without (it
+    /// exactly by [`exact::infimum_within`]. The gain grid does without (it
     /// reports no minimum).
     pub(crate) exact_min: bool,
     /// `tf = 2^shift h` (the power of two [`analyse`] scales by).
@@ -316,38 +322,105 @@ const EXACT_BUDGET: usize = 20_000;
 /// `min_re` is reported to this relative accuracy (docs/analysis.md).
 const MIN_RE_ACCURACY: f64 = 1e-10;
 
-/// `inf Re H` of the exact `H`, in the units of the balanced `h` the
-/// decision works on (`H = 2^shift h`); `None` beyond the exact path's limits.
-fn exact_infimum(ex: &exact::ExactTf, shift: i32) -> Option<exact::Infimum> {
-    let r = ex.re_numerator();
-    if r.degree().max(ex.den.degree()) > INFIMUM_MAX_DEGREE {
-        return None;
+/// Wall-clock limit of the proof of `min_re`'s accuracy (docs/analysis.md);
+/// beyond it `min_re` is a value `Re H` takes and says that it is unproven.
+const MIN_RE_TIME_LIMIT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Subdivisions the proof of `min_re`'s accuracy may spend (the time limit
+/// usually comes first).
+const MIN_RE_BUDGET: usize = 2_000_000;
+
+/// `min_re` near zero is reported to within this times the tolerance's
+/// scale `s` of [`zero_tolerance`] (where `1e-10 |min_re|` is smaller).
+const MIN_RE_FLOOR: f64 = 1e-20;
+
+/// Points `x = cos(theta)` to start the exact minimisation from: the ends,
+/// the floating-point argmin `theta`, the pole angles (with points across
+/// the width `1 - |p|` of the dip or peak beside a pole near the circle) and
+/// 33 equally spaced angles.
+fn min_seeds(h: &TransferFunction, theta: f64) -> Vec<f64> {
+    let mut seeds: Vec<f64> = vec![-1.0, 1.0];
+    if theta.is_finite() {
+        seeds.push(theta.cos());
     }
-    let q = ex.re_denominator();
-    let mut budget = exact::Budget {
-        evaluations: EXACT_BUDGET,
-    };
-    exact::infimum(&r, &q, ex.exp - shift as i64, &mut budget)
+    let poles = h.poles().unwrap_or_default();
+    for p in poles.iter().filter(|p| p.im >= 0.0) {
+        let (a, w) = (p.arg(), (1.0 - p.norm()).abs().max(1e-15));
+        seeds.push(a.cos());
+        if p.norm() > 0.5 {
+            for k in [0.25, 0.5, 1.0, 2.0, 4.0, 16.0] {
+                seeds.push((a + k * w).cos());
+                seeds.push((a - k * w).cos());
+            }
+        }
+    }
+    for i in 0..=32 {
+        seeds.push((std::f64::consts::PI * i as f64 / 32.0).cos());
+    }
+    seeds
 }
 
-/// `min_re` and `theta_at_min` from an exact infimum (`None`: `-inf`).
-fn set_min(d: &mut Decision, inf: &exact::Infimum) {
-    match *inf {
-        exact::Infimum::NegInfinity => {
+/// `inf Re H` of the exact `H`, in the units of the balanced `h` the
+/// decision works on (`H = 2^shift h`), proven to `1e-10` relative (or
+/// [`MIN_RE_FLOOR`] of the scale) by [`exact::infimum_within`], from the
+/// seeds of [`min_seeds`] and `extra`. `no_poles`: `D` is Schur.
+fn exact_infimum(
+    h: &TransferFunction,
+    ex: &exact::ExactTf,
+    shift: i32,
+    theta: f64,
+    extra: &[f64],
+    no_poles: bool,
+) -> exact::Within {
+    let r = ex.re_numerator();
+    let q = ex.re_denominator();
+    let mut seeds = min_seeds(h, theta);
+    seeds.extend_from_slice(extra);
+    let t = if theta.is_finite() { theta } else { 0.0 };
+    let acc = exact::Accuracy {
+        // (a margin for the roundings of U and L to f64)
+        rel: 0.99 * MIN_RE_ACCURACY,
+        floor: MIN_RE_FLOOR * zero_scale(h, t),
+        deadline: Some(std::time::Instant::now() + MIN_RE_TIME_LIMIT),
+    };
+    let mut budget = exact::Budget {
+        evaluations: MIN_RE_BUDGET,
+    };
+    exact::infimum_within(
+        &r,
+        &q,
+        ex.exp - shift as i64,
+        &seeds,
+        no_poles,
+        acc,
+        &mut budget,
+    )
+}
+
+/// `min_re`, `theta_at_min` and `min_re_unproven` from [`exact_infimum`]
+/// (`None`: `-inf`). An unproven result keeps the smaller of its value
+/// (one `Re H` takes, exactly) in place of the one there.
+fn set_min(d: &mut Decision, inf: &exact::Within) {
+    match inf {
+        exact::Within::Proven(exact::Infimum::NegInfinity) => {
             d.min_re = None;
             d.theta_at_min = None;
+            d.min_re_unproven = None;
         }
-        exact::Infimum::Finite { value, x } => {
-            d.min_re = Some(value);
+        exact::Within::Proven(exact::Infimum::Finite { value, x }) => {
+            d.min_re = Some(*value);
             d.theta_at_min = Some(x.clamp(-1.0, 1.0).acos());
+            d.min_re_unproven = None;
+        }
+        exact::Within::Unproven { best, reason } => {
+            if let Some((value, x)) = *best {
+                d.min_re = Some(value);
+                d.theta_at_min = Some(x.clamp(-1.0, 1.0).acos());
+            }
+            d.min_re_unproven = Some(reason.clone());
         }
     }
 }
-
-/// Largest degree of `R(x)` and `Q(x)` for which [`exact::infimum`] runs
-/// (its Sturm sequence is of degree about twice that; beyond, the exact
-/// path's seeded minimum is used where the poles are inside the circle).
-const INFIMUM_MAX_DEGREE: usize = 16;
 
 /// Largest degree of `R(x)` the exact path takes on (beyond it, big-integer
 /// Sturm sequences take too long for an interactive answer).
@@ -388,6 +461,7 @@ pub(crate) fn decide(
         strictly_positive_real: false,
         min_re: None,
         theta_at_min: None,
+        min_re_unproven: None,
         tolerance: 0.0,
         certified: Certified::Exact,
         unit_circle_poles: Vec::new(),
@@ -419,9 +493,8 @@ pub(crate) fn decide(
         // The verdict is proven; the value is reported to 1e-10 relative,
         // computed exactly where its rounding bound is wider than that.
         if input.exact_min && !(eb <= MIN_RE_ACCURACY * min.abs()) {
-            if let Some(inf @ exact::Infimum::Finite { .. }) = exact_infimum(ex(), input.shift) {
-                set_min(&mut d, &inf);
-            }
+            let inf = exact_infimum(h, ex(), input.shift, theta, &[], true);
+            set_min(&mut d, &inf);
         }
         return Ok(d);
     }
@@ -442,10 +515,15 @@ pub(crate) fn decide(
             return Ok(d);
         }
         // The infimum of the exact Re H, with the poles on the circle.
-        let inf = if input.exact_min {
-            exact_infimum(ex(), input.shift)
-        } else {
-            None
+        let within = input
+            .exact_min
+            .then(|| exact_infimum(h, ex(), input.shift, f64::NAN, &[], false));
+        if let Some(w @ exact::Within::Unproven { .. }) = &within {
+            set_min(&mut d, w);
+        }
+        let inf = match within {
+            Some(exact::Within::Proven(i)) => Some(i),
+            _ => None,
         };
         if inf == Some(exact::Infimum::NegInfinity) {
             // Re H tends to -inf beside a pole on the circle: negative
@@ -519,16 +597,16 @@ pub(crate) fn decide(
                 d.theta_at_min = Some(ext.theta_at_min);
                 let eb = re_h_error_bound(h, ext.theta_at_min);
                 if input.exact_min && !(ext.enclosed && eb <= MIN_RE_ACCURACY * ext.min.abs()) {
-                    if let Some(inf) = exact_infimum(ex(), input.shift) {
-                        set_min(&mut d, &inf);
-                    }
+                    let inf = exact_infimum(h, ex(), input.shift, ext.theta_at_min, &[], false);
+                    set_min(&mut d, &inf);
                 }
             }
         }
     } else if min_if_unstable && input.exact_min {
         // Poles on the circle and outside: Re H may still be bounded below.
-        if let Some(inf) = exact_infimum(ex(), input.shift) {
-            set_min(&mut d, &inf);
+        let inf = exact_infimum(h, ex(), input.shift, f64::NAN, &[], false);
+        set_min(&mut d, &inf);
+        {
             if let Some(m) = d.min_re {
                 d.tolerance =
                     zero_tolerance(h, m, d.theta_at_min.unwrap_or(0.0), settings.zero_tol);
@@ -571,54 +649,46 @@ fn escalate(
         );
         return;
     };
-    let q = ex.re_denominator();
-    let mut seeds: Vec<f64> = vec![-1.0, 1.0];
-    if theta.is_finite() {
-        seeds.push(theta.cos());
-    }
-    if let exact::SignOnInterval::Negative { at } = &sign {
-        seeds.push(at.to_f64());
-    }
-    // Near a pole close to the circle Re H swings within about 1 - |p| of
-    // its angle: seeds across that width.
-    let poles = h.poles().unwrap_or_default();
-    for p in poles.iter().filter(|p| p.im >= 0.0) {
-        let (a, w) = (p.arg(), (1.0 - p.norm()).abs().max(1e-15));
-        seeds.push(a.cos());
-        if p.norm() > 0.5 {
-            for k in [0.25, 0.5, 1.0, 2.0, 4.0, 16.0] {
-                seeds.push((a + k * w).cos());
-                seeds.push((a - k * w).cos());
-            }
-        }
-    }
-    for i in 0..=32 {
-        seeds.push((std::f64::consts::PI * i as f64 / 32.0).cos());
-    }
-    let mut inf_budget = exact::Budget {
-        evaluations: EXACT_BUDGET,
+    // The infimum, proven to 1e-10 relative: the exact sign's witness is
+    // one more seed (a value Re H takes below zero).
+    let extra: Vec<f64> = match &sign {
+        exact::SignOnInterval::Negative { at } => vec![at.to_f64()],
+        _ => Vec::new(),
     };
-    let small = r.degree().max(q.degree()) <= INFIMUM_MAX_DEGREE;
-    let inf = small
-        .then(|| exact::infimum(&r, &q, ex.exp - shift as i64, &mut inf_budget))
-        .flatten();
-    let (mut m, mut x) = match inf {
-        Some(exact::Infimum::Finite { value, x }) => (value, x),
-        _ => exact::minimise(&r, &q, ex.exp - shift as i64, &seeds),
-    };
-    // The exact sign's witness is a value Re H takes.
-    if let exact::SignOnInterval::Negative { at } = &sign {
-        if let Some(v) = exact::re_h_at(&r, &q, ex.exp - shift as i64, at) {
-            if v < m {
-                (m, x) = (v, at.to_f64());
-            }
-        }
-    }
-    // Touching: R >= 0 with a root, so the infimum is 0 exactly.
-    let m = if sign == exact::SignOnInterval::Touches {
-        0.0
+    let inf = if sign == exact::SignOnInterval::Touches {
+        // R >= 0 with a root: the infimum is 0 exactly.
+        None
     } else {
-        m
+        Some(exact_infimum(h, ex, shift, theta, &extra, true))
+    };
+    let (m, x) = match &inf {
+        None => {
+            // Where: the exact minimiser of the seeds.
+            let q = ex.re_denominator();
+            let seeds = min_seeds(h, theta);
+            (
+                0.0,
+                exact::minimise(&r, &q, ex.exp - shift as i64, &seeds).1,
+            )
+        }
+        Some(exact::Within::Proven(exact::Infimum::Finite { value, x })) => (*value, *x),
+        Some(exact::Within::Unproven {
+            best: Some((value, x)),
+            reason,
+        }) => {
+            d.min_re_unproven = Some(reason.clone());
+            (*value, *x)
+        }
+        Some(other) => {
+            // Cannot happen for a Schur D (Re H is bounded and continuous),
+            // but never guess: say so.
+            d.positive_real = false;
+            d.strictly_positive_real = false;
+            d.certified = Certified::Undecided(format!(
+                "the exact minimum of Re H failed ({other:?}) though the sign of R is known"
+            ));
+            return;
+        }
     };
     let tol = if m.is_finite() {
         zero_tolerance(h, m, x.acos(), settings.zero_tol)

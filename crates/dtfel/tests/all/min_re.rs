@@ -406,3 +406,197 @@ fn min_re_is_the_infimum_with_poles_on_the_circle() {
         "finite {finite}, infinite {infinite}"
     );
 }
+
+// ---------- min_re to 1e-10 relative at high degree ----------
+
+/// `Re H` at `theta`, exactly, on its own route (not the library's `R / Q`
+/// in `cos theta`): the point `z = ((1 - t^2) + 2 t j) / (1 + t^2)`, with
+/// `t = tan(theta / 2)` the `f64` it rounds to, is exactly on the circle and
+/// rational, so `N(z)`, `D(z)` are Gaussian rationals and
+/// `Re H = Re(N conj(D)) / |D|^2` is exact (rounded once, to `f64`).
+struct CircleEval {
+    num: Vec<num_bigint::BigInt>,
+    den: Vec<num_bigint::BigInt>,
+}
+
+impl CircleEval {
+    /// From descending `f64` coefficients, both times one power of two.
+    fn new(num: &[f64], den: &[f64]) -> Self {
+        use super::exact_check::{Q, asc};
+        let (n, d) = (asc(num), asc(den));
+        let big = n.iter().chain(&d).map(|c| c.denom().clone()).max().unwrap();
+        let int = |v: &[Q]| {
+            v.iter()
+                .map(|c| (c * Q::from(big.clone())).to_integer())
+                .collect::<Vec<_>>()
+        };
+        CircleEval {
+            num: int(&n),
+            den: int(&d),
+        }
+    }
+
+    fn re(&self, theta: f64) -> f64 {
+        use num_bigint::BigInt;
+        use num_traits::{One, ToPrimitive, Zero};
+        // z = (a + b j) / c.
+        let (a, b, c) = if theta >= PI {
+            (BigInt::from(-1), BigInt::zero(), BigInt::one())
+        } else {
+            let t = super::exact_check::q((theta / 2.0).tan());
+            let (m, k) = (t.numer().clone(), t.denom().clone());
+            (
+                &k * &k - &m * &m,
+                BigInt::from(2) * &m * &k,
+                &k * &k + &m * &m,
+            )
+        };
+        let n = self.num.len().max(self.den.len()) - 1;
+        let mut pw = vec![BigInt::one()];
+        for i in 1..=n {
+            let next = &pw[i - 1] * &c;
+            pw.push(next);
+        }
+        // c^n p(z) = sum_i p_i (a + b j)^i c^(n - i), by Horner.
+        let horner = |p: &[BigInt]| {
+            let (mut re, mut im) = (BigInt::zero(), BigInt::zero());
+            for i in (0..=n).rev() {
+                let (r2, i2) = (&re * &a - &im * &b, &re * &b + &im * &a);
+                re = r2 + p.get(i).cloned().unwrap_or_default() * &pw[n - i];
+                im = i2;
+            }
+            (re, im)
+        };
+        let (nr, ni) = horner(&self.num);
+        let (dr, di) = horner(&self.den);
+        let top = &nr * &dr + &ni * &di;
+        let bottom = &dr * &dr + &di * &di;
+        num_rational::BigRational::new(top, bottom)
+            .to_f64()
+            .unwrap()
+    }
+}
+
+/// A system of degree `n` with clustered poles near the circle: pairs in
+/// one to three clusters of angles `0.01` apart, radii `1 - 10^-s (1 + j)`
+/// (`s = 3..7`), the rest of the poles inside `0.3..0.9`; the numerator
+/// random (times `10^0..10^6`), the denominator perturbed (large `|H|`
+/// beside the poles, often SPR) or `D + a D*`. Returns the coefficients and
+/// the upper poles.
+fn clustered_near_circle(rng: &mut Rng, n: usize) -> (Vec<f64>, Vec<f64>, Vec<Cx>) {
+    let s = rng.int(3, 7) as i32;
+    let clusters: Vec<f64> = (0..rng.int(1, 3))
+        .map(|_| rng.uniform(0.1, PI - 0.1))
+        .collect();
+    let mut upper = Vec::new();
+    let mut poles = Vec::new();
+    let near = n / 4 + rng.int(0, n / 4);
+    let mut j = 0;
+    while poles.len() + 1 < n {
+        let p = if poles.len() < 2 * near {
+            let c = clusters[j % clusters.len()];
+            let k = (j / clusters.len()) as f64;
+            j += 1;
+            Cx::from_polar(1.0 - 10f64.powi(-s) * (1.0 + k), c + 0.01 * k)
+        } else {
+            Cx::from_polar(rng.uniform(0.3, 0.9), rng.uniform(0.05, PI - 0.05))
+        };
+        upper.push(p);
+        poles.push(p);
+        poles.push(p.conj());
+    }
+    if poles.len() < n {
+        poles.push(Cx::new(rng.uniform(-0.9, 0.9), 0.0));
+    }
+    let den = dtfel::lti::Poly::from_roots(&poles, 1.0).coeffs().to_vec();
+    let num: Vec<f64> = match rng.int(0, 2) {
+        0 => {
+            let g = 10f64.powi(rng.int(0, 6) as i32);
+            (0..=n).map(|_| g * rng.uniform(-1.0, 1.0)).collect()
+        }
+        1 => den
+            .iter()
+            .map(|c| c * (1.0 + rng.uniform(-0.05, 0.05)) + rng.uniform(-1e-3, 1e-3))
+            .collect(),
+        _ => {
+            let a = rng.uniform(-0.9, 0.9);
+            den.iter()
+                .zip(den.iter().rev())
+                .map(|(x, y)| x + a * y)
+                .collect()
+        }
+    };
+    (num, den, upper)
+}
+
+/// `min_re` is the infimum to `1e-10` relative at degree 20..64 with
+/// clustered poles near the circle (issue 11 item 2: at degree 64 floating
+/// point gave `-8.5e8` for `+6.08e6`; before, above degree 16 `min_re` was
+/// an unproven upper bound). Checked on the test's own exact route
+/// ([`CircleEval`]): `Re H` at `theta_at_min` is `min_re`, and no point of a
+/// dense set (uniform angles, and across each near-circle pole's width),
+/// refined by golden section on exact values, is below `min_re` by more
+/// than `1e-10` relative.
+#[test]
+fn min_re_to_1e_10_at_high_degree_with_clustered_poles() {
+    let mut rng = Rng::new(2026);
+    let settings = SprSettings {
+        certificate: false,
+        ..SprSettings::default()
+    };
+    for (case, n) in [20usize, 28, 40, 64].into_iter().enumerate() {
+        let (num, den, upper) = clustered_near_circle(&mut rng, n);
+        let h = TransferFunction::new(&num, &den).unwrap();
+        let started = std::time::Instant::now();
+        let v = analyse(&h, &settings).unwrap();
+        let took = started.elapsed();
+        let what = format!("case {case} (degree {n}, {took:?})");
+        assert_eq!(v.min_re_unproven, None, "{what}");
+        let m = v.min_re.expect("no pole on the circle: finite");
+        let ev = CircleEval::new(&num, &den);
+        let f = |t: f64| ev.re(t.clamp(0.0, PI));
+        let t0 = v.theta_at_min.unwrap();
+        let at = f(t0);
+        assert!(
+            (at - m).abs() <= 1e-9 * m.abs(),
+            "{what}: min_re {m}, exact Re H(theta_at_min) {at}"
+        );
+        // The dense set: 400 angles, and each near pole's neighbourhood.
+        let mut pts: Vec<f64> = (0..=400).map(|i| PI * i as f64 / 400.0).collect();
+        for p in &upper {
+            let w = 1.0 - p.norm();
+            for k in -12..=12 {
+                pts.push(p.arg() + w * k as f64 / 3.0);
+            }
+        }
+        pts.retain(|t| (0.0..=PI).contains(t));
+        pts.sort_by(f64::total_cmp);
+        let vals: Vec<f64> = pts.iter().map(|&t| f(t)).collect();
+        let mut best = (f64::INFINITY, 0.0);
+        let mut locals: Vec<usize> = (0..pts.len())
+            .filter(|&i| {
+                (i == 0 || vals[i] <= vals[i - 1]) && (i + 1 == pts.len() || vals[i] <= vals[i + 1])
+            })
+            .collect();
+        locals.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
+        for &i in locals.iter().take(6) {
+            let lo = pts[i.saturating_sub(1)];
+            let hi = pts[(i + 1).min(pts.len() - 1)];
+            let (t, val) = golden_min(f, lo, hi);
+            if val < best.0 {
+                best = (val, t);
+            }
+        }
+        for (&t, &val) in pts.iter().zip(&vals) {
+            if val < best.0 {
+                best = (val, t);
+            }
+        }
+        let (dv, dt) = best;
+        assert!(
+            m <= dv + 1e-10 * dv.abs(),
+            "{what}: min_re {m} above the exact Re H({dt}) = {dv}"
+        );
+        eprintln!("{what}: min_re {m:e}, dense {dv:e}");
+    }
+}
