@@ -11,12 +11,26 @@
 //! - `gain_grid/1000x1000/2 threads` (the machine's threads) vs
 //!   `gain_grid/1000x1000/1 thread`: the 10^6-point grid, `d = paper`.
 //!
+//! - `min_re/escalated/degree=N` vs `min_re/fast_path/degree=N` (N = 8, 16,
+//!   32, 64): a verdict whose `min_re` is proven on the exact polynomials
+//!   (clustered poles at radius `1 - 1e-6`: the floating-point rounding
+//!   bound is too wide) against one that floating point proves (poles
+//!   within radius 0.8), same degree.
+//! - `escalation`: printed, how many of 2000 random systems of order 2..8
+//!   (poles within radius 0.95, shifted so that about half are SPR), and of
+//!   500 with poles at `1 - 10^-s` (`s = 6..12`), took the exact path
+//!   ([`exact_path_counts`]); timed, one escalated verdict against one
+//!   fast-path verdict of order 4.
+//!
 //! Run: `cargo bench -p dtfel --bench analysis -- --warm-up-time 1 --measurement-time 3`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use dtfel::gains::{ErrorModel, Feedthrough, GridAxis, classify_grid};
 use dtfel::lti::{Poly, TransferFunction};
-use dtfel::passivity::{SprSettings, analyse, certificate_for_tf, solve_stein};
+use dtfel::passivity::{
+    SprSettings, analyse, certificate_for_tf, exact_path_counts, reset_exact_path_counts,
+    solve_stein,
+};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -178,5 +192,151 @@ fn gain_grid(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, spr_verdict, kyp_certificate, gain_grid);
+/// SplitMix64 (bench data only).
+struct Rng(u64);
+impl Rng {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// Degree `n` (even): pole pairs at radius `r(i)` and angles spread over
+/// `(0.2, 2.9)`, numerator the denominator perturbed by a fixed pattern
+/// (so `Re H` has a dip or peak beside each pole).
+fn system_with_poles(n: usize, radius: impl Fn(usize) -> f64) -> TransferFunction {
+    let mut poles = Vec::new();
+    for i in 0..n / 2 {
+        let a = 0.2 + 2.7 * i as f64 / (n / 2) as f64 + 0.003 * (i % 3) as f64;
+        let p = Complex64::from_polar(radius(i), a);
+        poles.push(p);
+        poles.push(p.conj());
+    }
+    let den = Poly::from_roots(&poles, 1.0);
+    let num: Vec<f64> = den
+        .coeffs()
+        .iter()
+        .enumerate()
+        .map(|(i, c)| c * (1.0 + 0.03 * ((i * 7 % 11) as f64 - 5.0) / 5.0) + 1e-3)
+        .collect();
+    TransferFunction::new(&num, den.coeffs()).unwrap()
+}
+
+fn min_re(c: &mut Criterion) {
+    let settings = SprSettings {
+        certificate: false,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("min_re");
+    g.sample_size(10);
+    for n in [8usize, 16, 32, 64] {
+        let near = system_with_poles(n, |i| 1.0 - 1e-6 * (1.0 + (i % 4) as f64));
+        let fast = system_with_poles(n, |i| 0.5 + 0.3 * (i % 3) as f64 / 2.0);
+        // Setup check: the near one takes the exact path, the other does not.
+        reset_exact_path_counts();
+        let v = analyse(&near, &settings).unwrap();
+        let escalated = exact_path_counts();
+        assert!(
+            escalated.min_re + escalated.sign > 0,
+            "n = {n}: not escalated"
+        );
+        assert!(v.min_re_unproven.is_none(), "n = {n}: {v:?}");
+        reset_exact_path_counts();
+        analyse(&fast, &settings).unwrap();
+        assert_eq!(
+            exact_path_counts().min_re,
+            0,
+            "n = {n}: the fast one escalated"
+        );
+        eprintln!("min_re degree {n}: near-circle min_re {:?}", v.min_re);
+        g.bench_with_input(
+            BenchmarkId::new("escalated", format!("degree={n}")),
+            &near,
+            |b, h| b.iter(|| black_box(analyse(black_box(h), &settings).unwrap().min_re)),
+        );
+        g.bench_with_input(
+            BenchmarkId::new("fast_path", format!("degree={n}")),
+            &fast,
+            |b, h| b.iter(|| black_box(analyse(black_box(h), &settings).unwrap().min_re)),
+        );
+    }
+    g.finish();
+}
+
+/// A random system of order `n`: poles within radius `rmax` (or, with
+/// `near`, some at `1 - 10^-s`), numerator random, shifted by a constant so
+/// that about half are SPR.
+fn random_system(rng: &mut Rng, n: usize, near: bool) -> TransferFunction {
+    let mut poles = Vec::new();
+    while poles.len() < n {
+        let r = if near && rng.unit() < 0.4 {
+            1.0 - 10f64.powi(-(6 + (rng.unit() * 7.0) as i32))
+        } else {
+            rng.uniform(0.0, 0.95)
+        };
+        if n - poles.len() >= 2 && rng.unit() < 0.6 {
+            let p = Complex64::from_polar(r, rng.uniform(0.01, PI - 0.01));
+            poles.push(p);
+            poles.push(p.conj());
+        } else {
+            poles.push(Complex64::new(if rng.unit() < 0.5 { r } else { -r }, 0.0));
+        }
+    }
+    let den = Poly::from_roots(&poles, 1.0);
+    let num: Vec<f64> = (0..=n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let h = TransferFunction::new(&num, den.coeffs()).unwrap();
+    let m = sampled_min_re(&h, 64);
+    h.shifted(-m + rng.uniform(-0.5, 0.5) * m.abs().max(1.0))
+}
+
+fn escalation(c: &mut Criterion) {
+    let settings = SprSettings {
+        certificate: false,
+        ..Default::default()
+    };
+    let mut rng = Rng(2026);
+    for (near, count) in [(false, 2000usize), (true, 500)] {
+        reset_exact_path_counts();
+        let t = std::time::Instant::now();
+        let mut spr = 0;
+        for i in 0..count {
+            let h = random_system(&mut rng, 2 + i % 7, near);
+            spr += analyse(&h, &settings).unwrap().strictly_positive_real as usize;
+        }
+        let e = exact_path_counts();
+        eprintln!(
+            "escalation ({}): {count} systems of order 2..8 ({spr} SPR) in {:.2?}: exact sign {}, exact min_re {}, circle poles {}",
+            if near { "poles at 1 - 10^-s" } else { "random" },
+            t.elapsed(),
+            e.sign,
+            e.min_re,
+            e.circle_poles
+        );
+    }
+    let fast = system_with_poles(4, |_| 0.7);
+    let escalated = system_with_poles(4, |_| 1.0 - 1e-9);
+    let mut g = c.benchmark_group("escalation");
+    g.bench_function("fast_path/order=4", |b| {
+        b.iter(|| black_box(analyse(black_box(&fast), &settings).unwrap().min_re))
+    });
+    g.bench_function("escalated/order=4", |b| {
+        b.iter(|| black_box(analyse(black_box(&escalated), &settings).unwrap().min_re))
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    spr_verdict,
+    kyp_certificate,
+    gain_grid,
+    min_re,
+    escalation
+);
 criterion_main!(benches);

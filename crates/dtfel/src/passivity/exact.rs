@@ -929,6 +929,162 @@ pub(crate) fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -
     best.map(|(value, x)| Infimum::Finite { value, x })
 }
 
+/// The sign of `s` at the root of the square-free `g` isolated by `root`
+/// (`NoSign` when `s` vanishes there); `None` when `budget` runs out.
+fn sign_at_root(s: &IntPoly, g: &IntPoly, root: &Isolated, budget: &mut Budget) -> Option<Sign> {
+    let (mut a, mut b) = match root {
+        Isolated::At(x) => return Some(s.sign_at(x)),
+        Isolated::In(a, b) => (a.clone(), b.clone()),
+    };
+    if s.is_zero() {
+        return Some(Sign::NoSign);
+    }
+    // s(x0) = 0 iff x0 is a root of h = gcd(s, g), simple (g is square-free)
+    // and the only one in (a, b): a sign change of h there.
+    let h = s.gcd(g);
+    if h.degree() > 0 && h.sign_at(&a) != h.sign_at(&b) {
+        return Some(Sign::NoSign);
+    }
+    // Narrow (a, b) around the root of g until s has no root in [a, b].
+    let ss = square_free(s);
+    let sturm = (ss.degree() > 0).then(|| Sturm::new(&ss));
+    let sg = g.sign_at(&a);
+    loop {
+        let sa = s.sign_at(&a);
+        if sa != Sign::NoSign
+            && sa == s.sign_at(&b)
+            && sturm.as_ref().is_none_or(|t| t.count_open(&a, &b) == 0)
+        {
+            return Some(sa);
+        }
+        if budget.evaluations == 0 {
+            return None;
+        }
+        budget.evaluations -= 1;
+        let m = a.mid(&b);
+        match g.sign_at(&m) {
+            Sign::NoSign => return Some(s.sign_at(&m)),
+            x if x == sg => a = m,
+            _ => b = m,
+        }
+    }
+}
+
+/// Definition 1 decided exactly for an `H = N / D` whose `D` has roots on
+/// the unit circle (`gcd(D, D*)` not constant): `H` is PR iff
+///
+/// 1. no pole is outside the circle and those on it are simple: with
+///    `G = gcd(D, D*)` (the roots on the circle and the pairs `r, 1/r`) and
+///    `E = D / G`, `E` is Schur, `G` is square-free, and every root of `G`
+///    is on the circle: after `z -+ 1` are divided out, `G(z) = z^k g(x)`
+///    (`x = (z + 1/z) / 2`, `G` palindromic) and `g` has `k` roots in
+///    `(-1, 1)`;
+/// 2. at each such pole `p`, `Res(H, p) / p = N(p) / (p D'(p))` is real
+///    (else `Re H` is unbounded below beside it) and not negative: its sign
+///    is that of `S(cos(arg p))`, `S(x) = Re[N(z) conj(z D'(z))]` on the
+///    circle, an integer polynomial in `x` (zero: `N(p) = 0`, no pole);
+/// 3. `Re H >= 0` wherever it is defined: `R / Q` reduced to `r~ / q~`
+///    (`q~` of one sign `s` on `[-1, 1]`), `s r~ >= 0` there.
+///
+/// `None` when `budget` runs out (or `G` is not palindromic, which a gcd of
+/// `D` and its reverse always is).
+pub(crate) fn pr_with_circle_poles(tf: &ExactTf, budget: &mut Budget) -> Option<bool> {
+    let d = tf.den.clone().primitive();
+    let g0 = d.gcd(&d.reversed());
+    if g0.degree() == 0 {
+        return None;
+    }
+    if !schur(&d.div_exact(&g0)) {
+        return Some(false);
+    }
+    if g0.gcd(&g0.derivative()).degree() > 0 {
+        return Some(false);
+    }
+    // Divide out z - 1 and z + 1.
+    let mut g = g0.clone();
+    let mut ends = Vec::new();
+    for (root, factor) in [(1i64, [-1i64, 1]), (-1, [1, 1])] {
+        if g.sign_at(&Dyadic::int(root)) == Sign::NoSign {
+            g = g.div_exact(&IntPoly::new(
+                factor.iter().map(|&v| BigInt::from(v)).collect(),
+            ));
+            ends.push(Dyadic::int(root));
+        }
+    }
+    let n = g.degree();
+    let mut roots: Vec<Isolated> = ends.into_iter().map(Isolated::At).collect();
+    let mut gx = IntPoly::new(Vec::new());
+    if n > 0 {
+        if n % 2 == 1 {
+            return None;
+        }
+        let k = n / 2;
+        let c = &g.0;
+        let palindromic = (0..=n).all(|i| c[i] == c[n - i]);
+        let anti = (0..=n).all(|i| c[i] == -&c[n - i]);
+        if !palindromic && !anti {
+            return None;
+        }
+        if anti {
+            // Anti-palindromic of even degree vanishes at z = +-1, divided out.
+            return None;
+        }
+        // z^-k G = c_k + sum_i c_(k+i) (z^i + z^-i) = c_k + sum 2 c_(k+i) T_i(x).
+        let cheb: Vec<BigInt> = (0..=k)
+            .map(|i| {
+                if i == 0 {
+                    c[k].clone()
+                } else {
+                    &c[k + i] << 1usize
+                }
+            })
+            .collect();
+        gx = chebyshev_to_power(&cheb).primitive();
+        let inside = isolate_roots(&gx, budget)?;
+        if inside.len() < k {
+            // A pair r, 1/r off the circle: a pole outside.
+            return Some(false);
+        }
+        roots.extend(inside);
+    }
+    // Residue signs: S(x) = sum n_i (k d_k) cos((i - k) theta).
+    let e: Vec<BigInt> = tf
+        .den
+        .0
+        .iter()
+        .enumerate()
+        .map(|(k, dk)| dk * BigInt::from(k))
+        .collect();
+    let s = chebyshev_to_power(&cross_cosine(&tf.num.0, &e));
+    for root in &roots {
+        let sign = match root {
+            Isolated::At(x) => s.sign_at(x),
+            _ => sign_at_root(&s, &gx, root, budget)?,
+        };
+        if sign == Sign::Minus {
+            return Some(false);
+        }
+    }
+    // Re H >= 0 wherever it is defined.
+    let (r, q) = (tf.re_numerator(), tf.re_denominator());
+    if r.is_zero() {
+        return Some(true);
+    }
+    let (rt, qt) = match structure(&r, &q, budget)? {
+        Structure::NegInfinity => return Some(false),
+        Structure::Bounded(a, b) => (a, b),
+    };
+    let rt = if qt.sign_at(&nonroot(&qt)) == Sign::Minus {
+        rt.neg()
+    } else {
+        rt
+    };
+    Some(!matches!(
+        sign_on_unit_interval(&rt, budget)?,
+        SignOnInterval::Negative { .. }
+    ))
+}
+
 /// `c(x) -> c(x + 1)` in place (ascending coefficients): `n^2 / 2` additions.
 fn taylor_shift_one(c: &mut [BigInt]) {
     let n = c.len();

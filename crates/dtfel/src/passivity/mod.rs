@@ -122,6 +122,52 @@ impl Certified {
     }
 }
 
+/// How often the exact big-integer path ran, since the process started
+/// (or the last [`reset_exact_path_counts`]): the evidence that escalation
+/// is rare (the benches report it against the number of verdicts they
+/// asked for). Only the rare paths count, so the fast path pays nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ExactPathCounts {
+    /// Stable systems whose PR/SPR sign was decided in big integers
+    /// (floating point could not prove it).
+    pub sign: u64,
+    /// `min_re` values proven on the exact polynomials (the floating-point
+    /// rounding bound was wider than `1e-10 |min_re|`, or poles lie on or
+    /// outside the circle).
+    pub min_re: u64,
+    /// Systems with poles on the circle decided by exact Definition 1.
+    pub circle_poles: u64,
+}
+
+mod counts {
+    use std::sync::atomic::AtomicU64;
+    pub(super) static SIGN: AtomicU64 = AtomicU64::new(0);
+    pub(super) static MIN_RE: AtomicU64 = AtomicU64::new(0);
+    pub(super) static CIRCLE: AtomicU64 = AtomicU64::new(0);
+}
+
+fn count(c: &std::sync::atomic::AtomicU64) {
+    c.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The [`ExactPathCounts`] so far.
+pub fn exact_path_counts() -> ExactPathCounts {
+    use std::sync::atomic::Ordering::Relaxed;
+    ExactPathCounts {
+        sign: counts::SIGN.load(Relaxed),
+        min_re: counts::MIN_RE.load(Relaxed),
+        circle_poles: counts::CIRCLE.load(Relaxed),
+    }
+}
+
+/// Sets the [`ExactPathCounts`] to zero.
+pub fn reset_exact_path_counts() {
+    use std::sync::atomic::Ordering::Relaxed;
+    for c in [&counts::SIGN, &counts::MIN_RE, &counts::CIRCLE] {
+        c.store(0, Relaxed);
+    }
+}
+
 /// Decides PR and SPR for `h` exactly (no frequency sampling).
 ///
 /// The minimum of `Re H` comes from the critical points of `Re H(theta)`, the
@@ -167,6 +213,15 @@ pub(crate) fn analyse_with(
         d.tolerance = f(d.tolerance);
         if let Certified::Tolerance(t) = d.certified {
             d.certified = Certified::Tolerance(f(t));
+        }
+        // A finite infimum beyond f64's range (e.g. a numerator led by
+        // 1e308 over a denominator small on the circle) has no number to
+        // print: a clear error, not an infinite value.
+        if d.min_re.is_some_and(|m| !m.is_finite()) || !d.tolerance.is_finite() {
+            return Err(crate::error::Error::IllConditioned(
+                "min Re H is beyond the range of double precision (scale the numerator down)"
+                    .into(),
+            ));
         }
     }
     let mut verdict = Verdict {
@@ -372,6 +427,7 @@ fn exact_infimum(
     extra: &[f64],
     no_poles: bool,
 ) -> exact::Within {
+    count(&counts::MIN_RE);
     let r = ex.re_numerator();
     let q = ex.re_denominator();
     let mut seeds = min_seeds(h, theta);
@@ -487,6 +543,7 @@ pub(crate) fn decide(
             d.positive_real = true;
             d.certified = Certified::Tolerance(tol);
         } else {
+            count(&counts::SIGN);
             escalate(h, ex(), input.shift, settings, theta, &mut d);
             return Ok(d);
         }
@@ -584,6 +641,18 @@ pub(crate) fn decide(
                     }
                 }
             }
+        }
+        // Definition 1 in exact arithmetic (simple poles, residue signs,
+        // Re H >= 0): the floating-point residue test above is then only the
+        // fallback for a budget that ran out.
+        let mut budget = exact::Budget {
+            evaluations: EXACT_BUDGET,
+        };
+        count(&counts::CIRCLE);
+        if let Some(pr) = exact::pr_with_circle_poles(ex(), &mut budget) {
+            d.positive_real = pr;
+            d.strictly_positive_real = false;
+            d.certified = Certified::Exact;
         }
         return Ok(d);
     }

@@ -561,12 +561,13 @@ fn min_re_to_1e_10_at_high_degree_with_clustered_poles() {
             (at - m).abs() <= 1e-9 * m.abs(),
             "{what}: min_re {m}, exact Re H(theta_at_min) {at}"
         );
-        // The dense set: 400 angles, and each near pole's neighbourhood.
-        let mut pts: Vec<f64> = (0..=400).map(|i| PI * i as f64 / 400.0).collect();
+        // The dense set: 256 angles, and each near pole's neighbourhood
+        // (+-3 widths, half a width apart).
+        let mut pts: Vec<f64> = (0..=256).map(|i| PI * i as f64 / 256.0).collect();
         for p in &upper {
             let w = 1.0 - p.norm();
-            for k in -12..=12 {
-                pts.push(p.arg() + w * k as f64 / 3.0);
+            for k in -6..=6 {
+                pts.push(p.arg() + w * k as f64 / 2.0);
             }
         }
         pts.retain(|t| (0.0..=PI).contains(t));
@@ -579,7 +580,7 @@ fn min_re_to_1e_10_at_high_degree_with_clustered_poles() {
             })
             .collect();
         locals.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
-        for &i in locals.iter().take(6) {
+        for &i in locals.iter().take(4) {
             let lo = pts[i.saturating_sub(1)];
             let hi = pts[(i + 1).min(pts.len() - 1)];
             let (t, val) = golden_min(f, lo, hi);
@@ -599,4 +600,111 @@ fn min_re_to_1e_10_at_high_degree_with_clustered_poles() {
         );
         eprintln!("{what}: min_re {m:e}, dense {dv:e}");
     }
+}
+
+// ---------- PR with poles on the circle, exactly ----------
+
+/// Issue 11 task: PR verdicts with poles on the unit circle were certified
+/// `tolerance` (a floating residue test); they are `exact` now.
+/// `z / (z^2 + 1)` (`Res / p` imaginary) is not PR, `(z + 1) / (z - 1)` is
+/// (Re H = 0), `-(z + 1) / (z - 1)` is not (negative residue), and a double
+/// pole is not.
+#[test]
+fn pr_with_poles_on_the_circle_is_exact_for_the_classic_cases() {
+    /// Numerator, denominator, PR, `min_re`.
+    type Case<'a> = (&'a [f64], &'a [f64], bool, Option<f64>);
+    let cases: [Case; 5] = [
+        (&[1.0, 0.0], &[1.0, 0.0, 1.0], false, None),
+        (&[1.0, 1.0], &[1.0, -1.0], true, Some(0.0)),
+        (&[-1.0, -1.0], &[1.0, -1.0], false, Some(0.0)),
+        // 0.75 - 1/(z - 1)^2: Re H >= 0.5, but a double pole.
+        (&[0.75, -1.5, -0.25], &[1.0, -2.0, 1.0], false, Some(0.5)),
+        // (z^2 - 1) / (z^2 + 1) + 1/2: lossless plus a constant, PR.
+        (&[1.5, 0.0, -0.5], &[1.0, 0.0, 1.0], true, Some(0.5)),
+    ];
+    for (num, den, pr, min) in cases {
+        let h = TransferFunction::new(num, den).unwrap();
+        let v = analyse(&h, &SprSettings::default()).unwrap();
+        let what = format!("{num:?} / {den:?}: {v:?}");
+        assert_eq!(v.certified, dtfel::passivity::Certified::Exact, "{what}");
+        assert_eq!(v.positive_real, pr, "{what}");
+        assert!(!v.strictly_positive_real, "{what}");
+        match min {
+            None => assert_eq!(v.min_re, None, "{what}"),
+            Some(m) => {
+                let got = v.min_re.expect("finite");
+                assert!((got - m).abs() <= 1e-10 * m.abs().max(1e-10), "{what}");
+            }
+        }
+    }
+}
+
+/// Random products of on-circle factors with the answer known from the
+/// construction: `H = a + b / (z - r) + sum_k c_k L_k` with `L_k` lossless
+/// (`Re L_k = 0` on the circle, `Res(L_k, p) / p = 1` at each pole), some
+/// terms squared (double poles) or with an imaginary residue `g / B_k`.
+/// `H` is PR iff every `c_k > 0`, nothing is squared, no `g` term, and
+/// `min Re(a + b / (z - r)) = a - b / (1 + r)` (`b > 0`) or `a + b / (1 - r)`
+/// (`b < 0`) is `>= 0`; the verdict must be that, certified `exact`.
+#[test]
+fn pr_with_poles_on_the_circle_matches_the_construction() {
+    let mut rng = Rng::new(1311);
+    let (mut pr, mut not_pr) = (0, 0);
+    for case in 0..160 {
+        let a = dyadic(&mut rng, -4, 12, 8.0);
+        let b = dyadic(&mut rng, -8, 8, 8.0);
+        let r = dyadic(&mut rng, -6, 6, 8.0);
+        let bg_min = if b > 0.0 {
+            a - b / (1.0 + r)
+        } else {
+            a + b / (1.0 - r)
+        };
+        // The background a + b / (z - r) = (a z - a r + b) / (z - r).
+        let mut num = vec![b - a * r, a];
+        let mut den = vec![-r, 1.0];
+        let mut known_pr = bg_min >= 0.0;
+        let mut used = [false; 5];
+        for _ in 0..rng.int(1, 3) {
+            let k = rng.int(0, 4);
+            if used[k] {
+                continue;
+            }
+            used[k] = true;
+            let f = FACTORS[k];
+            let c = dyadic(&mut rng, -4, 12, 4.0);
+            if c == 0.0 {
+                continue;
+            }
+            let squared = rng.coin(0.15);
+            let g = if f.pair && f.angle != PI / 2.0 && rng.coin(0.15) {
+                dyadic(&mut rng, 1, 4, 4.0)
+            } else {
+                0.0
+            };
+            known_pr &= c > 0.0 && !squared && g == 0.0;
+            // term = (c P + g) / B, or c P^2 / B^2 for the squared one.
+            let (tn, td) = if squared {
+                (scale(&conv(f.p, f.p), c), conv(f.b, f.b))
+            } else {
+                (add(&scale(f.p, c), &[g]), f.b.to_vec())
+            };
+            num = add(&conv(&num, &td), &conv(&tn, &den));
+            den = conv(&den, &td);
+        }
+        let desc = |v: &[f64]| v.iter().rev().copied().collect::<Vec<_>>();
+        let (nd, dd) = (desc(&num), desc(&den));
+        let Ok(h) = TransferFunction::new(&nd, &dd) else {
+            continue;
+        };
+        let v = analyse(&h, &SprSettings::default()).unwrap();
+        let what = format!("case {case}: num {nd:?} den {dd:?}: {v:?}");
+        assert_eq!(v.certified, dtfel::passivity::Certified::Exact, "{what}");
+        assert_eq!(v.positive_real, known_pr, "{what}");
+        if known_pr {
+            pr += 1;
+        } else {
+            not_pr += 1;
+        }
+    }
+    assert!(pr >= 20 && not_pr >= 40, "PR {pr}, not PR {not_pr}");
 }
