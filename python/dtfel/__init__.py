@@ -15,7 +15,8 @@ Quick start::
     >>> run.outcome, run.summary["rms_error"]            # doctest: +SKIP
 
 Errors in what you pass raise :class:`ConfigError` (a ``ValueError``) with
-the message the command line prints.
+the message the command line prints; its ``path`` is the field the message
+names, as a tuple (``("plant", "basis", 2)`` for ``plant.basis[2]``), or None.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Type stubs of the dtfel package (see the docstrings in __init__.py)."""
 
 import os
-from typing import Any, Dict, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -10,6 +10,10 @@ Scenario = Union[str, os.PathLike[str], Mapping[str, Any]]
 
 class ConfigError(ValueError):
     """Bad input: the message the command line prints (it names the field)."""
+
+    #: The field the message names, as segments (``("plant", "basis", 2)``
+    #: for ``plant.basis[2]``); None when it names none.
+    path: Optional[Tuple[Union[str, int], ...]]
 
 class Certificate:
     p: npt.NDArray[np.float64]

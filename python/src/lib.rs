@@ -46,8 +46,32 @@ fn to_py(prefix: Option<&str>, e: dtfel::Error) -> PyErr {
     };
     match e {
         E::NotConverged(_) | E::IllConditioned(_) => PyRuntimeError::new_err(msg),
+        E::Invalid { field, .. } => with_path(ConfigError::new_err(tidy(&msg)), &field),
         _ => ConfigError::new_err(tidy(&msg)),
     }
+}
+
+/// A `ConfigError` with the field it names as `path`: a tuple of the field
+/// path's segments, names and keys as `str`, indices as `int`
+/// (`("plant", "basis", 2)` for `plant.basis[2]`). Errors raised without a
+/// field keep the class's `path = None`.
+fn with_path(err: PyErr, field: &dtfel::FieldPath) -> PyErr {
+    use dtfel::Segment;
+    Python::attach(|py| {
+        let items: Vec<Bound<'_, PyAny>> = field
+            .segments()
+            .iter()
+            .map(|s| match s {
+                Segment::Field(n) | Segment::Key(n) => n.as_str().into_pyobject(py).map(Bound::into_any),
+                Segment::Index(i) => i.into_pyobject(py).map(Bound::into_any),
+            })
+            .collect::<Result<_, _>>()
+            .unwrap_or_default();
+        if let Ok(t) = PyTuple::new(py, items) {
+            let _ = err.value(py).setattr("path", t);
+        }
+    });
+    err
 }
 
 fn config(msg: impl Into<String>) -> PyErr {
@@ -674,7 +698,7 @@ fn study<'py>(
         count: shard_count,
     };
     let st = Study::new(src.table.clone(), vs, samples, seed, tol).map_err(|e| match e {
-        dtfel::Error::Invalid { field, reason } => match field.as_str() {
+        dtfel::Error::Invalid { field, reason } => match field.to_string().as_str() {
             "vary" | "samples" | "tol" => config(format!("{field}: {reason}")),
             _ => config(format!("{}: vary {field}: {reason}", src.shown)),
         },
@@ -738,7 +762,10 @@ fn study<'py>(
 /// The native module.
 #[pymodule]
 fn _dtfel(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("ConfigError", m.py().get_type::<ConfigError>())?;
+    let config_error = m.py().get_type::<ConfigError>();
+    // The field a ConfigError names, set on each error that names one.
+    config_error.setattr("path", m.py().None())?;
+    m.add("ConfigError", config_error)?;
     m.add_function(wrap_pyfunction!(spr_json, m)?)?;
     m.add_function(wrap_pyfunction!(gains_json, m)?)?;
     m.add_function(wrap_pyfunction!(design_json, m)?)?;

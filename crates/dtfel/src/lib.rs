@@ -25,4 +25,4 @@ pub mod sim;
 pub mod study;
 pub mod text;
 
-pub use error::{Error, Result, check_finite};
+pub use error::{Error, FieldPath, Result, Segment, check_finite};

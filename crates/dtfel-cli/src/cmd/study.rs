@@ -57,7 +57,7 @@ pub fn parse_vary(args: &[String]) -> Result<Vec<Vary>> {
 /// A library error of a study's set-up, with the CLI's flag names.
 fn flag_error(shown: &str, e: dtfel::Error) -> anyhow::Error {
     match e {
-        dtfel::Error::Invalid { field, reason } => match field.as_str() {
+        dtfel::Error::Invalid { field, reason } => match field.to_string().as_str() {
             "vary" | "samples" | "tol" => usage(format!("--{field}: {reason}")),
             _ => usage(format!("{shown}: --vary {field}: {reason}")),
         },

@@ -817,11 +817,11 @@ fn feedback_gains(law: LawKind, all_zero: bool) -> Result<()> {
 fn rename(e: Error, gains_field: &str, d_field: &str) -> Error {
     match e {
         Error::Invalid { field, reason } if field == "controller.gains" => Error::Invalid {
-            field: gains_field.to_string(),
+            field: gains_field.into(),
             reason,
         },
         Error::Invalid { field, reason } if field == "controller.d" => Error::Invalid {
-            field: d_field.to_string(),
+            field: d_field.into(),
             reason,
         },
         other => other,

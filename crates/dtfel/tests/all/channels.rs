@@ -65,7 +65,7 @@ fn simulate_one(text: &str) -> (dtfel::sim::Run, Vec<OwnedRow>) {
 
 fn field_of(e: dtfel::Error) -> (String, String) {
     match e {
-        dtfel::Error::Invalid { field, reason } => (field, reason),
+        dtfel::Error::Invalid { field, reason } => (field.to_string(), reason),
         other => panic!("expected a field error, got {other}"),
     }
 }

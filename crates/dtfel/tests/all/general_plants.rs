@@ -25,7 +25,7 @@ fn simulate(text: &str) -> (GeneralRun, GeneralVecTrace) {
 
 fn field_of(e: dtfel::Error) -> (String, String) {
     match e {
-        dtfel::Error::Invalid { field, reason } => (field, reason),
+        dtfel::Error::Invalid { field, reason } => (field.to_string(), reason),
         other => panic!("expected a field error, got {other}"),
     }
 }

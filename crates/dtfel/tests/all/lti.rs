@@ -186,7 +186,7 @@ fn non_minimal_realisation_is_detected() {
 
 fn invalid_field(e: Error) -> String {
     match e {
-        Error::Invalid { field, .. } => field,
+        Error::Invalid { field, .. } => field.to_string(),
         other => panic!("expected Error::Invalid, got {other:?}"),
     }
 }

@@ -10,6 +10,7 @@ mod common;
 mod exact_check;
 mod exact_property;
 mod expr_crosscheck;
+mod field_path;
 mod fuzz_regressions;
 mod gain_regions;
 mod general_plants;

@@ -431,7 +431,7 @@ fn paper_feedthrough_undefined_when_a_plus_i_singular() {
 #[test]
 fn gains_and_feedthrough_inputs_are_validated() {
     let field = |e: Error| match e {
-        Error::Invalid { field, .. } => field,
+        Error::Invalid { field, .. } => field.to_string(),
         other => panic!("expected Invalid, got {other:?}"),
     };
     assert_eq!(field(ErrorModel::new(&[]).unwrap_err()), "gains");
