@@ -11,6 +11,7 @@ mod design_margins;
 mod exact_check;
 mod exact_property;
 mod expr_crosscheck;
+mod field_path;
 mod fuzz_regressions;
 mod gain_regions;
 mod general_plants;
