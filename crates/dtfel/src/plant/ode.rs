@@ -350,10 +350,18 @@ fn lu_fixed<const N: usize>(m: &mut [f64], b: &mut [f64]) -> bool {
     ok
 }
 
+/// `a.max(v)` for `a` not NaN and `v >= 0` or NaN (the NaN ignored, as
+/// `f64::max` does), in one comparison: `f64::max` also orders a NaN in `a`,
+/// which a running maximum from 0 never is, at three times the instructions.
+#[inline(always)]
+fn larger(a: f64, v: f64) -> f64 {
+    if v > a { v } else { a }
+}
+
 /// [`lu_in_place`] on arrays: the same operations in the same order.
 #[inline(always)]
 fn lu_array<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
-    let scale = m.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let scale = m.iter().flatten().fold(0.0_f64, |a, v| larger(a, v.abs()));
     if !scale.is_finite() || scale == 0.0 {
         return false;
     }
@@ -398,7 +406,7 @@ fn lu_array<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
 
 #[inline(always)]
 fn lu_in_place(m: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    let scale = m.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let scale = m.iter().fold(0.0_f64, |a, v| larger(a, v.abs()));
     if !scale.is_finite() || scale == 0.0 {
         return false;
     }
@@ -446,6 +454,32 @@ fn lu_in_place(m: &mut [f64], b: &mut [f64], n: usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `larger` is `f64::max` where the scale uses it (a running maximum of
+    /// absolute values, NaN entries ignored).
+    #[test]
+    fn larger_is_max_on_absolute_values() {
+        let vals = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            f64::NAN,
+            f64::INFINITY,
+            f64::MIN_POSITIVE,
+            3e300,
+        ];
+        for &a in &vals {
+            for &v in &vals {
+                let a = a.abs();
+                if a.is_nan() {
+                    continue;
+                }
+                let (got, want) = (larger(a, v.abs()), a.max(v.abs()));
+                assert_eq!(got.to_bits(), want.to_bits(), "{a} {v}");
+            }
+        }
+    }
 
     /// The fixed-size solve gives the general one's bits (solution, factors
     /// and verdict), on random, structured and singular matrices.
