@@ -93,7 +93,7 @@ pub fn scenario(data: &[u8]) -> u64 {
     }
     // A CSV loader that never touches files: a deterministic series whose
     // length depends on the name (so both "too short" and "long enough" occur).
-    let loader = |file: &str, _col: Option<&str>| -> dtfel::Result<Vec<f64>> {
+    let loader = |file: &str, _col: Option<&str>, _header: Option<bool>| -> dtfel::Result<Vec<f64>> {
         if file.is_empty() {
             return Err(dtfel::Error::invalid("reference.file", "empty name"));
         }

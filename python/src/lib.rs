@@ -301,10 +301,8 @@ impl Source {
     /// reads them, the section's `header` rule).
     fn loader(
         &self,
-    ) -> PyResult<impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<>> {
-        let spec = ScenarioSpec::from_toml_table(self.table.clone())
-            .map_err(|e| to_py(Some(&self.shown), e))?;
-        Ok(dtfel_files::scenario_csv_loader(self.dir.clone(), &spec))
+    ) -> PyResult<impl Fn(&str, Option<&str>, Option<bool>) -> dtfel::Result<Vec<f64>> + Sync + use<>> {
+        Ok(dtfel_files::csv_loader(self.dir.clone()))
     }
 
     fn scenario(&self) -> PyResult<Scenario> {
@@ -325,13 +323,13 @@ impl Source {
         match &self.general {
             None => Ok(Built::Normal(Box::new(self.scenario()?))),
             Some(Family::General(spec)) => {
-                let loader = dtfel_files::csv_loader(self.dir.clone(), None);
+                let loader = dtfel_files::csv_loader(self.dir.clone());
                 GeneralScenario::from_spec(spec, &loader)
                     .map(|s| Built::General(Box::new(s)))
                     .map_err(|e| to_py(Some(&self.shown), e))
             }
             Some(Family::Channels(spec)) => {
-                let loader = dtfel_files::csv_loader(self.dir.clone(), None);
+                let loader = dtfel_files::csv_loader(self.dir.clone());
                 ChannelScenario::from_spec(spec, &loader)
                     .map(|s| Built::Channels(Box::new(s)))
                     .map_err(|e| to_py(Some(&self.shown), e))

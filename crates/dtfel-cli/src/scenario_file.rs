@@ -39,7 +39,7 @@ pub fn load_any(path: &Path) -> Result<Loaded> {
     let shown = path.display().to_string();
     let text = read_text(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let loader = dtfel_files::csv_loader(dir, None);
+    let loader = dtfel_files::csv_loader(dir);
     match scenario_family(&text) {
         ScenarioFamily::NormalForm => Ok(Loaded::Normal(Box::new(load(path)?))),
         ScenarioFamily::Channels => {
@@ -72,29 +72,16 @@ pub fn read_text(path: &Path) -> Result<String> {
         .map_err(|e| usage(format!("{}: {e}", crate::exit::shown_path(path))))
 }
 
-/// The CSV reference loader of a scenario file (files relative to its
-/// folder; regular files of bounded size; parsed by the library with the
-/// section's `header`).
+/// The CSV reference loader of a scenario file of any plant kind (files
+/// relative to its folder, regular files of bounded size, parsed by the
+/// library with the `column` and `header` of the reference that asks).
 pub fn csv_loader(
     path: &Path,
-    spec: &ScenarioSpec,
-) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
-    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    dtfel_files::scenario_csv_loader(dir, spec)
+) -> impl Fn(&str, Option<&str>, Option<bool>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
+    dtfel_files::csv_loader(path.parent().map(Path::to_path_buf).unwrap_or_default())
 }
 
 /// Parses scenario TOML text; `shown` names the source in errors.
 pub fn parse_spec(shown: &str, text: &str) -> Result<ScenarioSpec> {
     ScenarioSpec::from_toml_str(text).map_err(|e| usage(format!("{shown}: {e}")))
-}
-
-/// The CSV reference loader of a `discrete` or `continuous` plant's scenario
-/// file (files relative to its folder, as [`load_any`] reads them).
-pub fn general_csv_loader(
-    path: &Path,
-) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
-    dtfel_files::csv_loader(
-        path.parent().map(Path::to_path_buf).unwrap_or_default(),
-        None,
-    )
 }

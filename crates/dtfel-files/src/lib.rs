@@ -76,29 +76,16 @@ pub fn read_csv_bytes(dir: &Path, file: &str) -> dtfel::Result<Vec<u8>> {
 }
 
 /// The CSV reference loader of a scenario whose folder is `dir`: files read
-/// by [`read_csv_bytes`], parsed by the library's reader with the section's
-/// `header` rule (None: a header when every cell of the first row is text).
+/// by [`read_csv_bytes`], parsed by the library's reader with the `column`
+/// and `header` rule of the reference that asks (`header` None: a header when
+/// every cell of the first row is text).
 pub fn csv_loader(
     dir: PathBuf,
-    header: Option<bool>,
-) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync {
-    move |file: &str, column: Option<&str>| -> dtfel::Result<Vec<f64>> {
+) -> impl Fn(&str, Option<&str>, Option<bool>) -> dtfel::Result<Vec<f64>> + Sync {
+    move |file: &str, column: Option<&str>, header: Option<bool>| -> dtfel::Result<Vec<f64>> {
         let bytes = read_csv_bytes(&dir, file)?;
         dtfel::sim::csv_ref::column(file, &bytes, column, header)
     }
-}
-
-/// [`csv_loader`] with the `header` rule of a normal-form scenario's
-/// `[reference]` section.
-pub fn scenario_csv_loader(
-    dir: PathBuf,
-    spec: &dtfel::sim::ScenarioSpec,
-) -> impl Fn(&str, Option<&str>) -> dtfel::Result<Vec<f64>> + Sync + use<> {
-    let header = match &spec.reference {
-        Some(dtfel::sim::spec::ReferenceSpec::Csv { header, .. }) => *header,
-        _ => None,
-    };
-    csv_loader(dir, header)
 }
 
 #[cfg(test)]
@@ -179,7 +166,12 @@ mod tests {
         );
         let f = Temp::new("ref.csv", b"k,xd\n0,1.5\n1,2.5\n");
         let name = f.0.file_name().unwrap().to_str().unwrap().to_string();
-        let load = csv_loader(dir, None);
-        assert_eq!(load(&name, Some("xd")).unwrap(), vec![1.5, 2.5]);
+        let load = csv_loader(dir);
+        assert_eq!(load(&name, Some("xd"), None).unwrap(), vec![1.5, 2.5]);
+        // The reference's own header rule: `header = false` reads the first row as data.
+        let g = Temp::new("ref-numeric.csv", b"7\n1.5\n2.5\n");
+        let name = g.0.file_name().unwrap().to_str().unwrap().to_string();
+        assert_eq!(load(&name, None, Some(false)).unwrap(), vec![7.0, 1.5, 2.5]);
+        assert_eq!(load(&name, None, Some(true)).unwrap(), vec![1.5, 2.5]);
     }
 }

@@ -148,7 +148,7 @@ fn with_core<L: Law<2, 1>>(ctl: &mut Controller<L, 2, 1>, steps: u64) -> Out {
 fn scenario(law: &str, steps: u64) -> Scenario {
     let mut spec = paper::s1(law);
     spec.steps = steps;
-    Scenario::from_spec(&spec, &|_, _| unreachable!()).expect("S1 is valid")
+    Scenario::from_spec(&spec, &|_, _, _| unreachable!()).expect("S1 is valid")
 }
 
 /// Setup check (not a timing assertion): the baselines simulate the same thing.

@@ -68,7 +68,7 @@ fn simulation_steps_allocate_nothing() {
         let mut sizes = [0usize; 4];
         for (i, steps) in [200u64, 20_000].into_iter().enumerate() {
             spec.steps = steps;
-            let s = Scenario::from_spec(&spec, &|_, _| unreachable!()).unwrap();
+            let s = Scenario::from_spec(&spec, &|_, _, _| unreachable!()).unwrap();
             sizes[i] = count(&s, &mut NoTrace);
             let mut sum = Sum::default();
             sizes[2 + i] = count(&s, &mut sum);

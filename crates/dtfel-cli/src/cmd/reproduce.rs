@@ -152,7 +152,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     for fig in &FIGURES {
         let mut runs = Vec::new();
         for law in LAWS {
-            let scenario = Scenario::from_spec(&(fig.spec)(law), &|_, _| {
+            let scenario = Scenario::from_spec(&(fig.spec)(law), &|_, _, _| {
                 Err(dtfel::Error::invalid(
                     "reference",
                     "the paper's scenarios read no files",
@@ -215,7 +215,7 @@ pub fn run_cmd(args: &ReproduceArgs) -> Result<()> {
     // Empirical stability maps of the three laws on S1's plant, side by side.
     let mut sweeps = Vec::new();
     for law in LAWS {
-        let base = Scenario::from_spec(&paper::s1(law), &|_, _| {
+        let base = Scenario::from_spec(&paper::s1(law), &|_, _, _| {
             Err(dtfel::Error::invalid(
                 "reference",
                 "the paper's scenarios read no files",

@@ -71,25 +71,11 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     let shown = args.scenario.display().to_string();
     let text = scenario_file::read_text(&args.scenario)?;
     let loaded = scenario_file::load_any(&args.scenario)?;
-    let (loader, name, law): (Box<dtfel::study::SyncCsvLoader<'static>>, _, _) = match &loaded {
-        scenario_file::Loaded::Normal(s) => {
-            let spec = scenario_file::parse_spec(&shown, &text)?;
-            (
-                Box::new(scenario_file::csv_loader(&args.scenario, &spec)),
-                s.name.clone(),
-                s.controller.law.name(),
-            )
-        }
-        scenario_file::Loaded::General(s) => (
-            Box::new(scenario_file::general_csv_loader(&args.scenario)),
-            s.name.clone(),
-            s.controller.law.name(),
-        ),
-        scenario_file::Loaded::Channels(s) => (
-            Box::new(scenario_file::general_csv_loader(&args.scenario)),
-            s.name.clone(),
-            s.controller.law.name(),
-        ),
+    let loader = scenario_file::csv_loader(&args.scenario);
+    let (name, law) = match &loaded {
+        scenario_file::Loaded::Normal(s) => (s.name.clone(), s.controller.law.name()),
+        scenario_file::Loaded::General(s) => (s.name.clone(), s.controller.law.name()),
+        scenario_file::Loaded::Channels(s) => (s.name.clone(), s.controller.law.name()),
     };
     let table = parse_toml_table(&text).map_err(|e| usage(format!("{shown}: {e}")))?;
     let vary = parse_vary(&args.vary)?;
@@ -120,7 +106,7 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
     let todo = (study.points() - sh.index).div_ceil(sh.count);
     let pb = progress::bar(todo, "studying");
     let points = pool
-        .install(|| study.run(sh, &*loader, &|n| pb.set_position(n), &|| false))
+        .install(|| study.run(sh, &loader, &|n| pb.set_position(n), &|| false))
         .map_err(from_lib)?;
     pb.finish_and_clear();
     if let Some(sh) = shard {

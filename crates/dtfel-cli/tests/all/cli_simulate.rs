@@ -152,7 +152,7 @@ fn check_summary_shape(v: &Value) {
 
 /// The library's run of a spec (what the binary must have written).
 fn library_rows(spec: &ScenarioSpec) -> Vec<OwnedRow> {
-    let sc = Scenario::from_spec(spec, &|_, _| unreachable!()).unwrap();
+    let sc = Scenario::from_spec(spec, &|_, _, _| unreachable!()).unwrap();
     let mut t = VecTrace::default();
     run(&sc, &mut t).unwrap();
     t.0
@@ -642,7 +642,7 @@ fn the_edited_base_scenarios_are_valid() {
     // The catalogue below edits these; as they are, they parse and validate.
     for text in [s1(), s1_two_basis()] {
         let spec: ScenarioSpec = toml::from_str(&text).unwrap();
-        Scenario::from_spec(&spec, &|_, _| unreachable!()).unwrap();
+        Scenario::from_spec(&spec, &|_, _, _| unreachable!()).unwrap();
     }
 }
 

@@ -443,7 +443,7 @@ fn s1_undisturbed(law: &str, gains: &[f64], alpha: f64) -> Result<Scenario> {
         crate::sim::spec::FeedthroughName::Spr,
     ));
     spec.controller.alpha = Some(alpha);
-    Scenario::from_spec(&spec, &|_, _| {
+    Scenario::from_spec(&spec, &|_, _, _| {
         Err(crate::Error::invalid("reference", "no files here"))
     })
 }

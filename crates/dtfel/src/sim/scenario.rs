@@ -168,8 +168,10 @@ pub struct Scenario {
     pub every: u64,
 }
 
-/// Loads the samples of a `csv` reference: `(file, column) -> values`.
-pub type CsvLoader<'a> = dyn Fn(&str, Option<&str>) -> Result<Vec<f64>> + 'a;
+/// Loads the samples of a `csv` reference: `(file, column, header) -> values`,
+/// with the reference section's `column` and `header` (None: a header when
+/// every cell of the first row is text, see [`csv_ref::column`]).
+pub type CsvLoader<'a> = dyn Fn(&str, Option<&str>, Option<bool>) -> Result<Vec<f64>> + 'a;
 
 impl Scenario {
     /// Validates a scenario file's data. `load_csv` reads a `csv` reference
@@ -185,11 +187,7 @@ impl Scenario {
         spec: &ScenarioSpec,
         read: &dyn Fn(&str) -> Result<Vec<u8>>,
     ) -> Result<Self> {
-        let header = match &spec.reference {
-            Some(ReferenceSpec::Csv { header, .. }) => *header,
-            _ => None,
-        };
-        let load = |file: &str, column: Option<&str>| -> Result<Vec<f64>> {
+        let load = |file: &str, column: Option<&str>, header: Option<bool>| -> Result<Vec<f64>> {
             let bytes = read(file)?;
             csv_ref::column(file, &bytes, column, header)
         };
@@ -427,9 +425,11 @@ fn reference(r: &ReferenceSpec, field: &str, load_csv: &CsvLoader<'_>) -> Result
             &format!("{field}.expr"),
             expr,
         )?)),
-        ReferenceSpec::Csv { file, column, .. } => {
-            Reference::Samples(load_csv(file, column.as_deref())?)
-        }
+        ReferenceSpec::Csv {
+            file,
+            column,
+            header,
+        } => Reference::Samples(load_csv(file, column.as_deref(), *header)?),
     })
 }
 

@@ -165,7 +165,7 @@ pub fn sweep_target(
         Target::General(_) => None,
     };
     let study = Study::gain_grid(target, channel, kp, kd, rules)?;
-    let no_csv = |_: &str, _: Option<&str>| -> Result<Vec<f64>> {
+    let no_csv = |_: &str, _: Option<&str>, _: Option<bool>| -> Result<Vec<f64>> {
         Err(Error::Infeasible("a sweep reads no files".into()))
     };
     let points = study.run_points(

@@ -17,7 +17,8 @@ use crate::sim::{OutcomeRules, PointOutcome};
 use rayon::prelude::*;
 
 /// A CSV loader shared by the threads of a study.
-pub type SyncCsvLoader<'a> = dyn Fn(&str, Option<&str>) -> Result<Vec<f64>> + Sync + 'a;
+pub type SyncCsvLoader<'a> =
+    dyn Fn(&str, Option<&str>, Option<bool>) -> Result<Vec<f64>> + Sync + 'a;
 
 /// The most points one study may have (grids multiply quickly).
 pub const MAX_POINTS: u64 = 100_000_000;

@@ -135,7 +135,7 @@ fn scenario(r: &mut Rng, law: &str, on_reference: bool) -> (ScenarioSpec, Vec<f6
 }
 
 fn simulate(spec: &ScenarioSpec) -> dtfel::sim::Run {
-    let s = Scenario::from_spec(spec, &|_, _| unreachable!()).unwrap();
+    let s = Scenario::from_spec(spec, &|_, _, _| unreachable!()).unwrap();
     run(&s, &mut NoTrace).unwrap()
 }
 
@@ -183,7 +183,7 @@ fn zero_gains_and_bad_mu_are_refused_naming_the_field() {
     let (mut spec, _) = scenario(&mut r, "augmented-fel", true);
     let gains = spec.controller.gains.clone();
     spec.controller.gains = vec![0.0; gains.len()];
-    let e = Scenario::from_spec(&spec, &|_, _| unreachable!())
+    let e = Scenario::from_spec(&spec, &|_, _, _| unreachable!())
         .unwrap_err()
         .to_string();
     assert!(
@@ -193,7 +193,7 @@ fn zero_gains_and_bad_mu_are_refused_naming_the_field() {
     spec.controller.gains = gains;
     for mu in [0.0, 2.0, -0.5, f64::NAN, 2.5] {
         spec.controller.mu = Some(mu);
-        let e = Scenario::from_spec(&spec, &|_, _| unreachable!())
+        let e = Scenario::from_spec(&spec, &|_, _, _| unreachable!())
             .unwrap_err()
             .to_string();
         assert!(e.contains("controller.mu"), "{mu}: {e}");

@@ -5,7 +5,7 @@
 
 use dtfel::sim::{Scenario, ScenarioSpec, VecTrace, run};
 
-fn no_csv(_: &str, _: Option<&str>) -> dtfel::Result<Vec<f64>> {
+fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
     Err(dtfel::Error::invalid("reference.file", "no files"))
 }
 

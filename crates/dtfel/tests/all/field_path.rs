@@ -85,7 +85,8 @@ fn a_scenario_error_carries_its_path() {
     let text = "steps = 10\n[plant]\norder = [1, 1]\nknown = [\"0\", \"y3[k]\"]\n\
                 [controller]\nlaw = \"fixed\"\ngains = [[1.0], [1.0]]\n";
     let spec = dtfel::sim::spec::ChannelScenarioSpec::from_toml_str(text).unwrap();
-    let no_csv = |_: &str, _: Option<&str>| -> dtfel::Result<Vec<f64>> { unreachable!() };
+    let no_csv =
+        |_: &str, _: Option<&str>, _: Option<bool>| -> dtfel::Result<Vec<f64>> { unreachable!() };
     match dtfel::sim::ChannelScenario::from_spec(&spec, &no_csv).unwrap_err() {
         Error::Invalid { field, .. } => {
             assert_eq!(field, FieldPath::new("plant").field("known").index(2));

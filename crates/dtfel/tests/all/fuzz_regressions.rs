@@ -437,7 +437,7 @@ fn controller_with_more_basis_functions_than_the_plant_runs() {
         let mut spec = paper::s1(law);
         spec.steps = 200;
         spec.controller.basis = Some(vec!["sin(u1)".into(), "x1".into(), "u2".into()]);
-        let s = Scenario::from_spec(&spec, &|_, _| unreachable!()).expect("valid");
+        let s = Scenario::from_spec(&spec, &|_, _, _| unreachable!()).expect("valid");
         assert!(!s.matched());
         let r = run(&s, &mut NoTrace).expect("runs");
         assert_eq!(r.summary.theta_hat_final.len(), 3, "{law}");

@@ -7,7 +7,7 @@ use dtfel::plant::ode::{self, OdeFailure, Workspace};
 use dtfel::sim::spec::GeneralScenarioSpec;
 use dtfel::sim::{GeneralRun, GeneralScenario, GeneralVecTrace, Outcome, run_general};
 
-fn no_csv(_: &str, _: Option<&str>) -> dtfel::Result<Vec<f64>> {
+fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
     Err(dtfel::Error::invalid("reference.file", "no files here"))
 }
 

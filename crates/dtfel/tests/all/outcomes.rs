@@ -140,7 +140,7 @@ fn rules_with_meaningless_numbers_are_refused() {
 }
 
 fn scenario(spec: &ScenarioSpec) -> Scenario {
-    Scenario::from_spec(spec, &|_, _| unreachable!()).expect("valid scenario")
+    Scenario::from_spec(spec, &|_, _, _| unreachable!()).expect("valid scenario")
 }
 
 fn with(spec: &ScenarioSpec, gains: [f64; 2], steps: u64) -> Scenario {
@@ -196,7 +196,7 @@ fn labels_of_real_runs_follow_the_documented_rules() {
                 let (kp, kd) = (-1.2 + 0.24 * i as f64, -2.2 + 0.44 * j as f64);
                 let mut sp = paper::s1(law);
                 sp.controller.gains = vec![kp, kd];
-                let Ok(sc) = Scenario::from_spec(&sp, &|_, _| unreachable!()) else {
+                let Ok(sc) = Scenario::from_spec(&sp, &|_, _, _| unreachable!()) else {
                     continue;
                 };
                 let mut trace = VecTrace::default();

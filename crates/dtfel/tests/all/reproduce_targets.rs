@@ -5,7 +5,7 @@ use dtfel::paper;
 use dtfel::sim::{Outcome, Scenario, VecTrace, run};
 
 fn trace(spec: dtfel::sim::ScenarioSpec) -> (dtfel::sim::Run, VecTrace) {
-    let s = Scenario::from_spec(&spec, &|_, _| unreachable!()).unwrap();
+    let s = Scenario::from_spec(&spec, &|_, _, _| unreachable!()).unwrap();
     let mut t = VecTrace::default();
     let r = run(&s, &mut t).unwrap();
     (r, t)

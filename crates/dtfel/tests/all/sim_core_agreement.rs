@@ -118,7 +118,7 @@ fn drive<L: Law<M, N>, const M: usize, const N: usize>(
 // The simulator's side
 
 fn simulate(spec: &ScenarioSpec) -> Vec<OwnedRow> {
-    let sc = Scenario::from_spec(spec, &|_, _| unreachable!()).expect("valid scenario");
+    let sc = Scenario::from_spec(spec, &|_, _, _| unreachable!()).expect("valid scenario");
     let mut trace = VecTrace::default();
     let r = run(&sc, &mut trace).expect("run");
     assert_eq!(r.summary.outcome, Outcome::Completed);

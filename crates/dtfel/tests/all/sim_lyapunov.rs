@@ -45,7 +45,7 @@ fn oracle_spec_with(
 }
 
 fn simulate(spec: &ScenarioSpec) -> (Run, Vec<OwnedRow>) {
-    let sc = Scenario::from_spec(spec, &|_, _| unreachable!()).expect("valid scenario");
+    let sc = Scenario::from_spec(spec, &|_, _, _| unreachable!()).expect("valid scenario");
     let mut trace = VecTrace::default();
     let r = run(&sc, &mut trace).expect("run");
     (r, trace.0)

@@ -9,7 +9,7 @@ use dtfel::sim::{Outcome, OwnedRow, Run, Scenario, VecTrace, run};
 use std::f64::consts::PI;
 
 fn simulate(spec: &ScenarioSpec) -> (Run, Vec<OwnedRow>) {
-    let sc = Scenario::from_spec(spec, &|_, _| unreachable!()).expect("valid scenario");
+    let sc = Scenario::from_spec(spec, &|_, _, _| unreachable!()).expect("valid scenario");
     let mut trace = VecTrace::default();
     let r = run(&sc, &mut trace).expect("run");
     (r, trace.0)

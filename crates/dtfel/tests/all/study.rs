@@ -7,7 +7,7 @@ use dtfel::study::{Shard, Study, Vary, VaryKind, quantile, summarize};
 
 const S1: &str = include_str!("../../../../scenarios/s1.toml");
 
-fn no_csv(_: &str, _: Option<&str>) -> dtfel::Result<Vec<f64>> {
+fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
     Err(dtfel::Error::invalid("reference.file", "none here"))
 }
 

@@ -17,7 +17,7 @@ use dtfel::study::{Shard, Study, Target, Vary};
 
 const MIMO: &str = include_str!("../../../../scenarios/mimo-normal-form.toml");
 
-fn no_csv(_: &str, _: Option<&str>) -> dtfel::Result<Vec<f64>> {
+fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
     Err(dtfel::Error::invalid("reference.file", "none here"))
 }
 

@@ -12,7 +12,7 @@ use dtfel::study::{Shard, Study, Target, Vary};
 const S1: &str = include_str!("../../../../scenarios/s1.toml");
 const S3: &str = include_str!("../../../../scenarios/s3.toml");
 
-fn no_csv(_: &str, _: Option<&str>) -> dtfel::Result<Vec<f64>> {
+fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
     Err(dtfel::Error::invalid("reference.file", "none here"))
 }
 

@@ -53,7 +53,7 @@ impl ArmResult {
 fn run_one(text: &str, what: &str) -> Result<(ArmRun, GeneralScenario)> {
     let spec = GeneralScenarioSpec::from_toml_str(text)
         .map_err(|e| anyhow!("internal: embedded {what}: {e}"))?;
-    let s = GeneralScenario::from_spec(&spec, &|_, _| {
+    let s = GeneralScenario::from_spec(&spec, &|_, _, _| {
         Err(dtfel::Error::invalid("reference", "the arm reads no files"))
     })
     .map_err(|e| anyhow!("internal: embedded {what}: {e}"))?;

@@ -185,7 +185,7 @@ fn run_spec(spec: &ScenarioSpec) -> Result<ThetaRun> {
     let mut spec = spec.clone();
     // Every step is needed for max |theta^| and the update count.
     spec.output = None;
-    let scenario = Scenario::from_spec(&spec, &|_, _| {
+    let scenario = Scenario::from_spec(&spec, &|_, _, _| {
         Err(dtfel::Error::invalid(
             "reference",
             "the embedded scenarios read no files",
