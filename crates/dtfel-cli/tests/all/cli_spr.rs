@@ -630,6 +630,23 @@ fn tiny_scale_is_not_pr() {
     assert_eq!(v["certified"], "exact", "{v}");
 }
 
+/// Runs `spr --batch -` on `input` (exit 0 required): the output objects
+/// and stderr.
+fn batch(input: String) -> (Vec<Value>, String) {
+    let out = dtfel()
+        .args(["spr", "--batch", "-"])
+        .write_stdin(input)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let lines = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (lines, String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
 /// `--batch`: one output line per input line, in order, equal to what
 /// `spr --json` prints plus "line"; bad lines give error objects naming
 /// the line (exit 0, stderr counts them); `-` reads stdin.
@@ -650,22 +667,11 @@ fn batch_lines_in_order_with_error_objects() {
             input.push('\n');
         }
     }
-    let out = dtfel()
-        .args(["spr", "--batch", "-"])
-        .write_stdin(input)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let (lines, stderr) = batch(input);
     assert!(
         stderr.contains("2 bad line(s)") && stderr.contains("line 3"),
         "{stderr}"
     );
-    let lines: Vec<Value> = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
     assert_eq!(lines.len(), 6);
     let line_numbers: Vec<u64> = lines.iter().map(|v| v["line"].as_u64().unwrap()).collect();
     assert_eq!(line_numbers, [1, 2, 3, 4, 6, 7]);
@@ -725,17 +731,7 @@ fn batch_reads_coefficients_as_the_nearest_f64_like_the_arguments() {
         .iter()
         .map(|(n, d)| format!("{{\"num\": {}, \"den\": {}}}\n", as_json(n), as_json(d)))
         .collect();
-    let out = dtfel()
-        .args(["spr", "--batch", "-"])
-        .write_stdin(input)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    let lines: Vec<Value> = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let (lines, _) = batch(input);
     assert_eq!(lines.len(), systems.len());
     for (v, (n, d)) in lines.iter().zip(&systems) {
         let mut single = spr_json(n, d);

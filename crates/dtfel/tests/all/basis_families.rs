@@ -3,11 +3,8 @@
 //! for bit; centres and monomials come in the documented order; bad families
 //! are refused naming the field.
 
+use crate::common::no_csv;
 use dtfel::sim::{Scenario, ScenarioSpec, VecTrace, run};
-
-fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
-    Err(dtfel::Error::invalid("reference.file", "no files"))
-}
 
 fn trace(text: &str) -> VecTrace {
     let spec = ScenarioSpec::from_toml_str(text).unwrap();

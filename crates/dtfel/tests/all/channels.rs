@@ -4,6 +4,7 @@
 //! coupled channels, and `V` never increases; the label rules per channel;
 //! refusals name the field.
 
+use crate::common::no_csv;
 use dtfel::gains::ErrorModel;
 use dtfel::passivity::{self, SprSettings};
 use dtfel::sim::general::ChannelValues;
@@ -13,10 +14,6 @@ use dtfel::sim::{
     ScenarioSpec, VecTrace, run, run_channels,
 };
 use nalgebra::{DMatrix, DVector};
-
-fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
-    Err(dtfel::Error::invalid("reference.file", "no files here"))
-}
 
 fn load(text: &str) -> dtfel::Result<ChannelScenario> {
     let spec = ChannelScenarioSpec::from_toml_str(text)?;

@@ -315,3 +315,33 @@ pub fn random_cluster_tf(rng: &mut Rng) -> TransferFunction {
     let num = Poly::new(random_coeffs(rng, deg)).unwrap();
     TransferFunction::from_polys(num, den).unwrap()
 }
+
+/// A CSV loader for scenarios that have no CSV reference: any call is an error.
+pub fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
+    Err(dtfel::Error::invalid("reference.file", "no files here"))
+}
+
+/// A study of scenario `text` over the `--vary` specifications `vary`
+/// (full grid, tolerance 1e-2).
+pub fn study(text: &str, vary: &[&str]) -> dtfel::study::Study {
+    let vary = vary
+        .iter()
+        .map(|v| dtfel::study::Vary::parse("--vary", v).unwrap())
+        .collect();
+    dtfel::study::Study::new(
+        dtfel::sim::parse_toml_table(text).unwrap(),
+        vary,
+        None,
+        0,
+        1e-2,
+    )
+    .unwrap()
+}
+
+/// A rayon pool of `threads` threads.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}

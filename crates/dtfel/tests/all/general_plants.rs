@@ -3,13 +3,10 @@
 //! integrators' orders, the two-link arm's learning, divergence reasons and
 //! refusals of bad input.
 
+use crate::common::no_csv;
 use dtfel::plant::ode::{self, OdeFailure, Workspace};
 use dtfel::sim::spec::GeneralScenarioSpec;
 use dtfel::sim::{GeneralRun, GeneralScenario, GeneralVecTrace, Outcome, run_general};
-
-fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
-    Err(dtfel::Error::invalid("reference.file", "no files here"))
-}
 
 fn load(text: &str) -> dtfel::Result<GeneralScenario> {
     let spec = GeneralScenarioSpec::from_toml_str(text)?;

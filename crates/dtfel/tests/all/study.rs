@@ -2,14 +2,11 @@
 //! right distribution, shards that partition the points, nearest-rank
 //! quantiles.
 
+use crate::common::no_csv;
 use dtfel::sim::{ScenarioSpec, parse_toml_table};
 use dtfel::study::{Shard, Study, Vary, VaryKind, quantile, summarize};
 
 const S1: &str = include_str!("../../../../scenarios/s1.toml");
-
-fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
-    Err(dtfel::Error::invalid("reference.file", "none here"))
-}
 
 fn study(vary: &[&str], samples: Option<u64>) -> dtfel::Result<Study> {
     let vary = vary

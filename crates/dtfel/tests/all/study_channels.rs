@@ -5,40 +5,22 @@
 //! thread count; set_gains refuses what the file would refuse and then leaves
 //! the scenario unchanged; a run without the monitor differs only in it.
 
+use crate::common::{no_csv, pool, study};
 use dtfel::gains::GridAxis;
 use dtfel::sim::outcome::ErrorWindows;
 use dtfel::sim::spec::ChannelScenarioSpec;
 use dtfel::sim::sweep::sweep_target;
 use dtfel::sim::{
     Behaviour, ChannelScenario, GeneralRow, GeneralSink, GeneralSummaryOnly, NoGeneralTrace,
-    OutcomeRules, ScenarioFamily, parse_toml_table, run_channels, scenario_family,
+    OutcomeRules, ScenarioFamily, run_channels, scenario_family,
 };
-use dtfel::study::{Shard, Study, Target, Vary};
+use dtfel::study::{Shard, Study, Target};
 
 const MIMO: &str = include_str!("../../../../scenarios/mimo-normal-form.toml");
-
-fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
-    Err(dtfel::Error::invalid("reference.file", "none here"))
-}
 
 fn load(text: &str) -> ChannelScenario {
     let spec = ChannelScenarioSpec::from_toml_str(text).unwrap();
     ChannelScenario::from_spec(&spec, &no_csv).unwrap()
-}
-
-fn study(text: &str, vary: &[&str]) -> Study {
-    let vary = vary
-        .iter()
-        .map(|v| Vary::parse("--vary", v).unwrap())
-        .collect();
-    Study::new(parse_toml_table(text).unwrap(), vary, None, 0, 1e-2).unwrap()
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
 }
 
 fn all(s: &Study) -> Vec<dtfel::study::StudyPoint> {

@@ -3,33 +3,15 @@
 //! the result does not depend on the thread count or the shards; a run
 //! without the Lyapunov monitor gives the same summary otherwise.
 
+use crate::common::{no_csv, pool, study};
 use dtfel::gains::GridAxis;
 use dtfel::paper;
 use dtfel::sim::sweep::{sweep_point, sweep_target};
 use dtfel::sim::{NoTrace, OutcomeRules, Scenario, SummaryOnly, parse_toml_table, run, sweep};
-use dtfel::study::{Shard, Study, Target, Vary};
+use dtfel::study::{Shard, Study, Target};
 
 const S1: &str = include_str!("../../../../scenarios/s1.toml");
 const S3: &str = include_str!("../../../../scenarios/s3.toml");
-
-fn no_csv(_: &str, _: Option<&str>, _: Option<bool>) -> dtfel::Result<Vec<f64>> {
-    Err(dtfel::Error::invalid("reference.file", "none here"))
-}
-
-fn study(text: &str, vary: &[&str]) -> Study {
-    let vary = vary
-        .iter()
-        .map(|v| Vary::parse("--vary", v).unwrap())
-        .collect();
-    Study::new(parse_toml_table(text).unwrap(), vary, None, 0, 1e-2).unwrap()
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-}
 
 fn all(s: &Study, shard: Shard) -> Vec<dtfel::study::StudyPoint> {
     s.run(shard, &no_csv, &|_| {}, &|| false).unwrap()
