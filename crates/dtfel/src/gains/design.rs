@@ -252,17 +252,17 @@ impl CostFunction for NegMargin {
 pub fn design(s: &DesignSettings) -> Result<Design> {
     let m = s.taps;
     if m == 0 || m > 8 {
-        return Err(Error::invalid("--taps", "between 1 and 8"));
+        return Err(Error::invalid("taps", "between 1 and 8"));
     }
     match (s.require, s.feedthrough) {
         (Requirement::Spr, Feedthrough::Paper) => {
             return Err(Error::Infeasible(
-                "--require spr with --d paper is impossible: d = c (A+I)^-1 b makes H(-1) = 0, so Re H touches zero at θ = π (docs/theory.md)".into(),
+                "requiring spr with d = paper is impossible: d = c (A+I)^-1 b makes H(-1) = 0, so Re H touches zero at θ = π (docs/theory.md)".into(),
             ));
         }
         (Requirement::Spr | Requirement::Pr, Feedthrough::Value(d)) if d <= 0.0 => {
             return Err(Error::Infeasible(format!(
-                "--require {} with d = {d} is impossible: the mean of Re H(e^jθ) over θ equals d <= 0, so Re H < 0 somewhere unless H = 0",
+                "requiring {} with d = {d} is impossible: the mean of Re H(e^jθ) over θ equals d <= 0, so Re H < 0 somewhere unless H = 0",
                 s.require.name()
             )));
         }
