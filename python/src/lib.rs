@@ -62,7 +62,9 @@ fn with_path(err: PyErr, field: &dtfel::FieldPath) -> PyErr {
             .segments()
             .iter()
             .map(|s| match s {
-                Segment::Field(n) | Segment::Key(n) => n.as_str().into_pyobject(py).map(Bound::into_any),
+                Segment::Field(n) | Segment::Key(n) => {
+                    n.as_str().into_pyobject(py).map(Bound::into_any)
+                }
                 Segment::Index(i) => i.into_pyobject(py).map(Bound::into_any),
             })
             .collect::<Result<_, _>>()
@@ -297,14 +299,6 @@ fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
 const MAX_TRACE_MEMORY_BYTES: u64 = 8 << 30;
 
 impl Source {
-    /// The CSV loader a study's points share (files read as the command line
-    /// reads them, the section's `header` rule).
-    fn loader(
-        &self,
-    ) -> PyResult<impl Fn(&str, Option<&str>, Option<bool>) -> dtfel::Result<Vec<f64>> + Sync + use<>> {
-        Ok(dtfel_files::csv_loader(self.dir.clone()))
-    }
-
     fn scenario(&self) -> PyResult<Scenario> {
         let spec = ScenarioSpec::from_toml_table(self.table.clone())
             .map_err(|e| to_py(Some(&self.shown), e))?;
@@ -529,6 +523,31 @@ fn summary_text<T: serde::Serialize>(summary: &T) -> PyResult<String> {
     serde_json::to_string(summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// A run's `(summary JSON text, column names, k, the other columns)`.
+type Traced = (String, Vec<String>, Vec<u64>, Vec<Vec<f64>>);
+
+/// A `discrete`, `continuous` or multi-channel scenario's run into
+/// [`GeneralColumns`] (`names` with "k" first; `(steps, every)` size the
+/// columns): `(summary JSON text, names, k, columns)`.
+fn general_trace<R: serde::Serialize>(
+    py: Python<'_>,
+    shown: &str,
+    names: Vec<String>,
+    (steps, every): (u64, u64),
+    run: impl FnOnce(&mut GeneralColumns) -> dtfel::Result<R> + Send,
+) -> PyResult<Traced> {
+    let rows = trace_rows(shown, steps, every, names.len())?;
+    let (summary, cols) = interruptible(py, |_| {
+        let mut sink = GeneralColumns {
+            k: Vec::with_capacity(rows),
+            cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
+        };
+        let summary = run(&mut sink).map_err(|e| to_py(Some(shown), e))?;
+        Ok((summary_text(&summary)?, sink))
+    })?;
+    Ok((summary, names, cols.k, cols.cols))
+}
+
 /// Simulates a scenario of either plant family: `(summary JSON text, column
 /// names, k, columns)` with `trace.csv`'s columns and `summary.json`'s object.
 #[pyfunction]
@@ -556,34 +575,20 @@ fn simulate<'py>(py: Python<'py>, kind: &str, obj: &Bound<'py, PyAny>) -> PyResu
             })?;
             (summary, names, cols.k, cols.cols)
         }
-        Built::General(scenario) => {
-            let names = scenario.columns();
-            let rows = trace_rows(&src.shown, scenario.steps, scenario.every, names.len())?;
-            let (summary, cols) = interruptible(py, |_| {
-                let mut sink = GeneralColumns {
-                    k: Vec::with_capacity(rows),
-                    cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
-                };
-                let r =
-                    run_general(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
-                Ok((summary_text(&r.summary)?, sink))
-            })?;
-            (summary, names, cols.k, cols.cols)
-        }
-        Built::Channels(scenario) => {
-            let names = scenario.columns();
-            let rows = trace_rows(&src.shown, scenario.steps, scenario.every, names.len())?;
-            let (summary, cols) = interruptible(py, |_| {
-                let mut sink = GeneralColumns {
-                    k: Vec::with_capacity(rows),
-                    cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
-                };
-                let r =
-                    run_channels(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
-                Ok((summary_text(&r.summary)?, sink))
-            })?;
-            (summary, names, cols.k, cols.cols)
-        }
+        Built::General(scenario) => general_trace(
+            py,
+            &src.shown,
+            scenario.columns(),
+            (scenario.steps, scenario.every),
+            |sink| run_general(&scenario, sink).map(|r| r.summary),
+        )?,
+        Built::Channels(scenario) => general_trace(
+            py,
+            &src.shown,
+            scenario.columns(),
+            (scenario.steps, scenario.every),
+            |sink| run_channels(&scenario, sink).map(|r| r.summary),
+        )?,
     };
     Ok((
         summary,
@@ -702,7 +707,8 @@ fn study<'py>(
         },
         other => config(format!("{}: vary: {other}", src.shown)),
     })?;
-    let loader = src.loader()?;
+    // Files read as the command line reads them, each reference's own `header` rule.
+    let loader = dtfel_files::csv_loader(src.dir.clone());
     let points = interruptible(py, |cancel| {
         st.run(shard, &loader, &|_| {}, &|| cancel.load(Ordering::Relaxed))
             .map_err(|e| to_py(None, e))
