@@ -18,6 +18,14 @@
 #
 # Usage: bench/sweep.sh [RUNS]       (default 3; CARGO_TARGET_DIR is honoured;
 #                                     DTFEL_BIN=path times another binary)
+#        bench/sweep.sh instructions (needs valgrind)
+#
+# `instructions` counts instead of timing (the stable figure on a loaded
+# machine): callgrind's instructions of `dtfel sweep --threads 1` on the two
+# grids at 21 x 21 and 61 x 61 points, files included; (count(61^2) -
+# count(21^2)) / (61^2 - 21^2) is the cost of one more point (its simulation,
+# its exact region cell, its share of the files), start-up cancelled. The
+# same for `dtfel gains` over the grid alone (the region map).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -29,6 +37,33 @@ trap 'rm -rf "$tmp"' EXIT
 
 if [ -z "${DTFEL_BIN:-}" ]; then
     cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+fi
+if [ "$runs" = instructions ]; then
+    count() {
+        valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$@" 2>&1 >/dev/null |
+            sed -n 's/.*refs: *//p' | tr -d ,
+    }
+    for grid in wide stable; do
+        case $grid in
+            wide) kp=-1.2:1.2 kd=-2.4:2.4 ;;
+            stable) kp=0:0.9 kd=-0.9:0.9 ;;
+        esac
+        for what in sweep gains; do
+            declare -A ir=()
+            for n in 21 61; do
+                rm -rf "$tmp/out"
+                if [ "$what" = sweep ]; then
+                    ir[$n]=$(count sweep "$root/scenarios/s1.toml" --kp "$kp:$n" --kd "$kd:$n" \
+                        --threads 1 --out "$tmp/out")
+                else
+                    ir[$n]=$(RAYON_NUM_THREADS=1 count gains --kp "$kp:$n" --kd "$kd:$n" --out "$tmp/out")
+                fi
+            done
+            printf '%s %s: %s instructions per point (callgrind; %s at 21^2, %s at 61^2)\n' \
+                "$grid" "$what" "$(((ir[61] - ir[21]) / (61 * 61 - 21 * 21)))" "${ir[21]}" "${ir[61]}"
+        done
+    done
+    exit 0
 fi
 echo "machine: $(nproc) cores; load before: $(uptime | sed 's/.*load average: //')"
 

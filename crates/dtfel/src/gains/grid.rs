@@ -69,6 +69,26 @@ impl GridAxis {
     /// (not the `-0.30000000000000004` of floating-point steps), `0.1:0.7:7`
     /// has 0.4, and the ends are `LO` and `HI` exactly.
     pub fn value(&self, i: usize) -> f64 {
+        if self.n == 1 || i == 0 || i + 1 >= self.n {
+            return self.value_on(i, None);
+        }
+        self.value_on(i, self.exact_ends().as_ref())
+    }
+
+    /// `LO` and `HI - LO` as exact rationals (None for a non-finite end).
+    fn exact_ends(&self) -> Option<(num_rational::BigRational, num_rational::BigRational)> {
+        let (lo, hi) = (shortest_decimal(self.lo)?, shortest_decimal(self.hi)?);
+        let span = hi - &lo;
+        Some((lo, span))
+    }
+
+    /// [`value`](Self::value) with the exact ends given (computed once for
+    /// all the values of [`values`](Self::values)).
+    fn value_on(
+        &self,
+        i: usize,
+        ends: Option<&(num_rational::BigRational, num_rational::BigRational)>,
+    ) -> f64 {
         use num_bigint::BigInt;
         use num_rational::BigRational;
         use num_traits::ToPrimitive;
@@ -79,16 +99,19 @@ impl GridAxis {
             return self.hi;
         }
         let naive = || self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64;
-        let (Some(lo), Some(hi)) = (shortest_decimal(self.lo), shortest_decimal(self.hi)) else {
+        let Some((lo, span)) = ends else {
             return naive();
         };
-        let x = &lo + (hi - &lo) * BigRational::new(BigInt::from(i), BigInt::from(self.n - 1));
+        let x = lo + span * BigRational::new(BigInt::from(i), BigInt::from(self.n - 1));
         x.to_f64().filter(|v| v.is_finite()).unwrap_or_else(naive)
     }
 
-    /// All values.
+    /// All values (the ends read as rationals once).
     pub fn values(&self) -> Vec<f64> {
-        (0..self.n).map(|i| self.value(i)).collect()
+        let ends = if self.n > 2 { self.exact_ends() } else { None };
+        (0..self.n)
+            .map(|i| self.value_on(i, ends.as_ref()))
+            .collect()
     }
 
     /// Spacing between points (0 with one point).
@@ -224,6 +247,20 @@ impl RegionMap {
 /// same `H = G + d`, with the same tolerance rule); only `schur` is the
 /// closed form of Jury's test, `|Kp| < 1` and `|Kd| < 1 + Kp`.
 pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSettings) -> RegionCell {
+    let mut cell = first_flags(kp, kd, choice);
+    match fast_cell(kp, kd, choice, settings, &mut cell) {
+        Fast::Done => cell,
+        Fast::Exact => {
+            count_exact_cell();
+            general_cell(kp, kd, choice, settings, cell)
+        }
+    }
+}
+
+/// The flags every cell gets first: the paper's conditions, Schur, and
+/// (outside the Schur region, where that is all `d` decides) whether `d`
+/// is defined.
+fn first_flags(kp: f64, kd: f64, choice: Feedthrough) -> RegionCell {
     let paper = PaperConditions::new(kp, kd).all();
     // Jury's test for z^2 + Kd z + Kp in closed form: |Kp| < 1 and |Kd| < 1 + Kp,
     // the second compared exactly (1 + Kp rounds).
@@ -241,6 +278,19 @@ pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSetti
             Feedthrough::Value(_) => true,
         };
     }
+    cell
+}
+
+/// The rest of a cell by the general decision (`passivity::decide`, which
+/// escalates to big integers where floating point cannot settle it).
+fn general_cell(
+    kp: f64,
+    kd: f64,
+    choice: Feedthrough,
+    settings: &SprSettings,
+    mut cell: RegionCell,
+) -> RegionCell {
+    let schur = cell.schur;
     let model = ErrorModel {
         gains: vec![kp, kd],
     };
@@ -286,6 +336,191 @@ pub fn classify_point(kp: f64, kd: f64, choice: Feedthrough, settings: &SprSetti
     cell
 }
 
+/// Whether [`fast_cell`] settled a cell.
+enum Fast {
+    /// The cell is complete.
+    Done,
+    /// Floating point cannot certify it: the general decision (which may
+    /// escalate to big integers) decides it.
+    Exact,
+}
+
+/// Cells of [`classify_grid`] that floating point could not settle, since
+/// the process started (or the last [`take_exact_cell_count`]): the
+/// evidence that the general (allocating, possibly big-integer) decision is
+/// rare on a grid.
+static EXACT_CELLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+fn count_exact_cell() {
+    EXACT_CELLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The number of grid cells classified by the general decision rather than
+/// the float-certified two-tap path since the last call (process-wide).
+pub fn take_exact_cell_count() -> u64 {
+    EXACT_CELLS.swap(0, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// The quadratic `p2 x^2 + p1 x + p0` and a bound on how far its computed
+/// coefficients may be from the exact ones (each, in absolute value).
+#[derive(Clone, Copy)]
+struct Quad {
+    p: [f64; 3],
+    err: f64,
+}
+
+impl Quad {
+    /// The value at `x` (|x| <= 1).
+    fn at(&self, x: f64) -> f64 {
+        (self.p[2] * x + self.p[1]) * x + self.p[0]
+    }
+
+    /// The computed minimum over `[-1, 1]` and where it is (the vertex if it
+    /// lies inside, else the smaller end).
+    fn min(&self) -> (f64, f64) {
+        let [_, p1, p2] = self.p;
+        let mut best = (self.at(-1.0), -1.0);
+        let right = self.at(1.0);
+        if right < best.0 {
+            best = (right, 1.0);
+        }
+        if p2 > 0.0 && p1.abs() < 2.0 * p2 {
+            let x = (-p1 / (2.0 * p2)).clamp(-1.0, 1.0);
+            let v = self.at(x);
+            if v < best.0 {
+                best = (v, x);
+            }
+        }
+        best
+    }
+
+    /// A bound on `|q(x) - computed q(x)|` for every `|x| <= 1`, `q` the exact
+    /// quadratic: the coefficients' error, the rounding of the evaluation
+    /// (a few ulps of the coefficients' sizes), and the vertex's own rounding
+    /// (second order), all bounded with room to spare (1e-12 is thousands of
+    /// ulps).
+    fn slack(&self) -> f64 {
+        let size = self.p.iter().map(|c| c.abs()).sum::<f64>();
+        3.0 * self.err + 1e-12 * size
+    }
+}
+
+/// The two-tap cell without the heap, where floating point certifies it
+/// (docs/analysis.md: a verdict is proven or undecided): `Done` with the
+/// cell complete, or `Exact` where the general decision must run.
+///
+/// For a Schur `A` and `d` from `choice` (`paper`, or a value; `spr` always
+/// goes the general way), `H = G + d` is formed as
+/// [`ErrorModel::transfer_function`] forms it (the same floating-point
+/// coefficients, which are what is decided), and on the unit circle
+/// `Re H(e^{j theta}) = R(x) / Q(x)`, `x = cos theta`, with `R`, `Q`
+/// quadratics in `x` and `Q = |D|^2 > 0`. With `U >= sup |H|` and
+/// `T = 2 zero_tol U` (at least the tolerance the general decision applies
+/// near zero), `R - T Q > 0` on `[-1, 1]` proves `min Re H > T`: PR and SPR,
+/// what the general decision finds (proven in floating point, or exactly,
+/// beyond its tolerance). A point with `R + T Q < 0` proves
+/// `min Re H < -T`: neither. Anything nearer zero goes the general way.
+///
+/// For an `A` that is not Schur: a pole clearly outside the circle (by
+/// `1e-3`, far beyond the roots' rounding) makes the cell neither PR nor SPR,
+/// as the general path finds; poles nearer the circle go the general way.
+fn fast_cell(
+    kp: f64,
+    kd: f64,
+    choice: Feedthrough,
+    settings: &SprSettings,
+    cell: &mut RegionCell,
+) -> Fast {
+    // Roots of z^2 + kd z + kp.
+    let disc = kd * kd - 4.0 * kp;
+    let radius = if disc >= 0.0 {
+        0.5 * (kd.abs() + disc.sqrt())
+    } else {
+        kp.abs().sqrt()
+    };
+    if !cell.schur {
+        return if radius.is_finite() && radius > 1.0 + 1e-3 {
+            Fast::Done
+        } else {
+            Fast::Exact
+        };
+    }
+    let d = match choice {
+        Feedthrough::Paper => match super::paper_feedthrough_of(&[kp, kd]) {
+            Ok(d) => d,
+            Err(_) => return Fast::Done,
+        },
+        Feedthrough::Value(v) => v,
+        Feedthrough::Spr { .. } => return Fast::Exact,
+    };
+    // The d is defined (a Schur cell's flag).
+    let (a1, a0) = (kd, kp);
+    // H's numerator as `G.shifted(d)` forms it: N + d D.
+    let (n2, n1, n0) = (0.0 + d, (0.0 + kd) + d * kd, (0.0 + kp) + d * kp);
+    let eps = f64::EPSILON;
+    // Re(Nh conj D) = c0 + c1 cos(theta) + c2 cos(2 theta), with
+    // cos(2 theta) = 2 x^2 - 1; each coefficient within 16 eps of the sum of
+    // its terms' sizes (a handful of roundings each).
+    let c0 = n2 + n1 * a1 + n0 * a0;
+    let c0m = n2.abs() + (n1 * a1).abs() + (n0 * a0).abs();
+    let c1 = n2 * a1 + n1 + n1 * a0 + n0 * a1;
+    let c1m = (n2 * a1).abs() + n1.abs() + (n1 * a0).abs() + (n0 * a1).abs();
+    let c2 = n2 * a0 + n0;
+    let c2m = (n2 * a0).abs() + n0.abs();
+    let r = Quad {
+        p: [c0 - c2, c1, 2.0 * c2],
+        err: 16.0 * eps * (c0m + c1m + 2.0 * c2m),
+    };
+    // |D|^2 the same way (N = D).
+    let q0 = 1.0 + a1 * a1 + a0 * a0;
+    let q1 = 2.0 * a1 * (1.0 + a0);
+    let q2 = 2.0 * a0;
+    let q = Quad {
+        p: [q0 - q2, q1, 2.0 * q2],
+        err: 16.0
+            * eps
+            * (1.0 + a1 * a1 + a0 * a0 + 2.0 * a1.abs() * (1.0 + a0.abs()) + 4.0 * a0.abs()),
+    };
+    let all_finite =
+        r.p.iter().chain(&q.p).all(|v| v.is_finite()) && r.err.is_finite() && q.err.is_finite();
+    if !all_finite {
+        return Fast::Exact;
+    }
+    let q_low = q.min().0 - q.slack();
+    if !(q_low > 0.0) {
+        return Fast::Exact;
+    }
+    // sup |H| <= (|n2| + |n1| + |n0|) / min |D|, rounded up generously.
+    let sup_h = (n2.abs() + n1.abs() + n0.abs()) * (1.0 + 1e-9) / q_low.sqrt() * (1.0 + 1e-9);
+    let t = 2.0 * settings.zero_tol.max(0.0) * sup_h;
+    if !t.is_finite() {
+        return Fast::Exact;
+    }
+    let shifted = |sign: f64| Quad {
+        p: std::array::from_fn(|i| r.p[i] + sign * t * q.p[i]),
+        err: r.err
+            + t * q.err
+            + 4.0
+                * eps
+                * (r.p.iter().map(|c| c.abs()).sum::<f64>()
+                    + t * q.p.iter().map(|c| c.abs()).sum::<f64>()),
+    };
+    let above = shifted(-1.0);
+    if above.min().0 - above.slack() > 0.0 {
+        cell.d_defined = true;
+        cell.pr = true;
+        cell.spr = true;
+        return Fast::Done;
+    }
+    let below = shifted(1.0);
+    let (v, x) = below.min();
+    if below.at(x) + below.slack() < 0.0 && v.is_finite() {
+        cell.d_defined = true;
+        return Fast::Done;
+    }
+    Fast::Exact
+}
+
 /// `x < 1 + y` exactly, for `x >= 0` and `|y| < 1`: `1 + y = s + e` exactly
 /// (Fast2Sum), and where `x` is within a factor two of `s` the difference
 /// `x - s` is exact (Sterbenz).
@@ -311,8 +546,18 @@ pub fn classify_grid(
     settings: &SprSettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> RegionMap {
-    let kps = kp.values();
-    let kds = kd.values();
+    classify_values(kp.values(), kd.values(), choice, settings, progress)
+}
+
+/// [`classify_grid`] on the axes' values (computed once by a caller that
+/// needs them too: they are exact rationals rounded, not free).
+pub(crate) fn classify_values(
+    kps: Vec<f64>,
+    kds: Vec<f64>,
+    choice: Feedthrough,
+    settings: &SprSettings,
+    progress: &(dyn Fn(usize) + Sync),
+) -> RegionMap {
     let done = std::sync::atomic::AtomicUsize::new(0);
     let rows: Vec<Vec<RegionCell>> = kds
         .par_iter()
@@ -331,5 +576,131 @@ pub fn classify_grid(
         kd: kds,
         cells: rows.into_iter().flatten().collect(),
         feedthrough: choice,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every cell the float-certified path settles, settled by the general
+    /// decision too: the same flags, `undecided` included.
+    fn check_fast_equals_general(kp: f64, kd: f64, choice: Feedthrough) -> bool {
+        let settings = SprSettings {
+            certificate: false,
+            ..SprSettings::default()
+        };
+        let mut fast = first_flags(kp, kd, choice);
+        let general = general_cell(kp, kd, choice, &settings, fast);
+        match fast_cell(kp, kd, choice, &settings, &mut fast) {
+            Fast::Done => {
+                assert_eq!(fast, general, "({kp}, {kd}) with {choice:?}");
+                true
+            }
+            Fast::Exact => false,
+        }
+    }
+
+    /// The float path settles a grid's cells as the general decision does,
+    /// on the boxes of the shipped sweeps (bench/sweep.sh's wide and stable
+    /// grids, at a coarser step, and the CLI fixtures' grid) with every
+    /// feedthrough choice that takes the float path; and it settles nearly
+    /// all of them (only cells at the PR boundary, or with poles near the
+    /// circle, go the general way).
+    #[test]
+    fn float_certified_cells_equal_the_general_decision() {
+        let boxes = [
+            ((-1.2, 1.2, 41), (-2.4, 2.4, 41)),
+            ((0.0, 0.9, 41), (-0.9, 0.9, 41)),
+            ((-1.2, 1.2, 9), (-2.4, 2.4, 7)),
+            ((-1.5, 1.5, 31), (-3.0, 3.0, 31)),
+        ];
+        for choice in [
+            Feedthrough::Paper,
+            Feedthrough::Value(0.0),
+            Feedthrough::Value(0.7),
+            Feedthrough::Value(-0.3),
+        ] {
+            let (mut fast, mut all) = (0, 0);
+            for ((plo, phi, pn), (dlo, dhi, dn)) in boxes {
+                let kp = GridAxis::new("kp", plo, phi, pn).unwrap().values();
+                let kd = GridAxis::new("kd", dlo, dhi, dn).unwrap().values();
+                for &d in &kd {
+                    for &p in &kp {
+                        all += 1;
+                        fast += usize::from(check_fast_equals_general(p, d, choice));
+                    }
+                }
+            }
+            assert!(
+                fast * 10 >= all * 9,
+                "{choice:?}: only {fast} of {all} by floats"
+            );
+        }
+    }
+
+    /// Near the edges and corners of the Schur triangle and near the PR
+    /// boundary of the paper's `d` (where `min Re H` is near zero): what the
+    /// float path settles there, it settles as the general decision does.
+    #[test]
+    fn float_certified_cells_equal_the_general_decision_near_boundaries() {
+        // A small deterministic generator (no dependency): xorshift.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..4000 {
+            let (u, v) = (next(), next());
+            let kp = -1.0 + 2.0 * u.sqrt();
+            let w = 1.0 + kp;
+            let edge = 10f64.powi(-((i % 13) as i32));
+            let kd = match i % 3 {
+                0 => w * (2.0 * v - 1.0),
+                _ => (2.0 * v - 1.0).signum() * w * (1.0 - edge * (0.5 + v)),
+            };
+            let kp = if i % 7 == 0 {
+                1.0 - edge * (0.5 + u)
+            } else {
+                kp
+            };
+            for choice in [Feedthrough::Paper, Feedthrough::Value(2.0 * v - 0.5)] {
+                check_fast_equals_general(kp, kd, choice);
+            }
+            // Just outside the triangle, and on its edges exactly.
+            check_fast_equals_general(kp, w * (1.0 + edge), Feedthrough::Paper);
+            check_fast_equals_general(kp, w, Feedthrough::Paper);
+        }
+    }
+
+    /// How many cells of bench/sweep.sh's two 201 x 201 grids of S1
+    /// (`d = paper`) need the general decision (printed: BENCHMARKS.md
+    /// quotes it); at most 2 % of them.
+    #[test]
+    fn few_cells_of_the_benchmark_sweeps_need_the_general_decision() {
+        let settings = SprSettings {
+            certificate: false,
+            ..SprSettings::default()
+        };
+        for (name, (plo, phi), (dlo, dhi)) in [
+            ("wide", (-1.2, 1.2), (-2.4, 2.4)),
+            ("stable", (0.0, 0.9), (-0.9, 0.9)),
+        ] {
+            let kp = GridAxis::new("kp", plo, phi, 201).unwrap().values();
+            let kd = GridAxis::new("kd", dlo, dhi, 201).unwrap().values();
+            let mut general = 0;
+            for &d in &kd {
+                for &p in &kp {
+                    let mut cell = first_flags(p, d, Feedthrough::Paper);
+                    if let Fast::Exact = fast_cell(p, d, Feedthrough::Paper, &settings, &mut cell) {
+                        general += 1;
+                    }
+                }
+            }
+            eprintln!("{name}: {general} of 40401 cells need the general decision");
+            assert!(general * 50 <= 40401, "{name}: {general}");
+        }
     }
 }

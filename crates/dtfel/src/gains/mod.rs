@@ -6,7 +6,11 @@ pub mod design;
 mod grid;
 mod margin;
 
-pub use grid::{GridAxis, RegionCell, RegionCounts, RegionMap, classify_grid, classify_point};
+pub(crate) use grid::classify_values;
+pub use grid::{
+    GridAxis, RegionCell, RegionCounts, RegionMap, classify_grid, classify_point,
+    take_exact_cell_count,
+};
 
 use crate::error::{Error, Result, check_finite};
 use crate::lti::{Poly, StateSpace, TransferFunction, is_schur};
@@ -83,10 +87,7 @@ impl ErrorModel {
 
     /// As [`ErrorModel::new`], naming the field in errors.
     pub fn with_name(gains: &[f64], field: &str) -> Result<Self> {
-        if gains.is_empty() {
-            return Err(Error::invalid(field, "no gains"));
-        }
-        check_finite(field, gains)?;
+        check_gains(gains, field)?;
         Ok(Self {
             gains: gains.to_vec(),
         })
@@ -160,12 +161,7 @@ impl ErrorModel {
 
     /// The paper's `d = c (A + I)^-1 b = -G(-1)` (eq. 20); an error when `A + I` is singular.
     pub fn paper_feedthrough(&self) -> Result<f64> {
-        let g = self.strictly_proper();
-        let den = g.den().eval(-1.0);
-        if den.abs() <= 1e-12 * g.den().norm1() {
-            return Err(Error::SingularFeedthrough);
-        }
-        Ok(-(g.num().eval(-1.0) / den))
+        paper_feedthrough_of(&self.gains)
     }
 
     /// `H = G + d` with the paper's `d = -G(-1)` as the exact rational it is
@@ -251,6 +247,34 @@ impl ErrorModel {
             verdict,
         })
     }
+}
+
+/// What [`ErrorModel::with_name`] checks of gains `K1..Km` (at least one,
+/// all finite), without building the model.
+pub(crate) fn check_gains(gains: &[f64], field: &str) -> Result<()> {
+    if gains.is_empty() {
+        return Err(Error::invalid(field, "no gains"));
+    }
+    check_finite(field, gains)
+}
+
+/// The paper's `d = -G(-1)` (eq. 20) of gains `K1..Km`, without the heap (a
+/// sweep sets the gains of every point): Horner's scheme at `-1` on
+/// `G = (Km z^(m-1) + .. + K1) / (z^m + Km z^(m-1) + .. + K1)`, the
+/// polynomials [`ErrorModel::strictly_proper`] builds, so the same value
+/// to the bit; an error when `A + I` is singular.
+pub(crate) fn paper_feedthrough_of(gains: &[f64]) -> Result<f64> {
+    let horner = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, |acc: f64, c| acc * -1.0 + c);
+    // (Leading zero coefficients, which the polynomial trims, leave Horner's
+    // sum at +0: the same value.)
+    let num = horner(&mut gains.iter().rev().copied());
+    let den_coeffs = || std::iter::once(1.0).chain(gains.iter().rev().copied());
+    let den = horner(&mut den_coeffs());
+    let norm1: f64 = den_coeffs().map(f64::abs).sum();
+    if den.abs() <= 1e-12 * norm1 {
+        return Err(Error::SingularFeedthrough);
+    }
+    Ok(-(num / den))
 }
 
 /// Everything `dtfel gains` reports for one gain vector.

@@ -10,10 +10,11 @@ pub const RING_CAPACITY: usize = 128;
 /// A ring buffer of the most recent values of a signal, indexed by absolute
 /// time; times before 0 read as zero. Its capacity is fixed, a power of two,
 /// so that an index masked to it needs no bounds check (the simulation loop
-/// reads and writes these at every step).
+/// reads and writes these at every step). Held inline (no heap), so that a
+/// run's set-up allocates nothing (a sweep sets one up per point).
 #[derive(Debug, Clone)]
 pub struct Ring {
-    buf: Box<[f64; RING_CAPACITY]>,
+    buf: [f64; RING_CAPACITY],
 }
 
 impl Ring {
@@ -25,7 +26,7 @@ impl Ring {
             "a ring holds at most {RING_CAPACITY} values"
         );
         Self {
-            buf: Box::new([0.0; RING_CAPACITY]),
+            buf: [0.0; RING_CAPACITY],
         }
     }
 

@@ -65,6 +65,13 @@ pub trait TraceSink {
     fn wants_monitor(&self) -> bool {
         true
     }
+    /// The vector the summary's `theta_hat_final` is written into (cleared
+    /// first): a sink that lends one it got back from an earlier run saves
+    /// the run its one allocation (a sweep's points, whose estimates are
+    /// dropped).
+    fn theta_buffer(&mut self) -> Vec<f64> {
+        Vec::new()
+    }
 }
 
 /// A sink that drops every row and asks for no Lyapunov monitor: the run
@@ -630,9 +637,13 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
     }
     // E(0) holds e(0..n-1) from x(0): the older n-1 are given here, e(n-1) is
     // formed by step 0 itself. Errors before time 0 are zero.
-    let init_errors: Vec<f64> = (0..n.saturating_sub(1))
-        .map(|i| s.initial[i] - s.reference.at(i as i64))
-        .collect();
+    // (In an array: a run's set-up allocates nothing; n <= M.)
+    let mut init_buf = [0.0; M];
+    let older = n.saturating_sub(1).min(M);
+    for (i, e) in init_buf[..older].iter_mut().enumerate() {
+        *e = s.initial[i] - s.reference.at(i as i64);
+    }
+    let init_errors = &init_buf[..older];
     let keep = init_errors.len().min(M - 1);
     let mut ctrl = Controller::new(gains, gamma, law)
         .map_err(|e| core("controller.gains", e))?
@@ -824,7 +835,12 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
             diverged_at,
             rms_error: (stats.sum_sq / rows).sqrt(),
             max_abs_error: stats.max_abs,
-            theta_hat_final: last_theta.iter().copied().collect(),
+            theta_hat_final: {
+                let mut t = sink.theta_buffer();
+                t.clear();
+                t.extend(last_theta.iter().copied());
+                t
+            },
             lyapunov_increases: monitor.as_ref().map(|_| stats.increases),
         },
         info: RunInfo {

@@ -781,7 +781,9 @@ pub(crate) fn gains_and_feedthrough(
     n: usize,
     d_choice: Feedthrough,
 ) -> Result<Option<f64>> {
-    let model = ErrorModel::with_name(gains, "controller.gains")?;
+    // (The model itself only for `d = spr`: a sweep point's gains and `d`
+    // are checked without the heap.)
+    crate::gains::check_gains(gains, "controller.gains")?;
     if gains.len() < n {
         return Err(Error::invalid(
             "controller.gains",
@@ -806,7 +808,12 @@ pub(crate) fn gains_and_feedthrough(
             ),
         ));
     }
-    match model.feedthrough(d_choice) {
+    let d = match d_choice {
+        Feedthrough::Paper => crate::gains::paper_feedthrough_of(gains),
+        Feedthrough::Value(v) => Ok(v),
+        Feedthrough::Spr { .. } => ErrorModel::new(gains)?.feedthrough(d_choice),
+    };
+    match d {
         Ok(d) => Ok(Some(d)),
         Err(e) if law.uses_d() => Err(Error::invalid("controller.d", e.to_string())),
         Err(_) => Ok(None),

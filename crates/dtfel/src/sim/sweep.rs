@@ -175,20 +175,24 @@ pub fn sweep_target(
         &|| false,
         &|i, r| (i, SweepPoint::from(r.judged)),
     )?;
+    // The axes' values as the study computed them (field 0 is Kd, 1 is Kp).
+    let (kps, kds) = (study.axis_values(1).to_vec(), study.axis_values(0).to_vec());
     if shard != Shard::ALL {
         let map = SweepMap {
-            kp: kp.values(),
-            kd: kd.values(),
+            kp: kps,
+            kd: kds,
             points: Vec::new(),
             regions: None,
         };
         return Ok((map, points));
     }
-    let regions = d_choice.map(|d| exact_regions(kp, kd, d));
+    let regions = d_choice.map(|d| {
+        crate::gains::classify_values(kps.clone(), kds.clone(), d, &region_settings(), &|_| {})
+    });
     Ok((
         SweepMap {
-            kp: kp.values(),
-            kd: kd.values(),
+            kp: kps,
+            kd: kds,
             points: points.into_iter().map(|(_, p)| p).collect(),
             regions,
         },
@@ -198,9 +202,13 @@ pub fn sweep_target(
 
 /// The exact Schur/PR/SPR regions of a sweep's grid (no certificates).
 pub fn exact_regions(kp: &GridAxis, kd: &GridAxis, d: crate::gains::Feedthrough) -> RegionMap {
-    let settings = SprSettings {
+    classify_grid(kp, kd, d, &region_settings(), &|_| {})
+}
+
+/// The analysis settings of a sweep's exact regions (no certificates).
+fn region_settings() -> SprSettings {
+    SprSettings {
         certificate: false,
         ..SprSettings::default()
-    };
-    classify_grid(kp, kd, d, &settings, &|_| {})
+    }
 }

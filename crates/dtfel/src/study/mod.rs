@@ -349,6 +349,12 @@ impl Study {
         })
     }
 
+    /// The values of grid field `j` (in the order of [`Study::vary`];
+    /// empty for a random field), computed once when the study was made.
+    pub fn axis_values(&self, j: usize) -> &[f64] {
+        self.axes.get(j).map_or(&[], Vec::as_slice)
+    }
+
     /// Number of points.
     pub fn points(&self) -> u64 {
         self.points
@@ -407,6 +413,7 @@ impl Study {
             values,
             gains,
             windows,
+            spare,
         } = scratch;
         match target {
             Some(t) => {
@@ -438,10 +445,10 @@ impl Study {
                         return PointRun::undefined();
                     }
                 }
-                t.run_point(&self.rules, windows)
+                t.run_point_with(&self.rules, windows, spare)
             }
             None => match self.target_at(i, load_csv) {
-                Ok(t) => t.run_point(&self.rules, windows),
+                Ok(t) => t.run_point_with(&self.rules, windows, spare),
                 Err(_) => PointRun::undefined(),
             },
         }
@@ -520,6 +527,7 @@ impl Study {
             values: Vec::with_capacity(self.vary.len()),
             gains: Vec::new(),
             windows: Vec::new(),
+            spare: Vec::new(),
         }
     }
 
@@ -538,25 +546,29 @@ impl Study {
     }
 
     /// Runs the shard's points and keeps what `keep` makes of each run
-    /// (`dtfel sweep` keeps a [`SweepPoint`](crate::sim::SweepPoint)).
+    /// (`dtfel sweep` keeps a [`SweepPoint`](crate::sim::SweepPoint)); the
+    /// run's vectors go back to the worker for its next point.
     pub fn run_points<T: Send>(
         &self,
         shard: Shard,
         load_csv: &SyncCsvLoader<'_>,
         progress: &(dyn Fn(u64) + Sync),
         cancelled: &(dyn Fn() -> bool + Sync),
-        keep: &(dyn Fn(u64, PointRun) -> T + Sync),
+        keep: &(dyn Fn(u64, &PointRun) -> T + Sync),
     ) -> Result<Vec<T>> {
         self.run_with(shard, load_csv, progress, cancelled, &|i, s| {
-            keep(i, self.run_at(i, s, load_csv))
+            let r = self.run_at(i, s, load_csv);
+            let kept = keep(i, &r);
+            s.spare = r.theta_hat_final;
+            kept
         })
     }
 
     /// The parallel loop: the shard's points in chunks of consecutive
-    /// indices, each worker with its own scratch scenario (no lock, no
-    /// allocation per point beyond what a run makes), progress counted once
-    /// a chunk. The result is in index order and does not depend on the
-    /// number of threads.
+    /// indices, each worker with its own scratch scenario and buffers, built
+    /// at its first chunk and reused for all its points (no allocation per
+    /// point on the typed path), progress counted once a chunk. The result
+    /// is in index order and does not depend on the number of threads.
     fn run_with<T: Send>(
         &self,
         shard: Shard,
@@ -579,21 +591,39 @@ impl Study {
         let mut out: Vec<Option<T>> = Vec::with_capacity(todo);
         out.resize_with(todo, || None);
         let stopped = std::sync::atomic::AtomicBool::new(false);
-        out.par_chunks_mut(chunk).enumerate().for_each_init(
-            || self.scratch(load_csv),
-            |scratch, (c, slots)| {
+        // One scratch per worker of the pool (rayon may split the chunks
+        // into many more jobs than workers: a scratch per job would be set
+        // up again and again). Only its own worker locks a slot, so the lock
+        // is never waited on; a job run where the slot is taken (off the
+        // pool, or re-entered) builds a scratch of its own.
+        let workers: Vec<std::sync::Mutex<Option<Scratch>>> =
+            (0..threads).map(|_| std::sync::Mutex::new(None)).collect();
+        out.par_chunks_mut(chunk)
+            .enumerate()
+            .for_each(|(c, slots)| {
                 if cancelled() {
                     stopped.store(true, std::sync::atomic::Ordering::Relaxed);
                     return;
                 }
+                let mut guard = rayon::current_thread_index()
+                    .and_then(|w| workers.get(w))
+                    .and_then(|m| match m.try_lock() {
+                        Ok(g) => Some(g),
+                        Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
+                        Err(std::sync::TryLockError::WouldBlock) => None,
+                    });
+                let mut own = None;
+                let scratch = match guard.as_deref_mut() {
+                    Some(slot) => slot.get_or_insert_with(|| self.scratch(load_csv)),
+                    None => own.insert(self.scratch(load_csv)),
+                };
                 for (j, slot) in slots.iter_mut().enumerate() {
                     let i = shard.index + (c * chunk + j) as u64 * shard.count;
                     *slot = Some(point(i, scratch));
                 }
                 let n = slots.len() as u64;
                 progress(done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n);
-            },
-        );
+            });
         if stopped.into_inner() {
             return Err(Error::Infeasible("the study was interrupted".into()));
         }
@@ -610,6 +640,8 @@ struct Scratch {
     /// The gains being set, per channel: (channel, taps, gains).
     gains: Vec<(usize, usize, [f64; crate::sim::general::MAX_TAPS])>,
     windows: Vec<ErrorWindows>,
+    /// A vector for the next point's final estimate (one a kept run gave back).
+    spare: Vec<f64>,
 }
 
 /// `summary.json` of a study.

@@ -9,7 +9,7 @@ use crate::sim::outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, ass
 use crate::sim::scenario::CsvLoader;
 use crate::sim::spec::{BasisEntry, ChannelScenarioSpec, GainsLike, GeneralScenarioSpec};
 use crate::sim::{
-    ChannelScenario, Scenario, ScenarioFamily, ScenarioSpec, SummaryOnly, run, run_channels,
+    ChannelScenario, Scenario, ScenarioFamily, ScenarioSpec, run, run_channels,
     scenario_family_of_table,
 };
 
@@ -126,6 +126,24 @@ fn worst_channel(
 fn max_over(v: &Option<crate::sim::general::PerChannel>) -> Option<f64> {
     let v = v.as_ref()?.to_vec();
     Some(v.into_iter().fold(0.0_f64, f64::max)).filter(|x| x.is_finite())
+}
+
+/// The sink of a one-channel study point: no rows, no Lyapunov monitor
+/// (as [`SummaryOnly`](crate::sim::SummaryOnly)), and `theta_hat_final` written into a vector the
+/// worker got back from an earlier point, if any.
+struct PointSink<'a>(&'a mut Vec<f64>);
+
+impl crate::sim::TraceSink for PointSink<'_> {
+    fn record(&mut self, _row: &crate::sim::TraceRow<'_>) {}
+    fn wants_rows(&self) -> bool {
+        false
+    }
+    fn wants_monitor(&self) -> bool {
+        false
+    }
+    fn theta_buffer(&mut self) -> Vec<f64> {
+        std::mem::take(self.0)
+    }
 }
 
 /// Collects every channel's error windows from a general run's rows.
@@ -279,9 +297,21 @@ impl Target {
     /// bounded < growing < undefined < diverged; the first such channel),
     /// and so are the tail RMS and growth rate.
     pub fn run_point(&self, rules: &OutcomeRules, windows: &mut Vec<ErrorWindows>) -> PointRun {
+        self.run_point_with(rules, windows, &mut Vec::new())
+    }
+
+    /// [`run_point`](Self::run_point), the final estimate of a one-channel
+    /// scenario written into `spare` (taken: a vector an earlier point gave
+    /// back), so that a worker's points allocate nothing.
+    pub(crate) fn run_point_with(
+        &self,
+        rules: &OutcomeRules,
+        windows: &mut Vec<ErrorWindows>,
+        spare: &mut Vec<f64>,
+    ) -> PointRun {
         let finite = |x: f64| Some(x).filter(|x| x.is_finite());
         match self {
-            Target::Normal(s) => match run(s, &mut SummaryOnly) {
+            Target::Normal(s) => match run(s, &mut PointSink(spare)) {
                 Ok(r) => PointRun {
                     judged: assess(&r.summary.windows, r.summary.diverged_at, rules),
                     // Statistics cover the steps before a divergence: none at step 0.
