@@ -80,6 +80,9 @@ pub struct TimeSeriesFigure {
     /// The legend entry of the shaded windows (in the first panel's legend,
     /// when a window is drawn); empty: "shaded".
     pub shaded_label: String,
+    /// The shared x axis's title; empty: "k" (the time step). A plant
+    /// sampled every `dt` seconds plots against `t (s)`.
+    pub x_label: String,
     /// Pixels; 0 means the default (1200 x 800).
     pub width: u32,
     pub height: u32,
@@ -92,6 +95,7 @@ impl Default for TimeSeriesFigure {
             panels: Vec::new(),
             shaded: Vec::new(),
             shaded_label: String::new(),
+            x_label: String::new(),
             width: DEFAULT_SIZE.0,
             height: DEFAULT_SIZE.1,
         }
@@ -285,6 +289,28 @@ fn px(s: f64, v: f64) -> u32 {
     (s * v).round().max(1.0) as u32
 }
 
+/// The figure's title above the rest, in a font small enough for the title
+/// to fit the width (28 px at the default size, down to 14): a long scenario
+/// name or an explanatory title is shrunk, never cut at the edges.
+fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    s: f64,
+) -> Result<DrawingArea<DB, Shift>> {
+    let (w, _) = root.dim_in_pixel();
+    let room = (w as f64 * 0.96).max(1.0);
+    let mut size = px(s, 28.0);
+    let least = px(s, 14.0);
+    while size > least {
+        let (tw, _) = root.estimate_text_size(title, &font(size)).map_err(derr)?;
+        if (tw as f64) <= room {
+            break;
+        }
+        size -= 1;
+    }
+    root.titled(title, font(size)).map_err(derr)
+}
+
 fn font(size: u32) -> TextStyle<'static> {
     TextStyle::from((FONT, size).into_font()).color(&BLACK)
 }
@@ -370,17 +396,35 @@ fn draw_legend<DB: DrawingBackend>(
     top: i32,
     s: f64,
 ) -> Result<()> {
-    let fs = px(s, 18.0);
+    let (_, ah) = area.dim_in_pixel();
+    // Rows of 28 px (18 px text) at the default size; more entries than
+    // fit are set closer (down to 17 px rows of 12 px text), and what still
+    // does not fit is summed up in a last "+N more" row, never dropped silently.
+    let room = (ah as i32 - top).max(0) as f64;
+    let n = entries.len().max(1) as f64;
+    let rowf = (room / n).clamp(s * 17.0, s * 28.0);
+    let row = (rowf.round() as i32).max(1);
+    let fs = ((rowf * 18.0 / 28.0).round() as u32).max(1);
     let style = font(fs).pos(Pos::new(HPos::Left, VPos::Center));
-    let row = px(s, 28.0) as i32;
     let sw = px(s, 30.0) as i32;
     let x0 = px(s, 12.0) as i32;
-    let (_, ah) = area.dim_in_pixel();
-    for (i, e) in entries.iter().enumerate() {
+    let fit = ((room as i32) / row).max(0) as usize;
+    let shown = if entries.len() > fit {
+        fit.saturating_sub(1)
+    } else {
+        entries.len()
+    };
+    if shown < entries.len() && fit > 0 {
+        let yc = top + row / 2 + shown as i32 * row;
+        area.draw(&Text::new(
+            format!("+{} more", entries.len() - shown),
+            (x0, yc),
+            style.clone(),
+        ))
+        .map_err(derr)?;
+    }
+    for (i, e) in entries.iter().take(shown).enumerate() {
         let yc = top + row / 2 + i as i32 * row;
-        if yc + row / 2 > ah as i32 {
-            break;
-        }
         match e.swatch {
             Swatch::Fill { fill, border } => {
                 let h = (row as f64 * 0.32) as i32;
@@ -498,7 +542,7 @@ impl Draw for RegionDraw<'_> {
         let fig = self.0;
         let (ex, ey) = validate_region(fig)?;
         let s = scale_of(root.dim_in_pixel());
-        let area = root.titled(&fig.title, font(px(s, 28.0))).map_err(derr)?;
+        let area = titled(root, &fig.title, s)?;
 
         let entries: Vec<LegendEntry> = fig
             .layers
@@ -1030,7 +1074,7 @@ impl Draw for TsDraw<'_> {
         let fig = self.0;
         validate_ts(fig)?;
         let s = scale_of(root.dim_in_pixel());
-        let area = root.titled(&fig.title, font(px(s, 28.0))).map_err(derr)?;
+        let area = titled(root, &fig.title, s)?;
 
         // Shared x range.
         let mut xlo = f64::INFINITY;
@@ -1165,7 +1209,11 @@ impl Draw for TsDraw<'_> {
                 .axis_desc_style(font(px(s, 19.0)))
                 .y_desc(y_title.as_str());
             if last {
-                mesh.x_desc("k");
+                mesh.x_desc(if fig.x_label.is_empty() {
+                    "k"
+                } else {
+                    fig.x_label.as_str()
+                });
             }
             mesh.draw().map_err(derr)?;
 
@@ -1389,6 +1437,7 @@ mod tests {
             ],
             shaded: vec![(n as f64 * 0.4, n as f64 * 0.45)],
             shaded_label: "disturbance".into(),
+            x_label: String::new(),
             width: 1000,
             height: 900,
         }
@@ -1524,6 +1573,71 @@ mod tests {
         assert!(!svg.contains("disturbance on"));
     }
 
+    /// The first `<text>` element's font size (the title's).
+    fn title_font_size(svg: &str) -> f64 {
+        let t = &svg[svg.find("<text").unwrap()..];
+        let a = t.find("font-size=\"").unwrap() + "font-size=\"".len();
+        t[a..a + t[a..].find('"').unwrap()].parse().unwrap()
+    }
+
+    /// The arm's figure had a title wider than the figure (cut at both
+    /// edges) and a panel of eight legend entries of which five were drawn.
+    #[test]
+    fn long_titles_shrink_and_crowded_legends_drop_nothing_silently() {
+        let d = tempfile::tempdir().unwrap();
+        let many = |n: usize| Panel {
+            y_label: "estimates".into(),
+            series: (0..n)
+                .map(|i| series(&format!("entry{i:02}"), vec![0.0, 1.0], vec![0.0, i as f64]))
+                .collect(),
+            y_scale: YScale::Linear,
+        };
+        let short = TimeSeriesFigure {
+            title: "short".into(),
+            panels: vec![many(1)],
+            ..TimeSeriesFigure::default()
+        };
+        time_series_figure(&d.path().join("short"), &short).unwrap();
+        let long = TimeSeriesFigure {
+            title: "a title of many words ".repeat(8),
+            // Four panels, one with eight entries: the arm's layout.
+            panels: vec![many(1), many(2), many(8), many(2)],
+            x_label: "t (s)".into(),
+            ..TimeSeriesFigure::default()
+        };
+        time_series_figure(&d.path().join("long"), &long).unwrap();
+        let svg_short = fs::read_to_string(d.path().join("short.svg")).unwrap();
+        let svg_long = fs::read_to_string(d.path().join("long.svg")).unwrap();
+        assert!(title_font_size(&svg_long) < 0.7 * title_font_size(&svg_short));
+        for i in 0..8 {
+            assert!(
+                svg_long.contains(&format!(">\nentry{i:02}\n<")),
+                "entry{i:02} not drawn"
+            );
+        }
+        assert!(svg_long.contains(">\nt (s)\n<"), "x axis title");
+        assert!(svg_short.contains(">\nk\n<"), "default x axis title");
+        assert!(!svg_long.contains(" more\n<"));
+
+        // Far more entries than any spacing fits: the last row says how many are left out.
+        let crowded = TimeSeriesFigure {
+            title: "crowded".into(),
+            panels: vec![many(60)],
+            ..TimeSeriesFigure::default()
+        };
+        time_series_figure(&d.path().join("crowded"), &crowded).unwrap();
+        let svg = fs::read_to_string(d.path().join("crowded.svg")).unwrap();
+        let drawn = (0..60)
+            .filter(|i| svg.contains(&format!(">\nentry{i:02}\n<")))
+            .count();
+        assert!(drawn > 20, "{drawn} entries drawn");
+        assert!(
+            svg.contains(&format!(">\n+{} more\n<", 60 - drawn)),
+            "no '+N more' row for {} entries left out",
+            60 - drawn
+        );
+    }
+
     #[test]
     fn failed_png_leaves_no_svg() {
         let d = tempfile::tempdir().unwrap();
@@ -1588,6 +1702,7 @@ mod tests {
             ],
             shaded: vec![(f64::NAN, 1.0), (5.0, -5.0), (100.0, 200.0)],
             shaded_label: "disturbance".into(),
+            x_label: String::new(),
             width: 0,
             height: 0,
         };
@@ -1759,7 +1874,7 @@ impl Draw for StudyDraw<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _t: Target) -> Result<()> {
         let fig = self.0;
         let s = scale_of(root.dim_in_pixel());
-        let area = root.titled(&fig.title, font(px(s, 28.0))).map_err(derr)?;
+        let area = titled(root, &fig.title, s)?;
         let (aw, _) = area.dim_in_pixel();
         let (left, right) = area.split_horizontally(aw * 3 / 5);
 

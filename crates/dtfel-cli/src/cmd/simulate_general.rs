@@ -78,9 +78,13 @@ impl Channels<'_> {
     }
     /// Sample time of the plot's axis (1: the axis is `k`).
     fn dt(&self) -> f64 {
+        self.sample_time().unwrap_or(1.0)
+    }
+    /// The plant's `dt`, when it has one (then the plot's axis is time).
+    fn sample_time(&self) -> Option<f64> {
         match self {
-            Channels::General(s) => s.dt.unwrap_or(1.0),
-            Channels::NormalForm(_) => 1.0,
+            Channels::General(s) => s.dt,
+            Channels::NormalForm(_) => None,
         }
     }
     fn disturbance_windows(&self) -> &[(u64, u64)] {
@@ -257,12 +261,13 @@ impl GeneralPlot {
 
     /// Outputs and references, errors, inputs, estimates.
     pub fn figure(&self, s: Channels<'_>, summary: &GeneralSummary) -> TimeSeriesFigure {
-        let ser = |name: String, y: Vec<f64>, style: LineStyle| Series {
+        // One colour per channel, in every panel: r_i (dashed) and y_i alike.
+        let ser = |name: String, y: Vec<f64>, style: LineStyle, i: usize| Series {
             name,
             x: self.x.clone(),
             y,
             style,
-            color: None,
+            color: Some(crate::figures::palette(i)),
         };
         let p = self.channels.len();
         let suffix = |i: usize| {
@@ -282,21 +287,25 @@ impl GeneralPlot {
                 format!("r{}", suffix(i)),
                 pick(i, |c| c.xd),
                 LineStyle::Dashed,
+                i,
             ));
             out.push(ser(
                 format!("y{}", suffix(i)),
                 pick(i, |c| c.y),
                 LineStyle::Solid,
+                i,
             ));
             err.push(ser(
                 format!("e{}", suffix(i)),
                 pick(i, |c| c.e),
                 LineStyle::Solid,
+                i,
             ));
             inp.push(ser(
                 format!("u{}", suffix(i)),
                 pick(i, |c| c.u),
                 LineStyle::Solid,
+                i,
             ));
         }
         let mut panels = vec![
@@ -323,7 +332,7 @@ impl GeneralPlot {
                     .theta
                     .iter()
                     .enumerate()
-                    .map(|(i, t)| ser(format!("theta^_{}", i + 1), t.clone(), LineStyle::Solid))
+                    .map(|(i, t)| ser(format!("theta^_{}", i + 1), t.clone(), LineStyle::Solid, i))
                     .collect(),
                 y_scale: YScale::Linear,
             });
@@ -341,6 +350,11 @@ impl GeneralPlot {
                 .map(|&(a, b)| (a as f64 * self.dt, b as f64 * self.dt))
                 .collect(),
             shaded_label: "disturbance on".into(),
+            x_label: if s.sample_time().is_some() {
+                "t (s)".into()
+            } else {
+                String::new()
+            },
             ..TimeSeriesFigure::default()
         }
     }

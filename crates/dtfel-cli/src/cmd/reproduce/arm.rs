@@ -197,7 +197,7 @@ pub fn figure(r: &ArmResult) -> TimeSeriesFigure {
     ];
     TimeSeriesFigure {
         title: format!(
-            "Two-link arm at 200 Hz: inverse-model FEL + PD against the PD with a fixed model (RMS |e| over the last 2 s {:.3} vs {:.3} rad: {:.1}x)",
+            "Two-link arm, 200 Hz: FEL + PD against the PD with a fixed model (RMS |e| over the last 2 s: {:.3} vs {:.3} rad, {:.1}x)",
             l.tail_rms,
             r.fixed.tail_rms,
             r.ratio()
@@ -224,6 +224,9 @@ pub fn figure(r: &ArmResult) -> TimeSeriesFigure {
                 y_scale: YScale::Log,
             },
         ],
+        x_label: "t (s)".into(),
+        // Taller than the default: the estimates' legend has eight entries.
+        height: 1000,
         ..TimeSeriesFigure::default()
     }
 }
