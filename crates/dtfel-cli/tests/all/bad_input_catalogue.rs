@@ -4,7 +4,7 @@
 //!
 //! * exit with status 2 (bad usage, configuration or input) or 1 (an I/O
 //!   failure: an output directory that cannot be used),
-//! * print a short message (at most three lines, starting `dtfel: error:`)
+//! * print one line of at most [`MAX_MESSAGE`] characters, starting `dtfel: error:`,
 //!   on stderr that names the field or argument, and nothing on stdout,
 //! * never panic, and
 //! * leave no file behind (the directory holds exactly what the case put there).
@@ -1247,6 +1247,9 @@ fn listing(dir: &Path) -> Vec<String> {
     out
 }
 
+/// The longest message a bad input may get, in characters.
+const MAX_MESSAGE: usize = 300;
+
 /// Runs one case; `Err` describes what went wrong.
 fn run_case(c: &Case) -> Result<bool, String> {
     let dir = tempfile::tempdir().unwrap();
@@ -1296,14 +1299,17 @@ fn run_case(c: &Case) -> Result<bool, String> {
         problems.push("a panic".into());
     }
     let lines = stderr.lines().count();
-    if !(1..=3).contains(&lines) {
+    if lines != 1 {
         problems.push(format!("{lines} lines on stderr"));
     }
     if !stderr.starts_with("dtfel: error:") {
         problems.push("stderr does not start with 'dtfel: error:'".into());
     }
-    if stderr.len() > 1200 {
-        problems.push(format!("a message of {} bytes", stderr.len()));
+    // "A couple of hundred characters": the longest message of the
+    // catalogue names a field and lists the allowed names of two channels.
+    let chars = stderr.trim_end().chars().count();
+    if chars > MAX_MESSAGE {
+        problems.push(format!("a message of {chars} characters"));
     }
     for w in &c.words {
         if !stderr.contains(w.as_str()) {

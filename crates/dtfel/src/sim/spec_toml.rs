@@ -138,6 +138,9 @@ pub fn plant_kind_of(text: &str) -> super::spec::PlantKindSpec {
     }
 }
 
+/// Longest field path echoed from a TOML error, in characters.
+const MAX_PATH: usize = 60;
+
 fn finish<T>(
     r: std::result::Result<T, serde_path_to_error::Error<toml::de::Error>>,
     text: Option<&str>,
@@ -148,6 +151,15 @@ fn finish<T>(
             let path = e.path().to_string();
             let inner = e.into_inner();
             let mut msg = toml_message(&inner, text);
+            // serde names an unknown key a second time after the path that
+            // ends with it: "controller.kk: unknown field `kk`, expected ..".
+            if let Some(rest) = msg.strip_prefix("unknown field `") {
+                if let Some((key, tail)) = rest.split_once('`') {
+                    if path.rsplit('.').next() == Some(key) {
+                        msg = format!("unknown field{tail}");
+                    }
+                }
+            }
             if msg.contains("untagged enum GammaSpec") {
                 msg = "expected a number, a list (diagonal) or a matrix (list of rows)".into();
             } else if msg.contains("untagged enum FeedthroughSpec") {
@@ -163,6 +175,10 @@ fn finish<T>(
             }
             if path.is_empty() || path == "." {
                 Err(Error::Syntax(msg))
+            } else if path.chars().count() > MAX_PATH {
+                // A path of an unknown key as long as the key: cut, so the
+                // message stays a line (the list of known keys matters more).
+                Err(Error::invalid(crate::text::cut(&path, MAX_PATH), msg))
             } else {
                 Err(Error::invalid(path, msg))
             }
