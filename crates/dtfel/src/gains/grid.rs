@@ -397,11 +397,10 @@ impl Quad {
     /// A bound on `|q(x) - computed q(x)|` for every `|x| <= 1`, `q` the exact
     /// quadratic: the coefficients' error, the rounding of the evaluation
     /// (a few ulps of the coefficients' sizes), and the vertex's own rounding
-    /// (second order), all bounded with room to spare (1e-12 is thousands of
-    /// ulps).
+    /// (second order), all bounded with room to spare (256 ulps of the
+    /// sizes, where a handful are spent).
     fn slack(&self) -> f64 {
-        let size = self.p.iter().map(|c| c.abs()).sum::<f64>();
-        3.0 * self.err + 1e-12 * size
+        3.0 * self.err + 256.0 * f64::EPSILON * abs_sum(&self.p)
     }
 }
 
@@ -419,7 +418,10 @@ impl Quad {
 /// near zero), `R - T Q > 0` on `[-1, 1]` proves `min Re H > T`: PR and SPR,
 /// what the general decision finds (proven in floating point, or exactly,
 /// beyond its tolerance). A point with `R + T Q < 0` proves
-/// `min Re H < -T`: neither. Anything nearer zero goes the general way.
+/// `min Re H < -T`: neither. `|min Re H|` proven within a quarter of the
+/// least tolerance the general decision can apply there: PR, not SPR (the
+/// paper's `d`, which puts `Re H(-1)` at zero). Anything else goes the
+/// general way.
 ///
 /// For an `A` that is not Schur: a pole clearly outside the circle (by
 /// `1e-3`, far beyond the roots' rounding) makes the cell neither PR nor SPR,
@@ -518,7 +520,63 @@ fn fast_cell(
         cell.d_defined = true;
         return Fast::Done;
     }
+    // Touching zero (the paper's d puts Re H(-1) at zero): the general
+    // decision's tolerance is at least `zero_tol` times the median of |H|
+    // at the angles `pi i / 32`; with `|min Re H|` within a quarter of
+    // that, every branch of it says PR, not SPR (proven in floating point
+    // within the tolerance, or exactly: the sign of R on one side of zero
+    // within the tolerance, or touching).
+    let Some(median) = median_modulus_lower([n2, n1, n0], [1.0, a1, a0]) else {
+        return Fast::Exact;
+    };
+    let band = 0.25 * settings.zero_tol.max(0.0) * median;
+    if band > 0.0 && band.is_finite() {
+        let shifted_by = |b: f64| Quad {
+            p: std::array::from_fn(|i| r.p[i] + b * q.p[i]),
+            err: r.err + b.abs() * q.err + 4.0 * eps * (abs_sum(&r.p) + b.abs() * abs_sum(&q.p)),
+        };
+        let low = shifted_by(band);
+        let high = shifted_by(-band);
+        let (_, x) = high.min();
+        if low.min().0 - low.slack() > 0.0 && high.at(x) + high.slack() < 0.0 {
+            cell.d_defined = true;
+            cell.pr = true;
+            return Fast::Done;
+        }
+    }
     Fast::Exact
+}
+
+fn abs_sum(p: &[f64; 3]) -> f64 {
+    p.iter().map(|c| c.abs()).sum()
+}
+
+/// A lower bound on the median the general decision's tolerance scales
+/// with (`zero_scale`: `|N| / |D|` at `e^{j pi i / 32}`, `i = 0..=32`, the
+/// element at index 16 of the sorted values), for `N`, `D` given by their
+/// coefficients (highest first): each value bounded below through the
+/// rounding of both evaluations (the median of lower bounds is a lower
+/// bound of the median). None where `|D|` is too small to bound.
+fn median_modulus_lower(num: [f64; 3], den: [f64; 3]) -> Option<f64> {
+    use num_complex::Complex64;
+    let horner = |c: &[f64; 3], z: Complex64| {
+        c.iter()
+            .fold(Complex64::new(0.0, 0.0), |acc, &k| acc * z + k)
+    };
+    let (en, ed) = (
+        64.0 * f64::EPSILON * abs_sum(&num),
+        64.0 * f64::EPSILON * abs_sum(&den),
+    );
+    let mut low = [0.0; 33];
+    for (i, v) in low.iter_mut().enumerate() {
+        let z = crate::lti::unit(std::f64::consts::PI * i as f64 / 32.0);
+        let (n, d) = (horner(&num, z).norm(), horner(&den, z).norm());
+        if !(d - ed > 0.0) || !n.is_finite() {
+            return None;
+        }
+        *v = ((n - en).max(0.0) / (d + ed)) * (1.0 - 1e-9);
+    }
+    Some(*low.select_nth_unstable_by(16, f64::total_cmp).1)
 }
 
 /// `x < 1 + y` exactly, for `x >= 0` and `|y| < 1`: `1 + y = s + e` exactly
@@ -652,7 +710,7 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        for i in 0..4000 {
+        for i in 0..4000_u32 {
             let (u, v) = (next(), next());
             let kp = -1.0 + 2.0 * u.sqrt();
             let w = 1.0 + kp;

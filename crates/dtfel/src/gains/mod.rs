@@ -264,7 +264,8 @@ pub(crate) fn check_gains(gains: &[f64], field: &str) -> Result<()> {
 /// polynomials [`ErrorModel::strictly_proper`] builds, so the same value
 /// to the bit; an error when `A + I` is singular.
 pub(crate) fn paper_feedthrough_of(gains: &[f64]) -> Result<f64> {
-    let horner = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, |acc: f64, c| acc * -1.0 + c);
+    // (acc * -1 + c, as `Poly::eval` at -1: the product is the negation exactly.)
+    let horner = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, |acc: f64, c| -acc + c);
     // (Leading zero coefficients, which the polynomial trims, leave Horner's
     // sum at +0: the same value.)
     let num = horner(&mut gains.iter().rev().copied());
