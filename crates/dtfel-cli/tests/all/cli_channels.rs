@@ -157,11 +157,16 @@ gamma = 0.1
 
 /// One-channel files with 7 to 64 basis functions (more than the one-channel
 /// loop's 6) run, with `order = 1` giving the trace and summary of
-/// `order = [1]` byte for byte and the one-channel columns; 65 are refused
-/// (exit 2) naming the basis.
+/// `order = [1]` byte for byte, the one-channel columns and the one-channel
+/// summary's keys in its order (`tail_rms_error` and `growth_rate` were
+/// missing); 65 are refused (exit 2) naming the basis.
 #[test]
 fn one_channel_files_take_up_to_64_basis_functions() {
     let dir = tempfile::tempdir().unwrap();
+    let six = dir.path().join("six.toml");
+    fs::write(&six, rbf(6, "1")).unwrap();
+    let (_, s6) = simulate(&six, &dir.path().join("six"));
+    let keys = |v: &Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
     for n in [7, 20] {
         let bare = dir.path().join(format!("bare{n}.toml"));
         let listed = dir.path().join(format!("listed{n}.toml"));
@@ -183,6 +188,11 @@ fn one_channel_files_take_up_to_64_basis_functions() {
         assert_eq!(sa["theta_hat_final"].as_array().unwrap().len(), n);
         // The Lyapunov monitor runs (the model is the plant's, d = "spr").
         assert!(sa["lyapunov_increases"].is_u64(), "{sa}");
+        assert_eq!(keys(&sa), keys(&s6), "{n}");
+        assert!(
+            sa["tail_rms_error"].is_f64() && sa["growth_rate"].is_f64(),
+            "{sa}"
+        );
     }
     let f = dir.path().join("wide.toml");
     fs::write(&f, rbf(65, "1")).unwrap();

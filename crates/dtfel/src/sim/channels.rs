@@ -22,7 +22,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::Outcome;
-use super::general::{ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel};
+use super::general::{
+    ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel, TailStatistics,
+};
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{
     CsvLoader, LawKind, check_signal_over, disturbance_of, feedthrough_choice,
@@ -1253,11 +1255,20 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
         }
     }
     let rows = stats.rows.max(1) as f64;
-    let judged: Vec<Behaviour> = stats
+    let assessed: Vec<_> = stats
         .windows
         .iter()
-        .map(|w| assess(w, diverged_at, &OutcomeRules::default()).behaviour)
+        .map(|w| assess(w, diverged_at, &OutcomeRules::default()))
         .collect();
+    let judged: Vec<Behaviour> = assessed.iter().map(|a| a.behaviour).collect();
+    // One channel: the one-channel loop's summary, key for key.
+    let tail = match assessed.as_slice() {
+        [a] => Some(TailStatistics {
+            tail_rms_error: a.tail_rms_error,
+            growth_rate: a.growth_rate,
+        }),
+        _ => None,
+    };
     Ok(ChannelRun {
         summary: GeneralSummary {
             outcome: if diverged_at.is_some() {
@@ -1267,6 +1278,7 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
             },
             behaviour: super::general::worst(&judged),
             channel_behaviour: (p > 1).then_some(judged),
+            tail,
             steps: stats.rows,
             diverged_at,
             reason,

@@ -940,6 +940,16 @@ impl PerChannel {
     }
 }
 
+/// The one-channel summary's `tail_rms_error` and `growth_rate` (see
+/// [`Assessment`](super::Assessment), whose fields they are).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TailStatistics {
+    /// RMS error over the last quarter of the steps (None if the run diverged before it).
+    pub tail_rms_error: Option<f64>,
+    /// `ln(tail / previous) / w` per step between the last two quarters.
+    pub growth_rate: Option<f64>,
+}
+
 /// The summary of a general plant's run (`summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GeneralSummary {
@@ -952,6 +962,12 @@ pub struct GeneralSummary {
     /// Each channel's label (`p > 1` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub channel_behaviour: Option<Vec<Behaviour>>,
+    /// The error statistics the label was judged on, for a one-channel
+    /// normal-form run (`order = [n]`, or a file with more basis functions
+    /// than the one-channel loop takes): its summary then has every key of
+    /// the one-channel loop's [`Summary`](super::Summary), by the same rules.
+    #[serde(flatten)]
+    pub tail: Option<TailStatistics>,
     /// Trace rows.
     pub steps: u64,
     /// The sample at which the run diverged.
@@ -1190,6 +1206,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
             },
             behaviour: worst(&judged),
             channel_behaviour: (p > 1).then_some(judged),
+            tail: None,
             steps: rows,
             diverged_at,
             reason,

@@ -17,7 +17,7 @@ pub mod sweep;
 pub use channels::{ChannelRun, ChannelScenario, run_channels};
 pub use general::{
     GeneralRow, GeneralRun, GeneralScenario, GeneralSink, GeneralSummary, GeneralSummaryOnly,
-    GeneralVecTrace, NoGeneralTrace, run_general,
+    GeneralVecTrace, NoGeneralTrace, TailStatistics, run_general,
 };
 pub use outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 pub use run::{

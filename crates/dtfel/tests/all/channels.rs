@@ -486,3 +486,121 @@ fn refusals_name_the_field() {
     assert_eq!(f, "plant.basis[2]");
     assert!(reason.contains("same N"), "{reason}");
 }
+
+/// A one-channel file with six basis functions (the most the one-channel
+/// loop takes), with `extra` controller lines.
+fn six_basis(law: &str, extra: &str) -> String {
+    format!(
+        r#"steps = 800
+[plant]
+order = 1
+known = "-0.5*x1"
+basis = ["sin(u1)", "cos(x1)", "x1^2/(1 + x1^2)", "sin(2*x1)", "u1/(1 + u1^2)", "0.1*cos(u1)"]
+theta = [0.1, 0.05, -0.02, 0.03, 0.01, 0.02]
+initial = [0.2]
+[reference]
+kind = "sine"
+amplitude = 1.0
+period = 100
+[disturbance]
+kind = "pulse"
+amplitude = 0.5
+start = 400
+end = 450
+[controller]
+law = "{law}"
+gains = [0.8, 1.0]
+{extra}
+"#
+    )
+}
+
+/// Every key of `a` is in `b` with the same value: equal strings, bools and
+/// nulls, numbers to `1e-12` relative, lists entry by entry.
+fn same_values(key: &str, a: &serde_json::Value, b: &serde_json::Value) {
+    use serde_json::Value as V;
+    match (a, b) {
+        (V::Number(x), V::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(1.0),
+                "{key}: {x} vs {y}"
+            );
+        }
+        (V::Array(x), V::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{key}");
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                same_values(&format!("{key}[{i}]"), p, q);
+            }
+        }
+        _ => assert_eq!(a, b, "{key}"),
+    }
+}
+
+/// One-channel files with more basis functions than the one-channel loop's 6
+/// run in the loop with channels; their summary is the one-channel loop's,
+/// key for key (it lacked `tail_rms_error` and `growth_rate`). A 6-function
+/// file run through both loops gives the same keys, in the same order, and
+/// the same values to 1e-12, for completed and diverged runs (the loop with
+/// channels also says why a run diverged: `reason` is its one extra key).
+#[test]
+fn a_one_channel_file_has_the_one_channel_summary_in_either_loop() {
+    let cases = [
+        ("composite", "d = \"spr\"\ngamma = 0.1"),
+        ("composite", "d = \"paper\"\ngamma = 0.1\nleakage = 0.01"),
+        ("fel", "gamma = 0.05"),
+        ("normalized-gradient", "gamma = 0.5\nmu = 0.5"),
+        // Diverges: a learning rate far beyond the stable range.
+        ("composite", "d = \"spr\"\ngamma = 400.0"),
+    ];
+    let mut diverged = 0;
+    for (law, extra) in cases {
+        let text = six_basis(law, extra);
+        let (one, _) = simulate_one(&text);
+        let (wide, _) = simulate(&text);
+        let a = serde_json::to_value(&one.summary).unwrap();
+        let b = serde_json::to_value(&wide.summary).unwrap();
+        let (a, b) = (a.as_object().unwrap(), b.as_object().unwrap());
+        let keys_b: Vec<&String> = b.keys().filter(|k| *k != "reason").collect();
+        assert_eq!(a.keys().collect::<Vec<_>>(), keys_b, "{law} {extra}");
+        assert_eq!(
+            b.contains_key("reason"),
+            one.summary.diverged_at.is_some(),
+            "{law} {extra}"
+        );
+        for (k, v) in a {
+            same_values(k, v, &b[k]);
+        }
+        if one.summary.diverged_at.is_none() {
+            assert!(a["tail_rms_error"].is_f64(), "{law} {extra}: {a:?}");
+        }
+        diverged += usize::from(one.summary.diverged_at.is_some());
+    }
+    // Both kinds of run are compared.
+    assert_eq!(diverged, 1);
+    // Ten functions: every key of the one-channel summary, judged by the same rules.
+    let ten = six_basis("composite", "d = \"spr\"\ngamma = 0.1").replace(
+        "\"0.1*cos(u1)\"]",
+        "\"0.1*cos(u1)\", \"sin(3*x1)\", \"cos(2*u1)\", \"x1*u1/(1 + x1^2)\", \"0.5*sin(x1 + u1)\"]",
+    ).replace("0.01, 0.02]", "0.01, 0.02, 0.01, -0.01, 0.02, 0.01]");
+    let (wide, rows) = simulate(&ten);
+    assert_eq!(wide.summary.theta_hat_final.len(), 10);
+    let b = serde_json::to_value(&wide.summary).unwrap();
+    let (one, _) = simulate_one(&six_basis("composite", "d = \"spr\"\ngamma = 0.1"));
+    let a = serde_json::to_value(&one.summary).unwrap();
+    let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(keys(&a), keys(&b));
+    // The tail RMS is the RMS of the last quarter's errors, from the trace.
+    let steps = rows.len();
+    let w = steps / 4;
+    let sum: f64 = rows[steps - w..]
+        .iter()
+        .map(|r| r.channels[0].e.powi(2))
+        .sum();
+    let tail = b["tail_rms_error"].as_f64().unwrap();
+    assert!(
+        (tail - (sum / w as f64).sqrt()).abs() <= 1e-12 * tail.max(1.0),
+        "{tail}"
+    );
+    assert!(b["growth_rate"].is_f64(), "{b}");
+}
