@@ -255,11 +255,32 @@ def simulate(scenario: Scenario) -> Run:
     return Run(json.loads(summary), trace)
 
 
-def sweep(scenario: Scenario, kp: Any, kd: Any, tol: float = 1e-2) -> Dict[str, np.ndarray]:
-    """The full simulation at every point of a ``(Kp, Kd)`` grid of a two-tap
-    scenario: a dict of numpy arrays with ``map.csv``'s columns (``kp, kd,
-    outcome, rms_tail, diverged_at, growth_rate``; NaN for an empty cell). ``kp`` and ``kd``
-    are ``"LO:HI:N"`` or ``(lo, hi, n)``."""
+def sweep(
+    scenario: Scenario,
+    kp: Any,
+    kd: Any,
+    tol: float = 1e-2,
+    channel: Optional[int] = None,
+) -> Dict[str, np.ndarray]:
+    """The full simulation at every point of a ``(Kp, Kd)`` grid: a dict of
+    numpy arrays with ``map.csv``'s columns (``kp, kd, outcome, rms_tail,
+    diverged_at, growth_rate``; NaN for an empty cell), row-major over
+    ``kd, kp`` as ``dtfel sweep`` writes them. ``kp`` and ``kd`` are
+    ``"LO:HI:N"`` or ``(lo, hi, n)``; ``tol`` is the converged tolerance
+    (``--tol``).
+
+    Every scenario kind ``dtfel sweep`` takes: the normal form with one
+    channel or several, and ``discrete`` or ``continuous`` plants. With
+    several channels ``channel`` (1-based, the command line's ``--channel``)
+    says whose two gains ``K1 = Kp``, ``K2 = Kd`` are swept, the other
+    channels keeping theirs, and a point's outcome is the worst of its
+    channels; it is required then and refused with one channel. The swept
+    channel must have exactly two taps.
+
+    >>> m = sweep("scenarios/mimo-normal-form.toml", "0:1:3", "0.5:1.5:3", channel=2)  # doctest: +SKIP
+    >>> list(m)                                                                    # doctest: +SKIP
+    ['kp', 'kd', 'outcome', 'rms_tail', 'diverged_at', 'growth_rate']
+    """
     kind, value = _source(scenario)
 
     def axis(a, name):
@@ -271,7 +292,11 @@ def sweep(scenario: Scenario, kp: Any, kd: Any, tol: float = 1e-2) -> Dict[str, 
             raise ConfigError(f"{name}: expected 'LO:HI:N' or (lo, hi, n)") from None
         return f"{float(lo)!r}:{float(hi)!r}:{int(n)}"
 
-    kp_, kd_, out, rms, div, rate = _dtfel.sweep(kind, value, axis(kp, "kp"), axis(kd, "kd"), float(tol))
+    if channel is not None and (isinstance(channel, bool) or not isinstance(channel, (int, np.integer))):
+        raise ConfigError(f"channel: a channel number 1..p, not {channel!r}")
+    kp_, kd_, out, rms, div, rate = _dtfel.sweep(
+        kind, value, axis(kp, "kp"), axis(kd, "kd"), float(tol), None if channel is None else int(channel)
+    )
     return {
         "kp": kp_,
         "kd": kd_,
@@ -308,6 +333,12 @@ def study(
     random samples (``{"controller.gamma": "U(0.05,0.2)"}`` with ``samples``).
     Returns ``study.csv``'s columns as numpy arrays, in the CLI's order (the
     last field of a grid varies fastest).
+
+    Every scenario kind ``dtfel study`` takes: the normal form with one
+    channel or several (``controller.gains[1][0]``), and ``discrete`` or
+    ``continuous`` plants (``plant.params.a1``, ``disturbance[0].amplitude``);
+    with several channels a point's outcome and ``rms_tail`` are its worst
+    channel's and ``max_abs_error`` is over every channel, as in ``study.csv``.
 
     >>> s = study("scenarios/s1.toml", {"controller.gamma": "0.05:0.2:4"})  # doctest: +SKIP
     >>> list(s)[:2]                                                       # doctest: +SKIP

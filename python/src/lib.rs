@@ -12,12 +12,13 @@ use dtfel::lti::TransferFunction;
 use dtfel::passivity::{SprSettings, analyse};
 use dtfel::report;
 use dtfel::sim::spec::{ChannelScenarioSpec, GeneralScenarioSpec};
+use dtfel::sim::sweep::sweep_target;
 use dtfel::sim::{
     ChannelScenario, GeneralRow, GeneralScenario, GeneralSink, Scenario, ScenarioFamily,
     ScenarioSpec, TraceRow, TraceSink, parse_toml_table, run, run_channels, run_general,
     scenario_family, scenario_family_of_table,
 };
-use dtfel::study::{Shard, Study, Vary};
+use dtfel::study::{Shard, Study, Target, Vary};
 use dtfel::text::tidy;
 use numpy::PyArray1;
 use pyo3::create_exception;
@@ -332,6 +333,17 @@ impl Source {
     }
 }
 
+impl Built {
+    /// The scenario as the study engine's target.
+    fn target(self) -> Target {
+        match self {
+            Built::Normal(s) => Target::Normal(s),
+            Built::General(s) => Target::General(s),
+            Built::Channels(s) => Target::Channels(s),
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Analysis
 
@@ -600,9 +612,12 @@ fn simulate<'py>(py: Python<'py>, kind: &str, obj: &Bound<'py, PyAny>) -> PyResu
     ))
 }
 
-/// A (Kp, Kd) sweep of a two-tap scenario: `map.csv`'s columns
-/// `(kp, kd, outcome, rms_tail, diverged_at, growth_rate)` (NaN for an empty cell).
+/// A (Kp, Kd) sweep of the two gains of one channel of a scenario of any
+/// kind (`channel` 1-based, as the command line's `--channel`): `map.csv`'s
+/// columns `(kp, kd, outcome, rms_tail, diverged_at, growth_rate)` (NaN for
+/// an empty cell).
 #[pyfunction]
+#[pyo3(signature = (kind, obj, kp, kd, tol, channel=None))]
 #[allow(clippy::type_complexity)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -611,6 +626,7 @@ fn sweep<'py>(
     kp: &str,
     kd: &str,
     tol: f64,
+    channel: Option<i64>,
 ) -> PyResult<(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -620,26 +636,36 @@ fn sweep<'py>(
     Bound<'py, PyArray1<f64>>,
 )> {
     let src = source(kind, obj)?;
-    let scenario = src.scenario()?;
+    let target = src.build()?.target();
     let kpa = GridAxis::parse("kp", kp).map_err(|e| to_py(None, e))?;
     let kda = GridAxis::parse("kd", kd).map_err(|e| to_py(None, e))?;
-    if !tol.is_finite() || tol <= 0.0 {
-        return Err(config("tol: must be a positive number"));
+    if !tol.is_finite() || tol <= 0.0 || tol > 10.0 {
+        return Err(config(
+            "tol: must be a positive number at most 10 (the bounded multiple)",
+        ));
     }
-    if scenario.controller.gains.len() != 2 {
-        return Err(config(format!(
-            "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {}",
-            src.shown,
-            scenario.controller.gains.len()
-        )));
-    }
-    let map = interruptible(py, |_| {
+    let channel = channel
+        .map(|i| {
+            usize::try_from(i)
+                .map_err(|_| config(format!("channel: {i} is not a channel number (1, 2, ..)")))
+        })
+        .transpose()?;
+    // `channel`'s own errors name the argument; a channel without two taps
+    // is an error of the scenario's gains.
+    let ch = target
+        .sweep_channel("channel", channel)
+        .map_err(|e| match &e {
+            dtfel::Error::Invalid { field, .. } if field == "channel" => to_py(None, e),
+            _ => to_py(Some(&src.shown), e),
+        })?;
+    let (map, _) = interruptible(py, |_| {
         // The shared outcome rules, with `tol` as the converged tolerance.
         let rules = dtfel::sim::OutcomeRules {
             converged_tol: tol,
             ..dtfel::sim::OutcomeRules::default()
         };
-        dtfel::sim::sweep(&scenario, &kpa, &kda, &rules, &|_| {}).map_err(|e| to_py(None, e))
+        sweep_target(target, ch, &kpa, &kda, &rules, Shard::ALL, &|_| {})
+            .map_err(|e| to_py(None, e))
     })?;
     let n = map.kp.len();
     let m = map.points.len();
@@ -687,7 +713,8 @@ fn study<'py>(
     shard_count: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let src = source(kind, obj)?;
-    src.scenario()?;
+    // Validated as the command line validates it, whatever its kind.
+    src.build()?;
     let vs = vary
         .iter()
         .map(|(p, t)| Vary::from_parts(&format!("vary {p}"), p, t))

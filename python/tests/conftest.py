@@ -24,9 +24,9 @@ def _general(path):
     )
 
 
-# Every shipped scenario is simulated by the package (the parity test);
-# sweeps and studies take one-channel normal-form plants only, as the command
-# line does.
+# Every shipped scenario is simulated by the package (the parity test); the
+# one-channel normal-form ones are also swept and studied there, the others in
+# test_channels.py.
 SCENARIOS = [p for p in ALL_SCENARIOS if not _general(p)]
 GENERAL_SCENARIOS = [p for p in ALL_SCENARIOS if _general(p)]
 

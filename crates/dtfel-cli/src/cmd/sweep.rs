@@ -35,43 +35,15 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         ));
     }
     let rules = rules_for(tol);
-    let p = target.channels();
-    let channel = match (args.channel, p) {
-        (Some(_), 1) => {
-            return Err(usage(format!(
-                "--channel: {} has one channel; --channel picks one of several",
-                args.scenario.display()
-            )));
-        }
-        (Some(i), _) if i == 0 || i > p => {
-            return Err(usage(format!(
-                "--channel: {i} is not a channel of {} (1..{p})",
-                args.scenario.display()
-            )));
-        }
-        (Some(i), _) => Some(i),
-        (None, 1) => None,
-        (None, _) => {
-            return Err(usage(format!(
-                "--channel: {} has {p} channels; say whose gains to sweep (--channel 1..{p})",
-                args.scenario.display()
-            )));
-        }
-    };
-    let ch = channel.map_or(0, |i| i - 1);
-    let taps = target.gains(ch).map_or(0, <[f64]>::len);
-    if taps != 2 {
-        return Err(usage(match channel {
-            None => format!(
-                "{}: controller.gains: a sweep needs exactly two taps (Kp = K1, Kd = K2); the scenario has {taps}",
-                args.scenario.display()
-            ),
-            Some(i) => format!(
-                "{}: controller.gains[{i}]: a sweep needs exactly two taps (Kp = K1, Kd = K2); channel {i} has {taps}",
-                args.scenario.display()
-            ),
-        }));
-    }
+    // --channel's own errors name the flag; a channel without two taps is
+    // an error of the scenario file's gains.
+    let ch = target
+        .sweep_channel("--channel", args.channel)
+        .map_err(|e| match &e {
+            dtfel::Error::Invalid { field, .. } if field == "--channel" => from_lib(e),
+            _ => usage(format!("{}: {e}", args.scenario.display())),
+        })?;
+    let channel = args.channel;
     let threads = limits::threads(run.threads, run.threads_unchecked)?;
     limits::grid_points(kp.n, kd.n, limits::MAX_SWEEP_POINTS, args.points_unchecked)?;
     let tx = output::OutputDir::begin(

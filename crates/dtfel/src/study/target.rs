@@ -314,3 +314,54 @@ impl Target {
         }
     }
 }
+
+impl Target {
+    /// The channel (0-based) whose gains `Kp = K1`, `Kd = K2` a sweep varies,
+    /// from the caller's choice `channel` (1-based): required when the
+    /// scenario has several channels, refused when it has one, and the
+    /// channel must have exactly two taps. `field` is what the caller calls
+    /// the choice (its errors name it); a channel without two taps is an
+    /// error of `controller.gains` (`controller.gains[i]` with several).
+    pub fn sweep_channel(&self, field: &str, channel: Option<usize>) -> Result<usize> {
+        let p = self.channels();
+        let ch = match (channel, p) {
+            (Some(_), 1) => {
+                return Err(Error::invalid(
+                    field,
+                    format!("the scenario has one channel; {field} picks one of several"),
+                ));
+            }
+            (Some(i), _) if i == 0 || i > p => {
+                return Err(Error::invalid(
+                    field,
+                    format!("{i} is not a channel of the scenario (1..{p})"),
+                ));
+            }
+            (Some(i), _) => i - 1,
+            (None, 1) => 0,
+            (None, _) => {
+                return Err(Error::invalid(
+                    field,
+                    format!(
+                        "the scenario has {p} channels; say whose gains to sweep ({field} 1..{p})"
+                    ),
+                ));
+            }
+        };
+        let taps = self.gains(ch).map_or(0, <[f64]>::len);
+        if taps != 2 {
+            let two = "a sweep needs exactly two taps (Kp = K1, Kd = K2)";
+            return Err(match channel {
+                None => Error::invalid(
+                    "controller.gains",
+                    format!("{two}; the scenario has {taps}"),
+                ),
+                Some(i) => Error::invalid(
+                    format!("controller.gains[{i}]"),
+                    format!("{two}; channel {i} has {taps}"),
+                ),
+            });
+        }
+        Ok(ch)
+    }
+}
