@@ -18,7 +18,8 @@
 # Usage: bench/compare-loops.sh   (STEPS=10000000 ROUNDS=3 STEPS_CHECK=10000,
 #                                  VENV=/tmp/dtfel-bench-venv, CARGO_TARGET_DIR honoured;
 #                                  needs valgrind, gcc; NO_NUMBA=1 skips numba,
-#                                  NO_BUILD=1 takes the binary as it is)
+#                                  NO_BUILD=1 takes the binary as it is, built
+#                                  first if missing)
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -33,7 +34,10 @@ trap 'rm -rf "$tmp"' EXIT
 load() { uptime | sed 's/.*load average: //'; }
 
 echo "== build; load $(load)"
-[ -n "${NO_BUILD:-}" ] || cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+# NO_BUILD=1 takes the binary as it is, if there is one (a clean checkout builds it).
+if [ -z "${NO_BUILD:-}" ] || [ ! -x "$bin" ]; then
+    cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+fi
 rustc -C opt-level=3 -o "$tmp/s1_rust" "$root/bench/loops/s1_loop.rs"
 gcc -O2 -o "$tmp/s1_c" "$root/bench/loops/s1_loop.c" -lm
 numba=

@@ -213,6 +213,12 @@ impl Bin {
     }
 }
 
+/// `sin(x)` as expressions compute it (the `libm` crate's).
+#[inline(always)]
+pub fn sin(x: f64) -> f64 {
+    Func::Sin.apply(x)
+}
+
 /// A function of [`FUNCTIONS`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Func {
@@ -433,6 +439,25 @@ impl Expr {
     pub fn constant(&self) -> Option<f64> {
         match self.shape {
             Shape::Const(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// `Some((c, v))` if the expression is `c * v` (e.g. `-0.5*x1`): a loop
+    /// specialised to this shape computes `c * v` itself, the same operation
+    /// [`eval`](Self::eval) does for it.
+    pub fn scaled_var(&self) -> Option<(f64, Var)> {
+        match self.shape {
+            Shape::MulKLoad(c, v) => Some((c, v)),
+            _ => None,
+        }
+    }
+
+    /// `Some(v)` if the expression is `sin(v)` (e.g. `sin(u1)`); its value is
+    /// [`sin`]`(v)`, as [`eval`](Self::eval) computes it.
+    pub fn sin_of_var(&self) -> Option<Var> {
+        match self.shape {
+            Shape::SinLoad(v) => Some(v),
             _ => None,
         }
     }

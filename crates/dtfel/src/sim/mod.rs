@@ -24,6 +24,8 @@ pub use run::{
     NoTrace, Outcome, OwnedRow, Run, RunInfo, Summary, SummaryOnly, TraceRow, TraceSink, VecTrace,
     run,
 };
+#[doc(hidden)]
+pub use run::{run_interpreted, specialised};
 pub use scenario::{ControllerConfig, LawKind, Scenario};
 pub use signal::{Disturbance, Reference};
 pub use spec::ScenarioSpec;

@@ -8,7 +8,7 @@ use super::signal::{Disturbance, Reference};
 use crate::error::{Error, Result};
 use crate::gains::ErrorModel;
 use crate::passivity::{self, SprSettings};
-use crate::plant::{DesiredSignals, Expr, History, Plant, Signals};
+use crate::plant::{DesiredSignals, Expr, History, Plant, Signals, Var, expr};
 use dtfel_core::nalgebra::{SMatrix, SVector};
 use dtfel_core::{AdaptationGain, Controller, Law, Safeguards, StepInput};
 use nalgebra::DMatrix;
@@ -217,6 +217,30 @@ pub struct Run {
 
 /// Runs a scenario, sending every `scenario.every`-th row to `sink`.
 pub fn run(s: &Scenario, sink: &mut dyn TraceSink) -> Result<Run> {
+    if let Some(model) = ScaledAndSine::new(s) {
+        return match s.controller.gains.len() {
+            1 => run_direct::<1>(s, sink, model),
+            2 => run_direct::<2>(s, sink, model),
+            3 => run_direct::<3>(s, sink, model),
+            4 => run_direct::<4>(s, sink, model),
+            _ => run_interpreted(s, sink),
+        };
+    }
+    run_interpreted(s, sink)
+}
+
+/// Whether [`run`] takes a loop specialised to the scenario's expression
+/// shapes (else every expression is interpreted).
+#[doc(hidden)]
+pub fn specialised(s: &Scenario) -> bool {
+    ScaledAndSine::new(s).is_some() && (1..=4).contains(&s.controller.gains.len())
+}
+
+/// [`run`] with every expression interpreted, also where `run` takes a loop
+/// specialised to the expressions' shapes (the tests compare the two bit
+/// for bit).
+#[doc(hidden)]
+pub fn run_interpreted(s: &Scenario, sink: &mut dyn TraceSink) -> Result<Run> {
     let m = s.controller.gains.len();
     let nb = s.controller.basis.len();
     macro_rules! by_n {
@@ -381,7 +405,12 @@ impl Stats {
     fn take(&mut self, k: u64, e: f64, xd: f64, every: u64) -> bool {
         self.rows += 1;
         self.sum_sq += e * e;
-        self.max_abs = self.max_abs.max(e.abs());
+        // `max_abs.max(|e|)` without its NaN handling: `max_abs` is never
+        // NaN, and a NaN `e` leaves it as `max` does.
+        let a = e.abs();
+        if a > self.max_abs {
+            self.max_abs = a;
+        }
         self.windows.push(k, e, xd);
         if self.skip > 0 {
             self.skip -= 1;
@@ -408,6 +437,17 @@ impl Stats {
         }
         dv
     }
+}
+
+/// Whether `u` and every entry of `theta` are finite: `x * 0` is `±0` for a
+/// finite `x` and NaN otherwise, so one comparison tests them all.
+#[inline(always)]
+fn all_finite<const N: usize>(u: f64, theta: &SVector<f64, N>) -> bool {
+    let mut z = u * 0.0;
+    for t in theta.iter() {
+        z += t * 0.0;
+    }
+    z == 0.0
 }
 
 /// Sends a kept row, completed by the next step's `e1`, `v` and `dV`.
@@ -451,7 +491,7 @@ fn keep_row<const M: usize, const N: usize>(
     y: f64,
     [u, u_ff, u_fb, u_ad, g]: [f64; 5],
     theta_hat: SVector<f64, N>,
-    error_state: &SVector<f64, M>,
+    error_state: SVector<f64, M>,
     v: Option<f64>,
 ) {
     p.k = k;
@@ -464,7 +504,7 @@ fn keep_row<const M: usize, const N: usize>(
     p.u_ad = u_ad;
     p.g = g;
     p.theta_hat = theta_hat;
-    p.error_state = *error_state;
+    p.error_state = error_state;
     p.lyapunov = v;
 }
 
@@ -577,6 +617,172 @@ fn model_output<const N: usize>(
     f + u + w
 }
 
+/// How the loop computes the model each step: `f0(k)` and `phi(k)` for the
+/// controller, and the plant's next output.
+trait LoopModel<const N: usize> {
+    /// `(f0(k), phi(k))` of the controller's model.
+    fn regressors(&self, s: &Scenario, hist: &History) -> (f64, SVector<f64, N>);
+    /// `y(k+n)` from `u(k)`, `w(k)` and the step's `f0`, `phi`.
+    fn next_output(
+        &self,
+        s: &Scenario,
+        hist: &History,
+        f0: f64,
+        phi: &SVector<f64, N>,
+        u: f64,
+        w: f64,
+    ) -> f64;
+}
+
+/// Any scenario: the expressions interpreted ([`Expr::eval`]).
+struct Interpreted<const N: usize> {
+    inverse: bool,
+    /// The plant's known part and basis are the controller's and are read on
+    /// the same signals: they are evaluated once a step (the same arithmetic
+    /// as `Plant::next_output`, so the result is bit for bit the same).
+    shared: bool,
+    /// The plant's `theta` (used only when shared; the plant may have fewer
+    /// basis functions than the controller otherwise).
+    theta: SVector<f64, N>,
+}
+
+impl<const N: usize> Interpreted<N> {
+    fn new(s: &Scenario) -> Self {
+        let inverse = s.controller.law == LawKind::InverseModel;
+        Self {
+            inverse,
+            shared: !inverse && s.matched(),
+            theta: SVector::from_fn(|i, _| s.plant.theta().get(i).copied().unwrap_or(0.0)),
+        }
+    }
+}
+
+impl<const N: usize> LoopModel<N> for Interpreted<N> {
+    #[inline(always)]
+    fn regressors(&self, s: &Scenario, hist: &History) -> (f64, SVector<f64, N>) {
+        if self.inverse {
+            eval_on_reference::<N>(&s.controller, hist, &s.reference)
+        } else {
+            eval_model::<N>(&s.controller.known, &s.controller.basis, hist)
+        }
+    }
+
+    #[inline(always)]
+    fn next_output(
+        &self,
+        s: &Scenario,
+        hist: &History,
+        f0: f64,
+        phi: &SVector<f64, N>,
+        u: f64,
+        w: f64,
+    ) -> f64 {
+        if self.shared {
+            model_output(f0, phi, &self.theta, u, w)
+        } else {
+            plant_output(&s.plant, hist, u, w)
+        }
+    }
+}
+
+/// A variable of the history read directly: `y(k + offset)` or `u(k + offset)`
+/// (what [`Signals`] for [`History`] reads for `x_i`, `y_j`, `u_j`).
+#[derive(Debug, Clone, Copy)]
+struct Tap {
+    input: bool,
+    offset: i64,
+}
+
+impl Tap {
+    fn of(v: Var) -> Option<Self> {
+        match v {
+            Var::X(i) => Some(Self {
+                input: false,
+                offset: i as i64 - 1,
+            }),
+            Var::Y(j) => Some(Self {
+                input: false,
+                offset: -(j as i64),
+            }),
+            Var::U(j) => Some(Self {
+                input: true,
+                offset: -(j as i64),
+            }),
+            Var::K | Var::Slot(_) => None,
+        }
+    }
+
+    #[inline(always)]
+    fn read(self, h: &History) -> f64 {
+        let t = h.time() + self.offset;
+        if self.input { h.u(t) } else { h.y(t) }
+    }
+}
+
+/// The commonest model, compiled to direct code: known part `c * v`, one
+/// basis function `sin(v')` (S1 and its variants: `-0.5*x1`, `sin(u1)`), the
+/// controller's model the plant's, a law other than `inverse-model`. The loop
+/// that takes it has no dispatch on the expressions' shapes or variables.
+#[derive(Debug, Clone, Copy)]
+struct ScaledAndSine {
+    c: f64,
+    known: Tap,
+    basis: Tap,
+    theta: f64,
+}
+
+impl ScaledAndSine {
+    fn new(s: &Scenario) -> Option<Self> {
+        let c = &s.controller;
+        if c.law == LawKind::InverseModel || c.basis.len() != 1 || !s.matched() {
+            return None;
+        }
+        let (k, v) = c.known.scaled_var()?;
+        Some(Self {
+            c: k,
+            known: Tap::of(v)?,
+            basis: Tap::of(c.basis[0].sin_of_var()?)?,
+            theta: *s.plant.theta().first()?,
+        })
+    }
+}
+
+impl LoopModel<1> for ScaledAndSine {
+    #[inline(always)]
+    fn regressors(&self, _: &Scenario, hist: &History) -> (f64, SVector<f64, 1>) {
+        (
+            self.c * self.known.read(hist),
+            SVector::from([expr::sin(self.basis.read(hist))]),
+        )
+    }
+
+    #[inline(always)]
+    fn next_output(
+        &self,
+        _: &Scenario,
+        _: &History,
+        f0: f64,
+        phi: &SVector<f64, 1>,
+        u: f64,
+        w: f64,
+    ) -> f64 {
+        model_output(f0, phi, &SVector::from([self.theta]), u, w)
+    }
+}
+
+/// [`run_sized`] for the [`ScaledAndSine`] model.
+fn run_direct<const M: usize>(
+    s: &Scenario,
+    sink: &mut dyn TraceSink,
+    model: ScaledAndSine,
+) -> Result<Run> {
+    match AnyLaw::<M, 1>::new(&s.controller, s.plant.theta())? {
+        AnyLaw::Fel(l) => drive::<M, 1, _, _>(s, sink, l, model),
+        AnyLaw::Composite(l) => drive::<M, 1, _, _>(s, sink, l, model),
+        other => drive::<M, 1, _, _>(s, sink, other, model),
+    }
+}
+
 fn run_sized<const M: usize, const N: usize>(
     s: &Scenario,
     sink: &mut dyn TraceSink,
@@ -584,18 +790,20 @@ fn run_sized<const M: usize, const N: usize>(
     // The laws of the paper's figures (`fel`, `composite`) get a loop of
     // their own, with the law's arithmetic inlined; the others share one
     // that dispatches on the law each step.
+    let model = Interpreted::<N>::new(s);
     match AnyLaw::<M, N>::new(&s.controller, s.plant.theta())? {
-        AnyLaw::Fel(l) => drive::<M, N, _>(s, sink, l),
-        AnyLaw::Composite(l) => drive::<M, N, _>(s, sink, l),
-        other => drive::<M, N, _>(s, sink, other),
+        AnyLaw::Fel(l) => drive::<M, N, _, _>(s, sink, l, model),
+        AnyLaw::Composite(l) => drive::<M, N, _, _>(s, sink, l, model),
+        other => drive::<M, N, _, _>(s, sink, other, model),
     }
 }
 
-/// The simulation loop for law `L`.
-fn drive<const M: usize, const N: usize, L: Law<M, N>>(
+/// The simulation loop for law `L` and model `Mo`.
+fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
     s: &Scenario,
     sink: &mut dyn TraceSink,
     law: L,
+    model: Mo,
 ) -> Result<Run> {
     let c = &s.controller;
     let n = s.order();
@@ -661,16 +869,7 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
         (None, None, None)
     };
     let monitor = monitor.as_ref().map(SizedMonitor::<M, N>::new);
-    let inverse = c.law == LawKind::InverseModel;
     let xd = |t: i64| s.reference.at(t);
-    // The plant's known part and basis are the controller's and are read on
-    // the same signals: evaluate them once per step (same arithmetic as
-    // `Plant::next_output`, so the result is bit for bit the same).
-    let shared = !inverse && s.matched();
-    // (Only used when shared; the plant may have fewer basis functions than
-    // the controller otherwise.)
-    let theta_true: SVector<f64, N> =
-        SVector::from_fn(|i, _| s.plant.theta().get(i).copied().unwrap_or(0.0));
     let ni = n as i64;
     // x_d(k .. k+n), each evaluated once: x_d(t) lives at `t & mask`. The
     // reference and the disturbance were checked finite over the whole run
@@ -681,6 +880,9 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
         finite_signal("reference.expr", xd(t), t)?;
     }
     let mut xd_win = Ahead::new(&s.reference, s.steps as i64 + ni);
+    // Every `|y| <= limit` is finite; an infinite (or NaN) limit stops no
+    // finite output, as `|y| > divergence_limit` does.
+    let limit = s.divergence_limit.min(f64::MAX);
     let mut w_block = [0.0; W_BLOCK];
 
     let mut stats = Stats {
@@ -721,11 +923,7 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
         if k % W_BLOCK as u64 == 0 {
             fill_disturbance(&s.disturbance, k, s.steps, &mut w_block);
         }
-        let (f0, phi) = if inverse {
-            eval_on_reference::<N>(c, &hist, &s.reference)
-        } else {
-            eval_model::<N>(&c.known, &c.basis, &hist)
-        };
+        let (f0, phi) = model.regressors(s, &hist);
         let input = StepInput {
             x_n: hist.x_n(),
             x_d: xd_win.get(ki + ni - 1),
@@ -749,17 +947,13 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
                 have_pending = false;
             }
         }
-        if !u.is_finite() || rep.theta_hat.iter().any(|t| !t.is_finite()) {
+        if !all_finite(u, &rep.theta_hat) {
             diverged_at = Some(k);
             break;
         }
         last_theta = rep.theta_hat;
         let w = w_block[(k % W_BLOCK as u64) as usize];
-        let y_next = if shared {
-            model_output(f0, &phi, &theta_true, u, w)
-        } else {
-            plant_output(&s.plant, &hist, u, w)
-        };
+        let y_next = model.next_output(s, &hist, f0, &phi, u, w);
         let yk = hist.y(ki);
         let xdk = xd_win.get(ki);
         if stats.take(k, yk - xdk, xdk, s.every) {
@@ -771,14 +965,15 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
                 yk,
                 cols,
                 rep.theta_hat,
-                ctrl.error_state(),
+                *ctrl.error_state(),
                 v_now,
             );
             have_pending = true;
         }
         v_prev = v_now;
         hist.advance(u, y_next);
-        if !y_next.is_finite() || y_next.abs() > s.divergence_limit {
+        // `!y_next.is_finite() || |y_next| > divergence_limit` in one test.
+        if !(y_next.abs() <= limit) {
             diverged_at = Some(k + n as u64);
             break;
         }
@@ -808,13 +1003,16 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>>(
         emit(&pending, None, None, None, sink);
     }
     let rows = stats.rows.max(1) as f64;
-    let judged = assess(&stats.windows, diverged_at, &OutcomeRules::default());
+    // (A copy: a reference into `stats` would keep the loop's statistics in
+    // memory rather than in registers.)
+    let windows = stats.windows;
+    let judged = assess(&windows, diverged_at, &OutcomeRules::default());
     Ok(Run {
         summary: Summary {
             behaviour: judged.behaviour,
             tail_rms_error: judged.tail_rms_error,
             growth_rate: judged.growth_rate,
-            windows: stats.windows,
+            windows,
             outcome: if diverged_at.is_some() {
                 Outcome::Diverged
             } else {

@@ -23,6 +23,7 @@ mod oracle;
 mod outcomes;
 mod reproduce_targets;
 mod sim_core_agreement;
+mod sim_direct;
 mod sim_first_steps;
 mod sim_lyapunov;
 mod sim_paper;

@@ -1,0 +1,150 @@
+//! The simulation loop specialised to the commonest model (known part
+//! `c * v`, one basis function `sin(v')`) against the interpreted loop: on
+//! random scenarios of that shape (variables `x_i`, `y_j`, `u_j`, random
+//! constants, orders, gains, laws, references, disturbances and safeguards)
+//! every trace column of every row and the whole run (summary, monitor) are
+//! the same bit for bit.
+
+use crate::common::{Rng, no_csv};
+use dtfel::sim::spec::ScenarioSpec;
+use dtfel::sim::{Scenario, VecTrace, run, run_interpreted, specialised};
+
+fn var(rng: &mut Rng, order: usize) -> String {
+    match rng.int(0, 2) {
+        0 => format!("x{}", rng.int(1, order)),
+        1 => format!("y{}", rng.int(1, 3)),
+        _ => format!("u{}", rng.int(1, 3)),
+    }
+}
+
+fn scenario(rng: &mut Rng) -> String {
+    let order = rng.int(1, 3);
+    let m = rng.int(order, 4);
+    let gains: Vec<String> = (0..m)
+        .map(|i| {
+            format!(
+                "{:?}",
+                if i + 1 == m {
+                    1.0
+                } else {
+                    rng.uniform(-0.9, 0.9)
+                }
+            )
+        })
+        .collect();
+    let law = [
+        "fel",
+        "composite",
+        "oracle",
+        "normalized-gradient",
+        "augmented-fel",
+        "fixed",
+    ][rng.int(0, 5)];
+    let mut extra = String::new();
+    if rng.coin(0.2) {
+        extra += &format!("leakage = {:?}\n", rng.uniform(0.001, 0.1));
+    }
+    if rng.coin(0.2) {
+        extra += &format!("dead_zone = {:?}\n", rng.uniform(0.001, 0.1));
+    }
+    if rng.coin(0.2) {
+        extra += "projection = { min = [-0.5], max = [0.5] }\n";
+    }
+    if rng.coin(0.2) {
+        extra += "u_limits = [-3.0, 3.0]\n";
+    }
+    let reference = if rng.coin(0.5) {
+        format!(
+            "kind = \"sine\"\namplitude = {:?}\nperiod = {:?}",
+            rng.uniform(0.1, 2.0),
+            rng.uniform(5.0, 200.0)
+        )
+    } else {
+        format!("kind = \"step\"\namplitude = {:?}", rng.uniform(-2.0, 2.0))
+    };
+    format!(
+        r#"name = "direct"
+steps = {steps}
+
+[plant]
+order = {order}
+known = "{c:?}*{kv}"
+basis = ["sin({bv})"]
+theta = [{theta:?}]
+initial = [{initial}]
+
+[reference]
+{reference}
+
+[disturbance]
+kind = "pulse"
+amplitude = {w:?}
+start = 30
+end = 60
+
+[controller]
+law = "{law}"
+gains = [{gains}]
+gamma = {gamma:?}
+{extra}"#,
+        steps = rng.int(1, 400),
+        c = rng.uniform(-0.9, 0.9),
+        kv = var(rng, order),
+        bv = var(rng, order),
+        theta = rng.uniform(-0.5, 0.5),
+        initial = (0..order)
+            .map(|_| format!("{:?}", rng.uniform(-1.0, 1.0)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        w = rng.uniform(0.0, 0.5),
+        gains = gains.join(", "),
+        gamma = rng.uniform(0.01, 0.5),
+    )
+}
+
+#[test]
+fn specialised_loop_equals_interpreted_loop_bit_for_bit() {
+    let mut rng = Rng::new(0x5151_d1ec);
+    let (mut compared, mut rows) = (0, 0);
+    for _ in 0..400 {
+        let text = scenario(&mut rng);
+        let Ok(spec) = ScenarioSpec::from_toml_str(&text) else {
+            continue;
+        };
+        let Ok(s) = Scenario::from_spec(&spec, &no_csv) else {
+            continue;
+        };
+        assert!(specialised(&s), "not specialised:\n{text}");
+        let (mut a, mut b) = (VecTrace::default(), VecTrace::default());
+        let fast = run(&s, &mut a);
+        let slow = run_interpreted(&s, &mut b);
+        // Debug prints every f64 so that it reads back to the same bits
+        // (and tells -0 from 0).
+        assert_eq!(format!("{fast:?}"), format!("{slow:?}"), "{text}");
+        assert_eq!(a.0.len(), b.0.len(), "{text}");
+        for (x, y) in a.0.iter().zip(&b.0) {
+            assert_eq!(format!("{x:?}"), format!("{y:?}"), "{text}");
+        }
+        compared += 1;
+        rows += a.0.len();
+    }
+    assert!(
+        compared >= 200 && rows >= 20_000,
+        "{compared} scenarios, {rows} rows"
+    );
+}
+
+#[test]
+fn other_shapes_take_the_interpreted_loop() {
+    let s1 = include_str!("../../../../scenarios/s1.toml");
+    let load =
+        |t: &str| Scenario::from_spec(&ScenarioSpec::from_toml_str(t).unwrap(), &no_csv).unwrap();
+    assert!(specialised(&load(s1)));
+    for (from, to) in [
+        ("known = \"-0.5*x1\"", "known = \"-0.5*x1 + 0.1\""),
+        ("basis = [\"sin(u1)\"]", "basis = [\"cos(u1)\"]"),
+        ("law = \"composite\"", "law = \"inverse-model\""),
+    ] {
+        assert!(!specialised(&load(&s1.replace(from, to))), "{to}");
+    }
+}
