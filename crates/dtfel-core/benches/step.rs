@@ -5,9 +5,11 @@
 //! * `step/<law> M=2 N=1` against `regressor/<law> P=1 M=2 N=1`: the regressor-form
 //!   controller at the single-channel size (tight capacities), the pair whose ratio
 //!   BENCHMARKS.md records; `... escaped`: the same pairs with the controller behind an
-//!   opaque reference (its stores kept, as in a loop that reads the report);
-//!   `regressor/<law> P=1 M=2 N=1 cap=8x8x64` is the same loop in the full-capacity
-//!   type (what the C library holds).
+//!   opaque reference (its stores kept, as in a loop that reads the report). Both
+//!   sides of a pair run the same loop: the same precomputed samples read through
+//!   `black_box`, the same gains, `Gamma`, law parameters and resets, no safeguards;
+//!   `regressor/<law> P=1 M=2 N=1 cap=8x8x64` is the full-capacity type (what the C
+//!   library holds), fed through one input buffer refilled each step.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dtfel_core::nalgebra::SVector;
@@ -83,7 +85,13 @@ fn bench_law<L: Law<2, N>, const N: usize, const ESCAPED: bool>(
     });
 }
 
-fn bench_regressor<const P: usize, const M: usize, const N: usize, const ESCAPED: bool>(
+fn bench_regressor<
+    const P: usize,
+    const M: usize,
+    const N: usize,
+    const ESCAPED: bool,
+    const BUFFERED: bool,
+>(
     c: &mut Criterion,
     name: &str,
     law: RegressorLaw<P, N>,
@@ -100,40 +108,56 @@ fn bench_regressor<const P: usize, const M: usize, const N: usize, const ESCAPED
     } else {
         &mut owned
     };
-    // One input buffer refilled from compact samples, as a simulator does (1024
-    // full-capacity inputs would not fit in cache).
-    let inp = regressor_inputs::<1, 1, 1>();
-    let mut buf = Box::new(RegressorInput::<P, N>::zeros());
     let mut i = 0usize;
-    c.bench_function(name, |b| {
-        b.iter(|| {
-            let j = i & 1023;
-            if j == 0 {
-                ctl.reset();
-            }
-            i = i.wrapping_add(1);
-            let s = black_box(&inp[j]);
-            buf.output[0] = s.output[0];
-            buf.target[0] = s.target[0];
-            buf.preview[0] = s.preview[0];
-            buf.known[0] = s.known[0];
-            buf.regressor[0][0] = s.regressor[0][0];
-            black_box(ctl.step(&buf)[0])
-        })
-    });
+    if BUFFERED {
+        // Full capacity: one input buffer refilled from compact samples, as a
+        // simulator does (1024 inputs of 4 KiB would not fit in cache).
+        let inp = regressor_inputs::<1, 1, 1>();
+        let mut buf = Box::new(RegressorInput::<P, N>::zeros());
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let j = i & 1023;
+                if j == 0 {
+                    ctl.reset();
+                }
+                i = i.wrapping_add(1);
+                let s = black_box(&inp[j]);
+                buf.output[0] = s.output[0];
+                buf.target[0] = s.target[0];
+                buf.preview[0] = s.preview[0];
+                buf.known[0] = s.known[0];
+                buf.regressor[0][0] = s.regressor[0][0];
+                black_box(ctl.step(&buf)[0])
+            })
+        });
+    } else {
+        // Sized: the same loop as `bench_law`'s, sample for sample (precomputed
+        // inputs read through `black_box`, no copy the single-channel side does not make).
+        let inp = regressor_inputs::<P, N, 1>();
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let j = i & 1023;
+                if j == 0 {
+                    ctl.reset();
+                }
+                i = i.wrapping_add(1);
+                black_box(ctl.step(black_box(&inp[j]))[0])
+            })
+        });
+    }
 }
 
 fn step(c: &mut Criterion) {
     bench_law::<_, 3, false>(c, "step/fel M=2 N=3", Fel::new(-1.0).unwrap());
     bench_law::<_, 3, false>(c, "step/composite M=2 N=3", Composite::new(0.25).unwrap());
     bench_law::<_, 1, false>(c, "step/fel M=2 N=1", Fel::new(-1.0).unwrap());
-    bench_regressor::<1, 2, 1, false>(
+    bench_regressor::<1, 2, 1, false, false>(
         c,
         "regressor/fel P=1 M=2 N=1",
         RegressorLaw::Fel { alpha: -1.0 },
     );
     bench_law::<_, 1, false>(c, "step/composite M=2 N=1", Composite::new(0.25).unwrap());
-    bench_regressor::<1, 2, 1, false>(
+    bench_regressor::<1, 2, 1, false, false>(
         c,
         "regressor/composite P=1 M=2 N=1",
         RegressorLaw::Composite {
@@ -142,7 +166,7 @@ fn step(c: &mut Criterion) {
         },
     );
     bench_law::<_, 1, true>(c, "step/fel M=2 N=1 escaped", Fel::new(-1.0).unwrap());
-    bench_regressor::<1, 2, 1, true>(
+    bench_regressor::<1, 2, 1, true, false>(
         c,
         "regressor/fel P=1 M=2 N=1 escaped",
         RegressorLaw::Fel { alpha: -1.0 },
@@ -152,7 +176,7 @@ fn step(c: &mut Criterion) {
         "step/composite M=2 N=1 escaped",
         Composite::new(0.25).unwrap(),
     );
-    bench_regressor::<1, 2, 1, true>(
+    bench_regressor::<1, 2, 1, true, false>(
         c,
         "regressor/composite P=1 M=2 N=1 escaped",
         RegressorLaw::Composite {
@@ -160,12 +184,12 @@ fn step(c: &mut Criterion) {
             aux: None,
         },
     );
-    bench_regressor::<8, 8, 64, false>(
+    bench_regressor::<8, 8, 64, false, true>(
         c,
         "regressor/fel P=1 M=2 N=1 cap=8x8x64",
         RegressorLaw::Fel { alpha: -1.0 },
     );
-    bench_regressor::<8, 8, 64, false>(
+    bench_regressor::<8, 8, 64, false, true>(
         c,
         "regressor/composite P=1 M=2 N=1 cap=8x8x64",
         RegressorLaw::Composite {

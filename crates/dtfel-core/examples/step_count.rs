@@ -1,6 +1,7 @@
 //! A controller-step loop for instruction counting (callgrind; docs/embedded.md):
 //!
-//! `step_count sizes` prints the controllers' sizes; `step_count IMPL LAW N STEPS` with IMPL `single` (the single-channel `Controller`),
+//! `step_count sizes` prints the controllers' sizes; `step_count wall [ROUNDS [STEPS]]` the
+//! interleaved wall-time minima at `N = 1` (see [`wall`]); `step_count IMPL LAW N STEPS` with IMPL `single` (the single-channel `Controller`),
 //! `regressor` (the regressor form at tight capacities `<1, 2, N>`) or `regressor-cap`
 //! (full capacity `<8, 8, 64>`, what the C library holds), LAW `fel` or `composite`,
 //! N `1` or `16` basis functions, two error taps. The inputs are 1024 precomputed
@@ -29,24 +30,28 @@ fn samples<const N: usize>() -> Vec<StepInput<N>> {
         .collect()
 }
 
-fn single<L: Law<2, N>, const N: usize>(law: L, steps: usize) -> f64 {
+/// The single-channel loop, built once: the returned closure runs `steps` steps
+/// (the controller keeps its state from one call to the next).
+fn single<L: Law<2, N>, const N: usize>(law: L) -> impl FnMut(usize) -> f64 {
     let mut boxed: Box<Controller<L, 2, N>> =
         Box::new(Controller::new([0.8, 1.0], AdaptationGain::scalar(0.1).unwrap(), law).unwrap());
-    // The controller escapes (as in a real loop, where the report is read): its
-    // stores are kept.
-    let c = black_box(&mut *boxed);
     let s = samples::<N>();
-    let mut acc = 0.0;
-    for k in 0..steps {
-        acc += c.step(black_box(&s[k & 1023]));
+    move |steps| {
+        // The controller escapes (as in a real loop, where the report is read): its
+        // stores are kept.
+        let c = black_box(&mut *boxed);
+        let mut acc = 0.0;
+        for k in 0..steps {
+            acc += c.step(black_box(&s[k & 1023]));
+        }
+        acc
     }
-    acc
 }
 
+/// The regressor-form loop, built once, as [`single`].
 fn regressor<const P: usize, const N: usize, const NI: usize>(
     law: RegressorLaw<P, N>,
-    steps: usize,
-) -> f64 {
+) -> impl FnMut(usize) -> f64 {
     let mut boxed = Box::new(
         RegressorController::<P, 2, N>::new(
             ErrorStructure::NormalForm,
@@ -56,13 +61,9 @@ fn regressor<const P: usize, const N: usize, const NI: usize>(
         )
         .unwrap(),
     );
-    let c = black_box(&mut *boxed);
     let s = samples::<NI>();
-    // One input buffer refilled from the samples, as a simulator does.
-    let mut input = Box::new(RegressorInput::<P, N>::zeros());
-    let mut acc = 0.0;
-    for k in 0..steps {
-        let x = black_box(&s[k & 1023]);
+    let to_input = |x: &StepInput<NI>| {
+        let mut input = RegressorInput::<P, N>::zeros();
         input.output[0] = x.x_n;
         input.target[0] = x.x_d;
         input.preview[0] = x.x_d_preview;
@@ -70,47 +71,79 @@ fn regressor<const P: usize, const N: usize, const NI: usize>(
         for j in 0..NI {
             input.regressor[0][j] = -x.phi[j];
         }
-        acc += c.step(&input)[0];
-    }
-    acc
-}
-
-/// `step_count wall`: wall time per step of the single-channel controller and the
-/// regressor form at `N = 1`, interleaved in 30 rounds of 10^6 steps each; the
-/// minimum over rounds of each (the least disturbed by other load) and their ratio.
-fn wall() {
-    use std::time::Instant;
-    let time = |f: &dyn Fn(usize) -> f64| {
-        let t = Instant::now();
-        black_box(f(1_000_000));
-        t.elapsed().as_secs_f64() * 1e9 / 1e6
+        input
     };
-    for law in ["fel", "composite"] {
-        let (mut a, mut b) = (f64::INFINITY, f64::INFINITY);
-        for _ in 0..30 {
-            if law == "fel" {
-                a = a.min(time(&|s| single::<_, 1>(Fel::new(-1.0).unwrap(), s)));
-                b = b.min(time(&|s| {
-                    regressor::<1, 1, 1>(RegressorLaw::Fel { alpha: -1.0 }, s)
-                }));
-            } else {
-                a = a.min(time(&|s| single::<_, 1>(Composite::new(0.25).unwrap(), s)));
-                b = b.min(time(&|s| {
-                    regressor::<1, 1, 1>(
-                        RegressorLaw::Composite {
-                            d: [0.25],
-                            aux: None,
-                        },
-                        s,
-                    )
-                }));
+    // Sized: the same loop as `single`'s (precomputed inputs read through
+    // `black_box`, nothing copied that the single-channel loop does not copy).
+    // Full capacity: one input buffer refilled from the samples, as a simulator
+    // does (1024 inputs of 4 KiB would not fit in cache).
+    let sized = P * N <= 64;
+    let inputs: Vec<RegressorInput<P, N>> = if sized {
+        s.iter().map(to_input).collect()
+    } else {
+        Vec::new()
+    };
+    let mut buffer = Box::new(RegressorInput::<P, N>::zeros());
+    move |steps| {
+        let c = black_box(&mut *boxed);
+        let mut acc = 0.0;
+        if sized {
+            for k in 0..steps {
+                acc += c.step(black_box(&inputs[k & 1023]))[0];
+            }
+        } else {
+            for k in 0..steps {
+                let x = black_box(&s[k & 1023]);
+                buffer.output[0] = x.x_n;
+                buffer.target[0] = x.x_d;
+                buffer.preview[0] = x.x_d_preview;
+                buffer.known[0] = -x.f0;
+                for j in 0..NI {
+                    buffer.regressor[0][j] = -x.phi[j];
+                }
+                acc += c.step(&buffer)[0];
             }
         }
-        println!(
-            "{law} N=1: single {a:.2} ns, regressor {b:.2} ns, ratio {:.3}",
-            b / a
-        );
+        acc
     }
+}
+
+/// `step_count wall [ROUNDS [STEPS]]`: wall time per step of the single-channel
+/// controller and the regressor form at `N = 1`, interleaved in ROUNDS (default 200)
+/// rounds of STEPS (default 10^5) steps each, the controllers and inputs built
+/// before the clock starts; the minimum over rounds of each (the least disturbed
+/// by other load: short rounds are more often run undisturbed) and their ratio.
+fn wall(rounds: usize, steps: usize) {
+    use std::time::Instant;
+    let time = |f: &mut dyn FnMut(usize) -> f64| {
+        let t = Instant::now();
+        black_box(f(steps));
+        t.elapsed().as_secs_f64() * 1e9 / steps as f64
+    };
+    let minima = |law: &str, a: &mut dyn FnMut(usize) -> f64, b: &mut dyn FnMut(usize) -> f64| {
+        let (mut ta, mut tb) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..rounds {
+            ta = ta.min(time(a));
+            tb = tb.min(time(b));
+        }
+        println!(
+            "{law} N=1: single {ta:.2} ns, regressor {tb:.2} ns, ratio {:.3}",
+            tb / ta
+        );
+    };
+    minima(
+        "fel",
+        &mut single::<_, 1>(Fel::new(-1.0).unwrap()),
+        &mut regressor::<1, 1, 1>(RegressorLaw::Fel { alpha: -1.0 }),
+    );
+    minima(
+        "composite",
+        &mut single::<_, 1>(Composite::new(0.25).unwrap()),
+        &mut regressor::<1, 1, 1>(RegressorLaw::Composite {
+            d: [0.25],
+            aux: None,
+        }),
+    );
 }
 
 fn main() {
@@ -148,7 +181,9 @@ fn main() {
         return;
     }
     if args.get(1).map(String::as_str) == Some("wall") {
-        wall();
+        let rounds = args.get(2).map_or(200, |r| r.parse().expect("ROUNDS"));
+        let steps = args.get(3).map_or(100_000, |r| r.parse().expect("STEPS"));
+        wall(rounds, steps);
         return;
     }
     let usage = "usage: step_count single|regressor|regressor-cap fel|composite 1|16 STEPS";
@@ -160,48 +195,36 @@ fn main() {
     let fel = || Fel::new(-1.0).unwrap();
     let comp = || Composite::new(0.25).unwrap();
     let acc = match (args[1].as_str(), args[2].as_str(), args[3].as_str()) {
-        ("single", "fel", "1") => single::<_, 1>(fel(), steps),
-        ("single", "fel", "16") => single::<_, 16>(fel(), steps),
-        ("single", "composite", "1") => single::<_, 1>(comp(), steps),
-        ("single", "composite", "16") => single::<_, 16>(comp(), steps),
-        ("regressor", "fel", "1") => regressor::<1, 1, 1>(RegressorLaw::Fel { alpha: -1.0 }, steps),
+        ("single", "fel", "1") => single::<_, 1>(fel())(steps),
+        ("single", "fel", "16") => single::<_, 16>(fel())(steps),
+        ("single", "composite", "1") => single::<_, 1>(comp())(steps),
+        ("single", "composite", "16") => single::<_, 16>(comp())(steps),
+        ("regressor", "fel", "1") => regressor::<1, 1, 1>(RegressorLaw::Fel { alpha: -1.0 })(steps),
         ("regressor", "fel", "16") => {
-            regressor::<1, 16, 16>(RegressorLaw::Fel { alpha: -1.0 }, steps)
+            regressor::<1, 16, 16>(RegressorLaw::Fel { alpha: -1.0 })(steps)
         }
-        ("regressor", "composite", "1") => regressor::<1, 1, 1>(
-            RegressorLaw::Composite {
-                d: [0.25],
-                aux: None,
-            },
-            steps,
-        ),
-        ("regressor", "composite", "16") => regressor::<1, 16, 16>(
-            RegressorLaw::Composite {
-                d: [0.25],
-                aux: None,
-            },
-            steps,
-        ),
+        ("regressor", "composite", "1") => regressor::<1, 1, 1>(RegressorLaw::Composite {
+            d: [0.25],
+            aux: None,
+        })(steps),
+        ("regressor", "composite", "16") => regressor::<1, 16, 16>(RegressorLaw::Composite {
+            d: [0.25],
+            aux: None,
+        })(steps),
         ("regressor-cap", "fel", "1") => {
-            regressor::<8, 64, 1>(RegressorLaw::Fel { alpha: -1.0 }, steps)
+            regressor::<8, 64, 1>(RegressorLaw::Fel { alpha: -1.0 })(steps)
         }
         ("regressor-cap", "fel", "16") => {
-            regressor::<8, 64, 16>(RegressorLaw::Fel { alpha: -1.0 }, steps)
+            regressor::<8, 64, 16>(RegressorLaw::Fel { alpha: -1.0 })(steps)
         }
-        ("regressor-cap", "composite", "1") => regressor::<8, 64, 1>(
-            RegressorLaw::Composite {
-                d: [0.25; 8],
-                aux: None,
-            },
-            steps,
-        ),
-        ("regressor-cap", "composite", "16") => regressor::<8, 64, 16>(
-            RegressorLaw::Composite {
-                d: [0.25; 8],
-                aux: None,
-            },
-            steps,
-        ),
+        ("regressor-cap", "composite", "1") => regressor::<8, 64, 1>(RegressorLaw::Composite {
+            d: [0.25; 8],
+            aux: None,
+        })(steps),
+        ("regressor-cap", "composite", "16") => regressor::<8, 64, 16>(RegressorLaw::Composite {
+            d: [0.25; 8],
+            aux: None,
+        })(steps),
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
