@@ -174,6 +174,19 @@ impl<const P: usize, const N: usize> RegressorLaw<P, N> {
         }
     }
 
+    /// The law's tag (the constant parameter of its copy of the step).
+    fn tag(&self) -> u8 {
+        match self {
+            Self::Fel { .. } => FEL,
+            Self::InverseModel => INVERSE_MODEL,
+            Self::Fixed => FIXED,
+            Self::Composite { .. } => COMPOSITE,
+            Self::Oracle { .. } => ORACLE,
+            Self::NormalizedGradient { .. } => NORMALIZED_GRADIENT,
+            Self::AugmentedFel { .. } => AUGMENTED_FEL,
+        }
+    }
+
     /// `true` for the laws that use `v` or the error model, hence normal-form channels.
     pub fn needs_normal_form(&self) -> bool {
         matches!(
@@ -468,6 +481,46 @@ impl<const P: usize> RegressorReport<P> {
     }
 }
 
+/// The parameters of [`RegressorLaw`] the step reads, as plain fields.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LawParams<const P: usize> {
+    /// `alpha` of `fel` and `oracle` (0 for the others).
+    alpha: f64,
+    /// `alpha` of `composite`'s auxiliary term, if on.
+    aux: Option<f64>,
+    /// `mu` of `normalized-gradient` and `augmented-fel` (0 for the others).
+    mu: f64,
+    /// `d` of `composite` and `oracle` (zeros for the others).
+    d: [f64; P],
+}
+
+impl<const P: usize> LawParams<P> {
+    fn of<const N: usize>(law: &RegressorLaw<P, N>) -> Self {
+        let mut params = Self {
+            alpha: 0.0,
+            aux: None,
+            mu: 0.0,
+            d: [0.0; P],
+        };
+        match *law {
+            RegressorLaw::Fel { alpha } => params.alpha = alpha,
+            RegressorLaw::Composite { d, aux } => {
+                params.d = d;
+                params.aux = aux;
+            }
+            RegressorLaw::Oracle { alpha, d, .. } => {
+                params.alpha = alpha;
+                params.d = d;
+            }
+            RegressorLaw::NormalizedGradient { mu } | RegressorLaw::AugmentedFel { mu } => {
+                params.mu = mu
+            }
+            RegressorLaw::InverseModel | RegressorLaw::Fixed => {}
+        }
+        params
+    }
+}
+
 /// The law's memory between steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct LawState<const P: usize, const M: usize, const N: usize> {
@@ -505,6 +558,9 @@ pub struct RegressorController<
 > {
     structure: ErrorStructure,
     law: RegressorLaw<P, N>,
+    /// The law's scalar parameters read by the step (the law never changes after
+    /// `new`), so that a step reads them without testing the law's variant.
+    params: LawParams<P>,
     p: usize,
     n: usize,
     taps: [usize; P],
@@ -516,6 +572,9 @@ pub struct RegressorController<
     gamma: RegressorGain<N>,
     safeguards: Safeguards<N>,
     limits: Option<([f64; P], [f64; P])>,
+    /// What clamps `u` per channel: `limits`, or the safeguards' saturation for every
+    /// channel (at most one of the two is set), so a step tests one option, not two.
+    clamp: Option<([f64; P], [f64; P])>,
     theta0: [f64; N],
     theta_hat: [f64; N],
     law_state: LawState<P, M, N>,
@@ -528,8 +587,10 @@ pub struct RegressorController<
     /// `trace G(k)` of the pending step (normalisation).
     trace_g: f64,
     has_pending: bool,
-    /// `p = P`, `n = N` and every `m_i = M`: the step with constant lengths applies.
-    exact: bool,
+    /// Which copy of the step runs: the law's tag, times two, plus one when `p = P`,
+    /// `n = N` and every `m_i = M` (the copy with constant lengths applies); one
+    /// jump on it per step.
+    copy: u8,
     k: u64,
     report: RegressorReport<P>,
 }
@@ -591,6 +652,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         let mut c = Self {
             structure,
             law,
+            params: LawParams::of(&law),
             p,
             n: gamma.len(),
             taps,
@@ -600,6 +662,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             gamma,
             safeguards: Safeguards::new(),
             limits: None,
+            clamp: None,
             theta0: [0.0; N],
             theta_hat: [0.0; N],
             law_state: LawState::zeros(),
@@ -608,7 +671,13 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             feedback: [0.0; P],
             trace_g: 0.0,
             has_pending: false,
-            exact: p == P && gamma.len() == N && taps.iter().all(|m| *m == M),
+            copy: 2 * law.tag()
+                + u8::from(
+                    Self::EXACT_COPIES
+                        && p == P
+                        && gamma.len() == N
+                        && taps.iter().all(|m| *m == M),
+                ),
             k: 0,
             report: RegressorReport::empty(),
         };
@@ -747,6 +816,11 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
 
     /// Back to time 0: error states to the initial errors, `theta^ = theta0`, law memory to zero.
     pub fn reset(&mut self) {
+        self.clamp = match (self.limits, self.safeguards.saturation()) {
+            (Some(l), _) => Some(l),
+            (None, Some((lo, hi))) => Some(([lo; P], [hi; P])),
+            (None, None) => None,
+        };
         self.state = self.initial;
         self.theta_hat = self.theta0;
         self.law_state = LawState::zeros();
@@ -757,30 +831,52 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
 
     /// One time step (module docs, "How a simulator drives it"); returns `u(k)`
     /// (first `p` entries).
-    #[inline]
+    ///
+    /// At small capacities (those with constant-length copies, `P N <= 64`, `M <= 8`)
+    /// the step is inlined into the caller's loop, as the single-channel
+    /// controller's is; at larger ones it is one call.
+    #[inline(always)]
     pub fn step(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
-        // One copy of the step per law (its tag a constant, the other laws' code
-        // compiled out) and, for lengths equal to the capacities (a controller sized
-        // for its loop), one with every length a constant, so loops unroll as in the
-        // single-channel controller: a predictable branch or two per step.
+        if Self::EXACT_COPIES {
+            self.step_dispatch(input)
+        } else {
+            self.step_outlined(input)
+        }
+    }
+
+    #[inline(never)]
+    fn step_outlined(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
+        self.step_dispatch(input)
+    }
+
+    /// One copy of the step per law (its tag a constant, the other laws' code
+    /// compiled out) and, for lengths equal to the capacities (a controller sized
+    /// for its loop), one with every length a constant, so loops unroll as in the
+    /// single-channel controller: one predictable jump per step chooses.
+    #[inline(always)]
+    fn step_dispatch(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
         macro_rules! go {
-            ($tag:expr) => {
-                if Self::EXACT_COPIES && self.exact {
-                    self.step_impl::<true, { $tag }>(input)
-                } else {
-                    self.step_impl::<false, { $tag }>(input)
+            ($($tag:expr),*) => {
+                match self.copy {
+                    $(
+                        c if c == 2 * $tag => self.step_impl::<false, { $tag }>(input),
+                        c if c == 2 * $tag + 1 && Self::EXACT_COPIES => {
+                            self.step_impl::<true, { $tag }>(input)
+                        }
+                    )*
+                    _ => self.step_impl::<false, { FIXED }>(input),
                 }
             };
         }
-        match self.law {
-            RegressorLaw::Fel { .. } => go!(FEL),
-            RegressorLaw::InverseModel => go!(INVERSE_MODEL),
-            RegressorLaw::Fixed => go!(FIXED),
-            RegressorLaw::Composite { .. } => go!(COMPOSITE),
-            RegressorLaw::Oracle { .. } => go!(ORACLE),
-            RegressorLaw::NormalizedGradient { .. } => go!(NORMALIZED_GRADIENT),
-            RegressorLaw::AugmentedFel { .. } => go!(AUGMENTED_FEL),
-        }
+        go!(
+            FEL,
+            INVERSE_MODEL,
+            FIXED,
+            COMPOSITE,
+            ORACLE,
+            NORMALIZED_GRADIENT,
+            AUGMENTED_FEL
+        )
     }
 
     #[inline(always)]
@@ -807,23 +903,27 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
     /// Complete the pending update (moment 2 alone), dispatched as [`step`](Self::step).
     fn learn_dispatch(&mut self, v: &[f64; P]) {
         macro_rules! go {
-            ($tag:expr) => {
-                if Self::EXACT_COPIES && self.exact {
-                    self.learn_inner::<true, { $tag }>(v)
-                } else {
-                    self.learn_inner::<false, { $tag }>(v)
+            ($($tag:expr),*) => {
+                match self.copy {
+                    $(
+                        c if c == 2 * $tag => self.learn_inner::<false, { $tag }>(v),
+                        c if c == 2 * $tag + 1 && Self::EXACT_COPIES => {
+                            self.learn_inner::<true, { $tag }>(v)
+                        }
+                    )*
+                    _ => self.learn_inner::<false, { FIXED }>(v),
                 }
             };
         }
-        match self.law {
-            RegressorLaw::Fel { .. } => go!(FEL),
-            RegressorLaw::InverseModel => go!(INVERSE_MODEL),
-            RegressorLaw::Fixed => go!(FIXED),
-            RegressorLaw::Composite { .. } => go!(COMPOSITE),
-            RegressorLaw::Oracle { .. } => go!(ORACLE),
-            RegressorLaw::NormalizedGradient { .. } => go!(NORMALIZED_GRADIENT),
-            RegressorLaw::AugmentedFel { .. } => go!(AUGMENTED_FEL),
-        }
+        go!(
+            FEL,
+            INVERSE_MODEL,
+            FIXED,
+            COMPOSITE,
+            ORACLE,
+            NORMALIZED_GRADIENT,
+            AUGMENTED_FEL
+        )
     }
 
     /// Whether the constant-length copies of the step exist: for small capacities
@@ -903,11 +1003,12 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         match LAW {
             FEL | INVERSE_MODEL => s[..p].copy_from_slice(&self.feedback[..p]),
             COMPOSITE => {
-                let d = self.law_d();
+                let d = &self.params.d;
                 for i in 0..p {
                     s[i] = self.feedback[i] + d[i] * v[i];
                 }
-                self.law_state.e1 = s;
+                // Entries from p on are zero in both (only the first p are ever written).
+                self.law_state.e1[..p].copy_from_slice(&s[..p]);
             }
             ORACLE => s = self.law_state.e1,
             NORMALIZED_GRADIENT => s[..p].copy_from_slice(&v[..p]),
@@ -922,28 +1023,35 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             }
             libm::sqrt(q)
         };
-        self.report.e1 = if LAW == NORMALIZED_GRADIENT {
-            None
+        if LAW == NORMALIZED_GRADIENT {
+            self.report.e1 = None;
         } else {
-            Some(s)
-        };
-        self.report.v = if matches!(LAW, COMPOSITE | ORACLE | NORMALIZED_GRADIENT) {
-            Some(*v)
-        } else {
-            None
-        };
-        self.report.signal = Some(signal);
-        if let Some(width) = self.safeguards.dead_zone() {
-            if signal <= width {
-                self.report.frozen = true;
-                return;
-            }
+            set_some::<EXACT, P>(&mut self.report.e1, &s, p);
         }
-        self.report.frozen = false;
-        let guard = Guard {
-            den: self.safeguards.normalize().then_some(1.0 + self.trace_g),
-            leakage: self.safeguards.leakage(),
+        if matches!(LAW, COMPOSITE | ORACLE | NORMALIZED_GRADIENT) {
+            set_some::<EXACT, P>(&mut self.report.v, v, p);
+        } else {
+            self.report.v = None;
+        }
+        self.report.signal = Some(signal);
+        // Without dead zone, normalisation, leakage and projection (one test), the
+        // update is a plain sum; the path with one is laid out of the common one's way.
+        let guard = if self.safeguards.shaping() {
+            cold_path();
+            if let Some(width) = self.safeguards.dead_zone() {
+                if signal <= width {
+                    self.report.frozen = true;
+                    return;
+                }
+            }
+            Some(Guard {
+                den: self.safeguards.normalize().then_some(1.0 + self.trace_g),
+                leakage: self.safeguards.leakage(),
+            })
+        } else {
+            None
         };
+        self.report.frozen = false;
         match LAW {
             NORMALIZED_GRADIENT => {
                 // mu Phi^T v / (1 + |W|_F^2), as the single-channel law: phi * (mu v / den).
@@ -985,20 +1093,26 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         }
     }
 
-    /// `theta^_j += step(j)` for `j < n`, through the safeguards; without any (the
-    /// common case) a plain loop, so no component pays for the options' tests.
+    /// `theta^_j += step(j)` for `j < n`, through the safeguards (`guard`); without
+    /// any (the common case) a plain loop, so no component pays for the options' tests.
     #[inline(always)]
-    fn update_all(&mut self, n: usize, guard: &Guard, step: impl Fn(&Self, usize) -> f64) {
-        if guard.den.is_none() && guard.leakage.is_none() && self.safeguards.projection().is_none()
-        {
-            for j in 0..n {
-                let st = step(self, j);
-                self.theta_hat[j] += st;
+    fn update_all(&mut self, n: usize, guard: &Option<Guard>, step: impl Fn(&Self, usize) -> f64) {
+        match guard {
+            Some(guard)
+                if guard.den.is_some()
+                    || guard.leakage.is_some()
+                    || self.safeguards.projection().is_some() =>
+            {
+                for j in 0..n {
+                    let st = step(self, j);
+                    self.update_component(j, st, guard);
+                }
             }
-        } else {
-            for j in 0..n {
-                let st = step(self, j);
-                self.update_component(j, st, guard);
+            _ => {
+                for j in 0..n {
+                    let st = step(self, j);
+                    self.theta_hat[j] += st;
+                }
             }
         }
     }
@@ -1109,14 +1223,12 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             _ => {}
         }
         let mut u = [0.0; P];
-        let limits = self.safeguards.saturation();
         for i in 0..p {
             let u_ff = input.known[i] - dot(&self.phi[i][..n], &self.theta_hat[..n]);
             let unsat = input.preview[i] + u_ff - self.feedback[i] + u_ad[i];
-            let sat = match (&self.limits, limits) {
-                (Some((lo, hi)), _) => clamp(unsat, lo[i], hi[i]),
-                (None, Some((lo, hi))) => clamp(unsat, lo, hi),
-                (None, None) => unsat,
+            let sat = match &self.clamp {
+                Some((lo, hi)) => clamp(unsat, lo[i], hi[i]),
+                None => unsat,
             };
             self.report.u_ff[i] = u_ff;
             self.report.u_fb[i] = self.feedback[i];
@@ -1134,37 +1246,19 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
     /// `alpha` of `fel` and `oracle` (0 for the others).
     #[inline(always)]
     fn law_alpha(&self) -> f64 {
-        match self.law {
-            RegressorLaw::Fel { alpha } | RegressorLaw::Oracle { alpha, .. } => alpha,
-            _ => 0.0,
-        }
+        self.params.alpha
     }
 
     /// `alpha` of `composite`'s auxiliary term, if on.
     #[inline(always)]
     fn law_aux(&self) -> Option<f64> {
-        match self.law {
-            RegressorLaw::Composite { aux, .. } => aux,
-            _ => None,
-        }
-    }
-
-    /// `d` of `composite` and `oracle` (zeros for the others).
-    #[inline(always)]
-    fn law_d(&self) -> [f64; P] {
-        match self.law {
-            RegressorLaw::Composite { d, .. } | RegressorLaw::Oracle { d, .. } => d,
-            _ => [0.0; P],
-        }
+        self.params.aux
     }
 
     /// `mu` of `normalized-gradient` and `augmented-fel` (0 for the others).
     #[inline(always)]
     fn law_mu(&self) -> f64 {
-        match self.law {
-            RegressorLaw::NormalizedGradient { mu } | RegressorLaw::AugmentedFel { mu } => mu,
-            _ => 0.0,
-        }
+        self.params.mu
     }
 
     /// `augmented-fel`'s filters at time `k` (channel 0), as [`AugmentedFel`](crate::AugmentedFel).
@@ -1282,6 +1376,20 @@ const ORACLE: u8 = 4;
 const NORMALIZED_GRADIENT: u8 = 5;
 const AUGMENTED_FEL: u8 = 6;
 
+/// `*slot = Some(*x)` for a vector whose entries from `p` on are zero (so are the
+/// slot's, if it holds one): at a large capacity only the first `p` are copied.
+#[inline(always)]
+fn set_some<const EXACT: bool, const P: usize>(
+    slot: &mut Option<[f64; P]>,
+    x: &[f64; P],
+    p: usize,
+) {
+    match slot {
+        Some(a) if !EXACT && P > 2 => a[..p].copy_from_slice(&x[..p]),
+        _ => *slot = Some(*x),
+    }
+}
+
 /// `out_i = sum_j (alpha G_ij) x_j` (for `p = 1`: `alpha g x`, the single-channel order).
 #[inline(always)]
 fn alpha_g<const P: usize>(
@@ -1346,6 +1454,12 @@ fn check_box<const N: usize>(
     }
     Ok(())
 }
+
+/// Marks the branch that calls it as rarely taken (its code is laid out of the
+/// way of the common path); does nothing.
+#[cold]
+#[inline(never)]
+fn cold_path() {}
 
 /// Clamp that never panics and lets NaN through (as the single-channel saturation).
 #[inline(always)]

@@ -187,6 +187,13 @@ impl<const N: usize> Safeguards<N> {
         self.dead_zone
     }
 
+    /// `true` if any of dead zone, normalisation, leakage or projection is on (with
+    /// none, an update is one addition).
+    #[inline]
+    pub(crate) fn shaping(&self) -> bool {
+        self.shaping
+    }
+
     /// The input limits `(lo, hi)`, if on.
     pub fn saturation(&self) -> Option<(f64, f64)> {
         self.saturation
