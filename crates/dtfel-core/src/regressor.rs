@@ -572,9 +572,9 @@ pub struct RegressorController<
     gamma: RegressorGain<N>,
     safeguards: Safeguards<N>,
     limits: Option<([f64; P], [f64; P])>,
-    /// What clamps `u` per channel: `limits`, or the safeguards' saturation for every
-    /// channel (at most one of the two is set), so a step tests one option, not two.
-    clamp: Option<([f64; P], [f64; P])>,
+    /// The bounds `u` is clamped to per channel: `limits`, or the safeguards'
+    /// saturation on every channel (at most one of the two is set), or infinite.
+    clamp: ([f64; P], [f64; P]),
     theta0: [f64; N],
     theta_hat: [f64; N],
     law_state: LawState<P, M, N>,
@@ -662,7 +662,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             gamma,
             safeguards: Safeguards::new(),
             limits: None,
-            clamp: None,
+            clamp: ([f64::NEG_INFINITY; P], [f64::INFINITY; P]),
             theta0: [0.0; N],
             theta_hat: [0.0; N],
             law_state: LawState::zeros(),
@@ -817,9 +817,9 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
     /// Back to time 0: error states to the initial errors, `theta^ = theta0`, law memory to zero.
     pub fn reset(&mut self) {
         self.clamp = match (self.limits, self.safeguards.saturation()) {
-            (Some(l), _) => Some(l),
-            (None, Some((lo, hi))) => Some(([lo; P], [hi; P])),
-            (None, None) => None,
+            (Some(l), _) => l,
+            (None, Some((lo, hi))) => ([lo; P], [hi; P]),
+            (None, None) => ([f64::NEG_INFINITY; P], [f64::INFINITY; P]),
         };
         self.state = self.initial;
         self.theta_hat = self.theta0;
@@ -1226,10 +1226,9 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         for i in 0..p {
             let u_ff = input.known[i] - dot(&self.phi[i][..n], &self.theta_hat[..n]);
             let unsat = input.preview[i] + u_ff - self.feedback[i] + u_ad[i];
-            let sat = match &self.clamp {
-                Some((lo, hi)) => clamp(unsat, lo[i], hi[i]),
-                None => unsat,
-            };
+            // Without limits the bounds are infinite: clamp(x, -inf, inf) = x for every
+            // x, NaN included, and the step takes no branch for it.
+            let sat = clamp(unsat, self.clamp.0[i], self.clamp.1[i]);
             self.report.u_ff[i] = u_ff;
             self.report.u_fb[i] = self.feedback[i];
             self.report.u_ad[i] = u_ad[i];

@@ -56,14 +56,25 @@ fn basis<const N: usize>(y: f64, u1: f64) -> SVector<f64, N> {
 
 /// Runs the S1-like loop `y(k+1) = -0.5 y(k) + theta^T phi(k) + u(k)` with both
 /// controllers side by side and checks every step's `u`, `theta^` and report bit for bit.
+/// The regressor form has capacities `<PC, MC, NC>` (at least `<1, M, N>`; larger
+/// ones run the step's copies with run-time lengths).
 #[allow(clippy::too_many_arguments)]
-fn same_bits<L: Law<M, N>, const M: usize, const N: usize>(
+fn same_bits<
+    L: Law<M, N>,
+    const M: usize,
+    const N: usize,
+    const PC: usize,
+    const MC: usize,
+    const NC: usize,
+>(
     what: &str,
     gains: [f64; M],
     gamma: AdaptationGain<N>,
+    rgamma: RegressorGain<NC>,
     law: L,
-    rlaw: RegressorLaw<1, N>,
+    rlaw: RegressorLaw<PC, NC>,
     safeguards: Safeguards<N>,
+    rsafeguards: Safeguards<NC>,
     theta0: [f64; N],
     steps: u64,
 ) {
@@ -74,19 +85,15 @@ fn same_bits<L: Law<M, N>, const M: usize, const N: usize>(
         .unwrap()
         .with_safeguards(safeguards)
         .unwrap();
-    let mut new: RegressorController<1, M, N> = RegressorController::new(
-        ErrorStructure::NormalForm,
-        &[&gains],
-        RegressorGain::from_adaptation_gain(gamma),
-        rlaw,
-    )
-    .unwrap()
-    .with_theta0(&theta0)
-    .unwrap()
-    .with_safeguards(safeguards)
-    .unwrap();
+    let mut new: RegressorController<PC, MC, NC> =
+        RegressorController::new(ErrorStructure::NormalForm, &[&gains], rgamma, rlaw)
+            .unwrap()
+            .with_theta0(&theta0)
+            .unwrap()
+            .with_safeguards(rsafeguards)
+            .unwrap();
     let (mut y, mut u1) = (0.2_f64, 0.0_f64);
-    let mut input = RegressorInput::<1, N>::zeros();
+    let mut input = Box::new(RegressorInput::<PC, NC>::zeros());
     for k in 0..steps {
         let phi = basis::<N>(y, u1);
         let f0 = -0.5 * y;
@@ -168,49 +175,86 @@ fn every_law<const M: usize, const N: usize>(
     gains: [f64; M],
     gamma: AdaptationGain<N>,
 ) {
+    every_law_at::<M, N, 1, M, N>(
+        what,
+        gains,
+        gamma,
+        RegressorGain::from_adaptation_gain(gamma),
+    );
+}
+
+/// [`every_law`] with the regressor form at capacities `<PC, MC, NC>` (`rgamma` the
+/// same `Gamma` at capacity `NC`).
+fn every_law_at<
+    const M: usize,
+    const N: usize,
+    const PC: usize,
+    const MC: usize,
+    const NC: usize,
+>(
+    what: &str,
+    gains: [f64; M],
+    gamma: AdaptationGain<N>,
+    rgamma: RegressorGain<NC>,
+) {
     let d = 0.25;
     let theta_true: [f64; N] = core::array::from_fn(|j| 0.1 / (1.0 + j as f64));
-    for (tag, sg) in [("plain", Safeguards::new()), ("safeguards", guards())] {
+    let mut truth_at = [0.0; NC];
+    truth_at[..N].copy_from_slice(&theta_true);
+    for (tag, sg, rsg) in [
+        ("plain", Safeguards::new(), Safeguards::new()),
+        ("safeguards", guards(), guards()),
+    ] {
         let t0 = [0.0; N];
         let w = |law: &str| format!("{what} {tag} {law}");
         let steps = 3000;
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("fel"),
             gains,
             gamma,
+            rgamma,
             Fel::new(-1.0).unwrap(),
             RegressorLaw::Fel { alpha: -1.0 },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("composite"),
             gains,
             gamma,
+            rgamma,
             Composite::new(d).unwrap(),
-            RegressorLaw::Composite { d: [d], aux: None },
+            RegressorLaw::Composite {
+                d: [d; PC],
+                aux: None,
+            },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("composite aux"),
             gains,
             gamma,
+            rgamma,
             Composite::with_aux(d, -0.75).unwrap(),
             RegressorLaw::Composite {
-                d: [d],
+                d: [d; PC],
                 aux: Some(-0.75),
             },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("oracle"),
             gains,
             gamma,
+            rgamma,
             Oracle {
                 alpha: -1.0,
                 d,
@@ -219,50 +263,59 @@ fn every_law<const M: usize, const N: usize>(
             },
             RegressorLaw::Oracle {
                 alpha: -1.0,
-                d: [d],
-                theta: theta_true,
+                d: [d; PC],
+                theta: truth_at,
             },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("normalized-gradient"),
             gains,
             gamma,
+            rgamma,
             NormalizedGradient::new(0.7).unwrap(),
             RegressorLaw::NormalizedGradient { mu: 0.7 },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("inverse-model"),
             gains,
             gamma,
+            rgamma,
             InverseModel,
             RegressorLaw::InverseModel,
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("fixed"),
             gains,
             gamma,
+            rgamma,
             Fixed,
             RegressorLaw::Fixed,
             sg,
+            rsg,
             [0.05; N],
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("augmented-fel"),
             gains,
             gamma,
+            rgamma,
             AugmentedFel::<M, N>::new(1.0).unwrap(),
             RegressorLaw::AugmentedFel { mu: 1.0 },
             sg,
+            rsg,
             t0,
             steps,
         );
@@ -301,6 +354,52 @@ fn p1_equals_single_channel_controller_bit_for_bit_sizes_and_gains() {
     );
     let full = SMatrix::<f64, 9, 9>::from_fn(|i, j| if i == j { 0.05 } else { 0.002 });
     every_law::<2, 9>("N=9 full", [0.8, 1.0], AdaptationGain::full(full).unwrap());
+}
+
+/// The step's copies with run-time lengths (the full capacity of the C library and
+/// the simulator, and a sized type used below its capacity) compute what the
+/// constant-length ones do: the single-channel controller's bits, every law, both
+/// safeguard sets.
+#[test]
+fn p1_at_larger_capacity_equals_single_channel_controller_bit_for_bit() {
+    // The C library's and the simulator's type.
+    every_law_at::<2, 1, 8, 8, 64>(
+        "S1 at 8x8x64",
+        [0.8, 1.0],
+        AdaptationGain::scalar(0.1).unwrap(),
+        RegressorGain::scalar(1, 0.1).unwrap(),
+    );
+    every_law_at::<1, 2, 8, 8, 64>(
+        "N=2 diagonal at 8x8x64",
+        [0.3],
+        AdaptationGain::diagonal([0.1, 0.05]).unwrap(),
+        RegressorGain::diagonal(&[0.1, 0.05]).unwrap(),
+    );
+    let rows: Vec<f64> = (0..16)
+        .map(|k| {
+            let (i, j) = (k / 4, k % 4);
+            if i == j {
+                0.1
+            } else {
+                0.01 / (1.0 + (i + j) as f64)
+            }
+        })
+        .collect();
+    let full = SMatrix::<f64, 4, 4>::from_row_slice(&rows);
+    every_law_at::<4, 4, 8, 8, 64>(
+        "N=4 full at 8x8x64",
+        [0.05, 0.1, 0.2, 0.4],
+        AdaptationGain::full(full).unwrap(),
+        RegressorGain::full(4, &rows).unwrap(),
+    );
+    // A sized type with room to spare: one tap and one basis function fewer than
+    // its capacities, so the copy with run-time lengths runs at a small size.
+    every_law_at::<1, 1, 1, 2, 2>(
+        "S1 with one tap at 1x2x2",
+        [0.9],
+        AdaptationGain::scalar(0.1).unwrap(),
+        RegressorGain::scalar(1, 0.1).unwrap(),
+    );
 }
 
 fn two_channel_input(k: u64) -> RegressorInput<2, 2> {
