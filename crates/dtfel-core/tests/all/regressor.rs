@@ -54,6 +54,17 @@ fn basis<const N: usize>(y: f64, u1: f64) -> SVector<f64, N> {
     })
 }
 
+/// One step of the regressor form, out of line: one copy per capacity rather
+/// than one per law and capacity (the step is inlined at small capacities, and
+/// its copies for every law make each inlined call large to compile).
+#[inline(never)]
+fn regressor_step<const PC: usize, const MC: usize, const NC: usize>(
+    c: &mut RegressorController<PC, MC, NC>,
+    input: &RegressorInput<PC, NC>,
+) -> [f64; PC] {
+    c.step(input)
+}
+
 /// Runs the S1-like loop `y(k+1) = -0.5 y(k) + theta^T phi(k) + u(k)` with both
 /// controllers side by side and checks every step's `u`, `theta^` and report bit for bit.
 /// The regressor form has capacities `<PC, MC, NC>` (at least `<1, M, N>`; larger
@@ -111,7 +122,7 @@ fn same_bits<
         for j in 0..N {
             input.regressor[0][j] = -phi[j];
         }
-        let u_new = new.step(&input)[0];
+        let u_new = regressor_step(&mut new, &input)[0];
         let (a, b) = (old.report(), new.report());
         let ctx = || format!("{what}: step {k}");
         assert_eq!(u_old.to_bits(), u_new.to_bits(), "u, {}", ctx());
