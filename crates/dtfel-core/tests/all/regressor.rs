@@ -991,3 +991,154 @@ fn finish_completes_the_last_update_and_reset_restarts() {
     assert_eq!(c.theta_hat(), &[0.0, 0.0]);
     assert_eq!(c.step(&two_channel_input(0)), u0);
 }
+
+/// Two coupled channels at the full capacity `<8, 8, 64>` (the simulator's and the C
+/// library's type: the copies with run-time lengths) equal the sized `<2, 2, 2>`
+/// controller (constant lengths) bit for bit: every law that takes two channels,
+/// without safeguards, with all of them, and with per-channel input limits.
+#[test]
+fn p2_at_full_capacity_equals_sized_controller_bit_for_bit() {
+    let truth = [0.1, -0.2];
+    let mut truth_at = [0.0; 64];
+    truth_at[..2].copy_from_slice(&truth);
+    let laws: [(&str, RegressorLaw<2, 2>, RegressorLaw<8, 64>); 6] = [
+        (
+            "fel",
+            RegressorLaw::Fel { alpha: -1.0 },
+            RegressorLaw::Fel { alpha: -1.0 },
+        ),
+        (
+            "composite aux",
+            RegressorLaw::Composite {
+                d: [0.25, 0.4],
+                aux: Some(-0.5),
+            },
+            RegressorLaw::Composite {
+                d: [0.25, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                aux: Some(-0.5),
+            },
+        ),
+        (
+            "inverse-model",
+            RegressorLaw::InverseModel,
+            RegressorLaw::InverseModel,
+        ),
+        ("fixed", RegressorLaw::Fixed, RegressorLaw::Fixed),
+        (
+            "normalized-gradient",
+            RegressorLaw::NormalizedGradient { mu: 0.7 },
+            RegressorLaw::NormalizedGradient { mu: 0.7 },
+        ),
+        (
+            "oracle",
+            RegressorLaw::Oracle {
+                alpha: -1.0,
+                d: [0.25, 0.4],
+                theta: truth,
+            },
+            RegressorLaw::Oracle {
+                alpha: -1.0,
+                d: [0.25, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                theta: truth_at,
+            },
+        ),
+    ];
+    let gains: [&[f64]; 2] = [&[0.8, 1.0], &[0.5, 0.9]];
+    for (name, law_s, law_c) in laws {
+        for set in ["plain", "safeguards", "input limits"] {
+            let mut s: RegressorController<2, 2, 2> = RegressorController::new(
+                ErrorStructure::NormalForm,
+                &gains,
+                RegressorGain::diagonal(&[0.1, 0.2]).unwrap(),
+                law_s,
+            )
+            .unwrap();
+            let mut c: Box<RegressorController<8, 8, 64>> = Box::new(
+                RegressorController::new(
+                    ErrorStructure::NormalForm,
+                    &gains,
+                    RegressorGain::diagonal(&[0.1, 0.2]).unwrap(),
+                    law_c,
+                )
+                .unwrap(),
+            );
+            match set {
+                "safeguards" => {
+                    s.set_safeguards(guards()).unwrap();
+                    c.set_safeguards(guards()).unwrap();
+                }
+                "input limits" => {
+                    s.set_input_limits(&[-0.5, -2.0], &[1.0, 0.8]).unwrap();
+                    c.set_input_limits(&[-0.5, -2.0], &[1.0, 0.8]).unwrap();
+                }
+                _ => {}
+            }
+            let mut in_s = RegressorInput::<2, 2>::zeros();
+            let mut in_c = Box::new(RegressorInput::<8, 64>::zeros());
+            let (mut y, mut u1) = ([0.2_f64, -0.1], [0.0_f64, 0.0]);
+            for k in 0..1500u64 {
+                let phi = [[u1[0].sin(), 0.3 * y[1]], [0.2 * y[0], u1[1].sin()]];
+                for i in 0..2 {
+                    let (r, rp) = (xd(k + 13 * i as u64), xd(k + 1 + 13 * i as u64));
+                    in_s.output[i] = y[i];
+                    in_s.target[i] = r;
+                    in_s.preview[i] = rp;
+                    in_s.known[i] = 0.5 * y[i];
+                    in_c.output[i] = y[i];
+                    in_c.target[i] = r;
+                    in_c.preview[i] = rp;
+                    in_c.known[i] = 0.5 * y[i];
+                    for (j, x) in phi[i].iter().enumerate() {
+                        in_s.regressor[i][j] = -x;
+                        in_c.regressor[i][j] = -x;
+                    }
+                }
+                let us = regressor_step(&mut s, &in_s);
+                let uc = regressor_step(&mut c, &in_c);
+                let ctx = || format!("{name} {set}: step {k}");
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&us), bits(&uc[..2]), "u, {}", ctx());
+                assert_eq!(bits(s.theta_hat()), bits(c.theta_hat()), "theta, {}", ctx());
+                let (a, b) = (s.report(), c.report());
+                for (field, x, z) in [
+                    ("e", &a.e, &b.e),
+                    ("u", &a.u, &b.u),
+                    ("u_unsaturated", &a.u_unsaturated, &b.u_unsaturated),
+                    ("u_ff", &a.u_ff, &b.u_ff),
+                    ("u_fb", &a.u_fb, &b.u_fb),
+                    ("u_ad", &a.u_ad, &b.u_ad),
+                ] {
+                    assert_eq!(bits(x), bits(&z[..2]), "{field}, {}", ctx());
+                }
+                for i in 0..2 {
+                    assert_eq!(bits(&a.g[i]), bits(&b.g[i][..2]), "g, {}", ctx());
+                }
+                assert_eq!(
+                    a.e1.map(|e| bits(&e)),
+                    b.e1.map(|e| bits(&e[..2])),
+                    "e1, {}",
+                    ctx()
+                );
+                assert_eq!(
+                    a.v.map(|v| bits(&v)),
+                    b.v.map(|v| bits(&v[..2])),
+                    "v, {}",
+                    ctx()
+                );
+                assert_eq!(
+                    a.signal.map(f64::to_bits),
+                    b.signal.map(f64::to_bits),
+                    "signal, {}",
+                    ctx()
+                );
+                assert_eq!(a.frozen, b.frozen, "frozen, {}", ctx());
+                assert!(s.theta_hat().iter().all(|t| t.is_finite()), "{}", ctx());
+                for i in 0..2 {
+                    assert!(us[i].is_finite(), "{}", ctx());
+                    y[i] = -0.5 * y[i] + truth[0] * phi[i][0] + truth[1] * phi[i][1] + us[i];
+                }
+                u1 = us;
+            }
+        }
+    }
+}
