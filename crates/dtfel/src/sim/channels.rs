@@ -23,7 +23,8 @@
 
 use super::Outcome;
 use super::general::{
-    ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel, TailStatistics,
+    ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel, TailStatistics, chan_field,
+    per_channel,
 };
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{
@@ -145,28 +146,8 @@ pub struct ChannelScenario {
     matched: bool,
 }
 
-fn chan_field(base: &str, i: usize, p: usize) -> String {
-    if p == 1 {
-        base.to_string()
-    } else {
-        format!("{base}[{}]", i + 1)
-    }
-}
-
-/// A per-channel list that must have `p` entries.
-fn per_channel<T: Clone>(field: &str, v: &OneOrMany<T>, p: usize) -> Result<Vec<T>> {
-    let list = v.to_vec();
-    if list.len() != p {
-        return Err(Error::invalid(
-            field,
-            format!(
-                "{} given for {p} channels (plant.order has one entry per channel)",
-                list.len()
-            ),
-        ));
-    }
-    Ok(list)
-}
+/// [`per_channel`]'s `why`: a normal-form plant's channels are its orders.
+const BY_ORDER: &str = "plant.order has one entry per channel";
 
 /// `p` rows (a single row is one channel's).
 fn rows<T: Clone>(field: &str, v: &GainsLike<T>, p: usize, what: &str) -> Result<Vec<Vec<T>>> {
@@ -384,7 +365,7 @@ impl ChannelScenario {
         };
         let known_texts = match &ps.known {
             None => vec!["0".to_string(); p],
-            Some(k) => per_channel("plant.known", k, p)?,
+            Some(k) => per_channel("plant.known", k, p, BY_ORDER)?,
         };
         let basis_texts = match &ps.basis {
             None => vec![Vec::new(); p],
@@ -449,7 +430,7 @@ impl ChannelScenario {
         }
         let reference = match &spec.reference {
             None => vec![Reference::Constant { value: 0.0 }; p],
-            Some(r) => per_channel("reference", r, p)?
+            Some(r) => per_channel("reference", r, p, BY_ORDER)?
                 .iter()
                 .enumerate()
                 .map(|(i, r)| {
@@ -485,7 +466,7 @@ impl ChannelScenario {
         }
         let disturbance = match &spec.disturbance {
             None => vec![Disturbance::None; p],
-            Some(d) => per_channel("disturbance", d, p)?
+            Some(d) => per_channel("disturbance", d, p, BY_ORDER)?
                 .iter()
                 .enumerate()
                 .map(|(i, d)| {
@@ -634,7 +615,7 @@ fn channel_controller(
     let d_specs = match &c.d {
         None => vec![None; p],
         Some(OneOrMany::One(d)) => vec![Some(d.clone()); p],
-        Some(many) => per_channel("controller.d", many, p)?
+        Some(many) => per_channel("controller.d", many, p, BY_ORDER)?
             .into_iter()
             .map(Some)
             .collect(),
@@ -685,7 +666,7 @@ fn channel_controller(
     }
     let known_texts = match &c.known {
         None => plant_known.to_vec(),
-        Some(k) => per_channel("controller.known", k, p)?,
+        Some(k) => per_channel("controller.known", k, p, BY_ORDER)?,
     };
     let basis_texts = match &c.basis {
         None => plant_basis.to_vec(),

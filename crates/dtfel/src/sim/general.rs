@@ -217,16 +217,26 @@ fn channel_disturbance(field: &str, d: &DisturbanceSpec, dt: Option<f64>) -> Res
     Ok(ChannelSignal::Dist(one))
 }
 
-fn per_channel<T: Clone>(field: &str, v: &OneOrMany<T>, p: usize) -> Result<Vec<T>> {
+/// A per-channel list, which must have `p` entries; `why` says what makes
+/// the count `p` (the refusal's parenthesis).
+pub(super) fn per_channel<T: Clone>(
+    field: &str,
+    v: &OneOrMany<T>,
+    p: usize,
+    why: &str,
+) -> Result<Vec<T>> {
     let list = v.to_vec();
     if list.len() != p {
         return Err(Error::invalid(
             field,
-            format!("{} given for {p} channels (one per channel)", list.len()),
+            format!("{} given for {p} channels ({why})", list.len()),
         ));
     }
     Ok(list)
 }
+
+/// [`per_channel`]'s `why` for a plant that lists its inputs and outputs.
+const ONE_PER_CHANNEL: &str = "one per channel";
 
 impl GeneralScenario {
     /// Validates a scenario file's data (every field checked once, here).
@@ -365,7 +375,7 @@ impl GeneralScenario {
             None => (0..p)
                 .map(|_| ChannelSignal::Std(Reference::Constant { value: 0.0 }))
                 .collect(),
-            Some(r) => per_channel("reference", r, p)?
+            Some(r) => per_channel("reference", r, p, ONE_PER_CHANNEL)?
                 .iter()
                 .enumerate()
                 .map(|(i, r)| channel_reference(&chan_field("reference", i, p), r, dt, load_csv))
@@ -379,7 +389,7 @@ impl GeneralScenario {
                 Vec::new(),
             ),
             Some(d) => {
-                let list = per_channel("disturbance", d, p)?;
+                let list = per_channel("disturbance", d, p, ONE_PER_CHANNEL)?;
                 let sigs = list
                     .iter()
                     .enumerate()
@@ -496,7 +506,9 @@ pub fn worst(labels: &[Behaviour]) -> Behaviour {
         .unwrap_or(Behaviour::Undefined)
 }
 
-fn chan_field(base: &str, i: usize, p: usize) -> String {
+/// The field of channel `i` (0-based) of `p`: `base` itself for one
+/// channel, else `base[i + 1]` (channels are numbered from 1, as `y_1`).
+pub(super) fn chan_field(base: &str, i: usize, p: usize) -> String {
     if p == 1 {
         base.to_string()
     } else {
@@ -540,7 +552,12 @@ fn regressor_controller(
         }
         check_finite("controller.alpha", &[a])?;
     }
-    let relative_degree = per_channel("controller.relative_degree", &c.relative_degree, p)?;
+    let relative_degree = per_channel(
+        "controller.relative_degree",
+        &c.relative_degree,
+        p,
+        ONE_PER_CHANNEL,
+    )?;
     for (i, &n) in relative_degree.iter().enumerate() {
         if !(1..=16).contains(&n) {
             return Err(Error::invalid(
@@ -698,7 +715,7 @@ fn regressor_controller(
         None => (0..p)
             .map(|_| Expr::compile("controller.feedforward", "0", 0))
             .collect::<Result<Vec<_>>>()?,
-        Some(f) => per_channel("controller.feedforward", f, p)?
+        Some(f) => per_channel("controller.feedforward", f, p, ONE_PER_CHANNEL)?
             .iter()
             .enumerate()
             .map(|(i, t)| compile(&chan_field("controller.feedforward", i, p), t))
