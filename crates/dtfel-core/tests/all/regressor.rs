@@ -54,16 +54,38 @@ fn basis<const N: usize>(y: f64, u1: f64) -> SVector<f64, N> {
     })
 }
 
+/// One step of the regressor form, out of line: one copy per capacity rather
+/// than one per law and capacity (the step is inlined at small capacities, and
+/// its copies for every law make each inlined call large to compile).
+#[inline(never)]
+fn regressor_step<const PC: usize, const MC: usize, const NC: usize>(
+    c: &mut RegressorController<PC, MC, NC>,
+    input: &RegressorInput<PC, NC>,
+) -> [f64; PC] {
+    c.step(input)
+}
+
 /// Runs the S1-like loop `y(k+1) = -0.5 y(k) + theta^T phi(k) + u(k)` with both
 /// controllers side by side and checks every step's `u`, `theta^` and report bit for bit.
+/// The regressor form has capacities `<PC, MC, NC>` (at least `<1, M, N>`; larger
+/// ones run the step's copies with run-time lengths).
 #[allow(clippy::too_many_arguments)]
-fn same_bits<L: Law<M, N>, const M: usize, const N: usize>(
+fn same_bits<
+    L: Law<M, N>,
+    const M: usize,
+    const N: usize,
+    const PC: usize,
+    const MC: usize,
+    const NC: usize,
+>(
     what: &str,
     gains: [f64; M],
     gamma: AdaptationGain<N>,
+    rgamma: RegressorGain<NC>,
     law: L,
-    rlaw: RegressorLaw<1, N>,
+    rlaw: RegressorLaw<PC, NC>,
     safeguards: Safeguards<N>,
+    rsafeguards: Safeguards<NC>,
     theta0: [f64; N],
     steps: u64,
 ) {
@@ -74,19 +96,15 @@ fn same_bits<L: Law<M, N>, const M: usize, const N: usize>(
         .unwrap()
         .with_safeguards(safeguards)
         .unwrap();
-    let mut new: RegressorController<1, M, N> = RegressorController::new(
-        ErrorStructure::NormalForm,
-        &[&gains],
-        RegressorGain::from_adaptation_gain(gamma),
-        rlaw,
-    )
-    .unwrap()
-    .with_theta0(&theta0)
-    .unwrap()
-    .with_safeguards(safeguards)
-    .unwrap();
+    let mut new: RegressorController<PC, MC, NC> =
+        RegressorController::new(ErrorStructure::NormalForm, &[&gains], rgamma, rlaw)
+            .unwrap()
+            .with_theta0(&theta0)
+            .unwrap()
+            .with_safeguards(rsafeguards)
+            .unwrap();
     let (mut y, mut u1) = (0.2_f64, 0.0_f64);
-    let mut input = RegressorInput::<1, N>::zeros();
+    let mut input = Box::new(RegressorInput::<PC, NC>::zeros());
     for k in 0..steps {
         let phi = basis::<N>(y, u1);
         let f0 = -0.5 * y;
@@ -104,7 +122,7 @@ fn same_bits<L: Law<M, N>, const M: usize, const N: usize>(
         for j in 0..N {
             input.regressor[0][j] = -phi[j];
         }
-        let u_new = new.step(&input)[0];
+        let u_new = regressor_step(&mut new, &input)[0];
         let (a, b) = (old.report(), new.report());
         let ctx = || format!("{what}: step {k}");
         assert_eq!(u_old.to_bits(), u_new.to_bits(), "u, {}", ctx());
@@ -168,49 +186,86 @@ fn every_law<const M: usize, const N: usize>(
     gains: [f64; M],
     gamma: AdaptationGain<N>,
 ) {
+    every_law_at::<M, N, 1, M, N>(
+        what,
+        gains,
+        gamma,
+        RegressorGain::from_adaptation_gain(gamma),
+    );
+}
+
+/// [`every_law`] with the regressor form at capacities `<PC, MC, NC>` (`rgamma` the
+/// same `Gamma` at capacity `NC`).
+fn every_law_at<
+    const M: usize,
+    const N: usize,
+    const PC: usize,
+    const MC: usize,
+    const NC: usize,
+>(
+    what: &str,
+    gains: [f64; M],
+    gamma: AdaptationGain<N>,
+    rgamma: RegressorGain<NC>,
+) {
     let d = 0.25;
     let theta_true: [f64; N] = core::array::from_fn(|j| 0.1 / (1.0 + j as f64));
-    for (tag, sg) in [("plain", Safeguards::new()), ("safeguards", guards())] {
+    let mut truth_at = [0.0; NC];
+    truth_at[..N].copy_from_slice(&theta_true);
+    for (tag, sg, rsg) in [
+        ("plain", Safeguards::new(), Safeguards::new()),
+        ("safeguards", guards(), guards()),
+    ] {
         let t0 = [0.0; N];
         let w = |law: &str| format!("{what} {tag} {law}");
         let steps = 3000;
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("fel"),
             gains,
             gamma,
+            rgamma,
             Fel::new(-1.0).unwrap(),
             RegressorLaw::Fel { alpha: -1.0 },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("composite"),
             gains,
             gamma,
+            rgamma,
             Composite::new(d).unwrap(),
-            RegressorLaw::Composite { d: [d], aux: None },
+            RegressorLaw::Composite {
+                d: [d; PC],
+                aux: None,
+            },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("composite aux"),
             gains,
             gamma,
+            rgamma,
             Composite::with_aux(d, -0.75).unwrap(),
             RegressorLaw::Composite {
-                d: [d],
+                d: [d; PC],
                 aux: Some(-0.75),
             },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("oracle"),
             gains,
             gamma,
+            rgamma,
             Oracle {
                 alpha: -1.0,
                 d,
@@ -219,50 +274,59 @@ fn every_law<const M: usize, const N: usize>(
             },
             RegressorLaw::Oracle {
                 alpha: -1.0,
-                d: [d],
-                theta: theta_true,
+                d: [d; PC],
+                theta: truth_at,
             },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("normalized-gradient"),
             gains,
             gamma,
+            rgamma,
             NormalizedGradient::new(0.7).unwrap(),
             RegressorLaw::NormalizedGradient { mu: 0.7 },
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("inverse-model"),
             gains,
             gamma,
+            rgamma,
             InverseModel,
             RegressorLaw::InverseModel,
             sg,
+            rsg,
             t0,
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("fixed"),
             gains,
             gamma,
+            rgamma,
             Fixed,
             RegressorLaw::Fixed,
             sg,
+            rsg,
             [0.05; N],
             steps,
         );
-        same_bits(
+        same_bits::<_, M, N, PC, MC, NC>(
             &w("augmented-fel"),
             gains,
             gamma,
+            rgamma,
             AugmentedFel::<M, N>::new(1.0).unwrap(),
             RegressorLaw::AugmentedFel { mu: 1.0 },
             sg,
+            rsg,
             t0,
             steps,
         );
@@ -301,6 +365,52 @@ fn p1_equals_single_channel_controller_bit_for_bit_sizes_and_gains() {
     );
     let full = SMatrix::<f64, 9, 9>::from_fn(|i, j| if i == j { 0.05 } else { 0.002 });
     every_law::<2, 9>("N=9 full", [0.8, 1.0], AdaptationGain::full(full).unwrap());
+}
+
+/// The step's copies with run-time lengths (the full capacity of the C library and
+/// the simulator, and a sized type used below its capacity) compute what the
+/// constant-length ones do: the single-channel controller's bits, every law, both
+/// safeguard sets.
+#[test]
+fn p1_at_larger_capacity_equals_single_channel_controller_bit_for_bit() {
+    // The C library's and the simulator's type.
+    every_law_at::<2, 1, 8, 8, 64>(
+        "S1 at 8x8x64",
+        [0.8, 1.0],
+        AdaptationGain::scalar(0.1).unwrap(),
+        RegressorGain::scalar(1, 0.1).unwrap(),
+    );
+    every_law_at::<1, 2, 8, 8, 64>(
+        "N=2 diagonal at 8x8x64",
+        [0.3],
+        AdaptationGain::diagonal([0.1, 0.05]).unwrap(),
+        RegressorGain::diagonal(&[0.1, 0.05]).unwrap(),
+    );
+    let rows: Vec<f64> = (0..16)
+        .map(|k| {
+            let (i, j) = (k / 4, k % 4);
+            if i == j {
+                0.1
+            } else {
+                0.01 / (1.0 + (i + j) as f64)
+            }
+        })
+        .collect();
+    let full = SMatrix::<f64, 4, 4>::from_row_slice(&rows);
+    every_law_at::<4, 4, 8, 8, 64>(
+        "N=4 full at 8x8x64",
+        [0.05, 0.1, 0.2, 0.4],
+        AdaptationGain::full(full).unwrap(),
+        RegressorGain::full(4, &rows).unwrap(),
+    );
+    // A sized type with room to spare: one tap and one basis function fewer than
+    // its capacities, so the copy with run-time lengths runs at a small size.
+    every_law_at::<1, 1, 1, 2, 2>(
+        "S1 with one tap at 1x2x2",
+        [0.9],
+        AdaptationGain::scalar(0.1).unwrap(),
+        RegressorGain::scalar(1, 0.1).unwrap(),
+    );
 }
 
 fn two_channel_input(k: u64) -> RegressorInput<2, 2> {
@@ -880,4 +990,155 @@ fn finish_completes_the_last_update_and_reset_restarts() {
     c.reset();
     assert_eq!(c.theta_hat(), &[0.0, 0.0]);
     assert_eq!(c.step(&two_channel_input(0)), u0);
+}
+
+/// Two coupled channels at the full capacity `<8, 8, 64>` (the simulator's and the C
+/// library's type: the copies with run-time lengths) equal the sized `<2, 2, 2>`
+/// controller (constant lengths) bit for bit: every law that takes two channels,
+/// without safeguards, with all of them, and with per-channel input limits.
+#[test]
+fn p2_at_full_capacity_equals_sized_controller_bit_for_bit() {
+    let truth = [0.1, -0.2];
+    let mut truth_at = [0.0; 64];
+    truth_at[..2].copy_from_slice(&truth);
+    let laws: [(&str, RegressorLaw<2, 2>, RegressorLaw<8, 64>); 6] = [
+        (
+            "fel",
+            RegressorLaw::Fel { alpha: -1.0 },
+            RegressorLaw::Fel { alpha: -1.0 },
+        ),
+        (
+            "composite aux",
+            RegressorLaw::Composite {
+                d: [0.25, 0.4],
+                aux: Some(-0.5),
+            },
+            RegressorLaw::Composite {
+                d: [0.25, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                aux: Some(-0.5),
+            },
+        ),
+        (
+            "inverse-model",
+            RegressorLaw::InverseModel,
+            RegressorLaw::InverseModel,
+        ),
+        ("fixed", RegressorLaw::Fixed, RegressorLaw::Fixed),
+        (
+            "normalized-gradient",
+            RegressorLaw::NormalizedGradient { mu: 0.7 },
+            RegressorLaw::NormalizedGradient { mu: 0.7 },
+        ),
+        (
+            "oracle",
+            RegressorLaw::Oracle {
+                alpha: -1.0,
+                d: [0.25, 0.4],
+                theta: truth,
+            },
+            RegressorLaw::Oracle {
+                alpha: -1.0,
+                d: [0.25, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                theta: truth_at,
+            },
+        ),
+    ];
+    let gains: [&[f64]; 2] = [&[0.8, 1.0], &[0.5, 0.9]];
+    for (name, law_s, law_c) in laws {
+        for set in ["plain", "safeguards", "input limits"] {
+            let mut s: RegressorController<2, 2, 2> = RegressorController::new(
+                ErrorStructure::NormalForm,
+                &gains,
+                RegressorGain::diagonal(&[0.1, 0.2]).unwrap(),
+                law_s,
+            )
+            .unwrap();
+            let mut c: Box<RegressorController<8, 8, 64>> = Box::new(
+                RegressorController::new(
+                    ErrorStructure::NormalForm,
+                    &gains,
+                    RegressorGain::diagonal(&[0.1, 0.2]).unwrap(),
+                    law_c,
+                )
+                .unwrap(),
+            );
+            match set {
+                "safeguards" => {
+                    s.set_safeguards(guards()).unwrap();
+                    c.set_safeguards(guards()).unwrap();
+                }
+                "input limits" => {
+                    s.set_input_limits(&[-0.5, -2.0], &[1.0, 0.8]).unwrap();
+                    c.set_input_limits(&[-0.5, -2.0], &[1.0, 0.8]).unwrap();
+                }
+                _ => {}
+            }
+            let mut in_s = RegressorInput::<2, 2>::zeros();
+            let mut in_c = Box::new(RegressorInput::<8, 64>::zeros());
+            let (mut y, mut u1) = ([0.2_f64, -0.1], [0.0_f64, 0.0]);
+            for k in 0..1500u64 {
+                let phi = [[u1[0].sin(), 0.3 * y[1]], [0.2 * y[0], u1[1].sin()]];
+                for i in 0..2 {
+                    let (r, rp) = (xd(k + 13 * i as u64), xd(k + 1 + 13 * i as u64));
+                    in_s.output[i] = y[i];
+                    in_s.target[i] = r;
+                    in_s.preview[i] = rp;
+                    in_s.known[i] = 0.5 * y[i];
+                    in_c.output[i] = y[i];
+                    in_c.target[i] = r;
+                    in_c.preview[i] = rp;
+                    in_c.known[i] = 0.5 * y[i];
+                    for (j, x) in phi[i].iter().enumerate() {
+                        in_s.regressor[i][j] = -x;
+                        in_c.regressor[i][j] = -x;
+                    }
+                }
+                let us = regressor_step(&mut s, &in_s);
+                let uc = regressor_step(&mut c, &in_c);
+                let ctx = || format!("{name} {set}: step {k}");
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&us), bits(&uc[..2]), "u, {}", ctx());
+                assert_eq!(bits(s.theta_hat()), bits(c.theta_hat()), "theta, {}", ctx());
+                let (a, b) = (s.report(), c.report());
+                for (field, x, z) in [
+                    ("e", &a.e, &b.e),
+                    ("u", &a.u, &b.u),
+                    ("u_unsaturated", &a.u_unsaturated, &b.u_unsaturated),
+                    ("u_ff", &a.u_ff, &b.u_ff),
+                    ("u_fb", &a.u_fb, &b.u_fb),
+                    ("u_ad", &a.u_ad, &b.u_ad),
+                ] {
+                    assert_eq!(bits(x), bits(&z[..2]), "{field}, {}", ctx());
+                }
+                for i in 0..2 {
+                    assert_eq!(bits(&a.g[i]), bits(&b.g[i][..2]), "g, {}", ctx());
+                }
+                assert_eq!(
+                    a.e1.map(|e| bits(&e)),
+                    b.e1.map(|e| bits(&e[..2])),
+                    "e1, {}",
+                    ctx()
+                );
+                assert_eq!(
+                    a.v.map(|v| bits(&v)),
+                    b.v.map(|v| bits(&v[..2])),
+                    "v, {}",
+                    ctx()
+                );
+                assert_eq!(
+                    a.signal.map(f64::to_bits),
+                    b.signal.map(f64::to_bits),
+                    "signal, {}",
+                    ctx()
+                );
+                assert_eq!(a.frozen, b.frozen, "frozen, {}", ctx());
+                assert!(s.theta_hat().iter().all(|t| t.is_finite()), "{}", ctx());
+                for i in 0..2 {
+                    assert!(us[i].is_finite(), "{}", ctx());
+                    y[i] = -0.5 * y[i] + truth[0] * phi[i][0] + truth[1] * phi[i][1] + us[i];
+                }
+                u1 = us;
+            }
+        }
+    }
 }
