@@ -294,7 +294,10 @@ fn general_cell(
     let model = ErrorModel {
         gains: vec![kp, kd],
     };
+    // A step that fails leaves the cell undecided: "not PR" would be a
+    // verdict nobody proved.
     let Ok(poles) = model.poles() else {
+        cell.undecided = true;
         return cell;
     };
     if !schur {
@@ -328,10 +331,13 @@ fn general_cell(
         exact_min: false,
         shift: 0,
     };
-    if let Ok(v) = passivity::decide(&h, &poles, settings, false, &input) {
-        cell.pr = v.positive_real;
-        cell.spr = v.strictly_positive_real;
-        cell.undecided = !v.certified.is_proven();
+    match passivity::decide(&h, &poles, settings, false, &input) {
+        Ok(v) => {
+            cell.pr = v.positive_real;
+            cell.spr = v.strictly_positive_real;
+            cell.undecided = !v.certified.is_proven();
+        }
+        Err(_) => cell.undecided = true,
     }
     cell
 }
