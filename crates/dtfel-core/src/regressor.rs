@@ -160,6 +160,29 @@ pub enum RegressorLaw<const P: usize = MAX_CHANNELS, const N: usize = MAX_BASIS>
     },
 }
 
+/// Calls `$method::<EXACT, LAW>($arg)` on the copy chosen by `$self.copy`:
+/// one copy per law (its tag a constant, the other laws' code compiled out)
+/// and, for lengths equal to the capacities (a controller sized for its loop),
+/// one with every length a constant, so loops unroll as in the single-channel
+/// controller: one predictable jump per step chooses.
+macro_rules! by_law {
+    ($self:ident, $method:ident, $arg:expr) => {
+        by_law!(@copies $self, $method, $arg;
+            FEL, INVERSE_MODEL, FIXED, COMPOSITE, ORACLE, NORMALIZED_GRADIENT, AUGMENTED_FEL)
+    };
+    (@copies $self:ident, $method:ident, $arg:expr; $($tag:expr),*) => {
+        match $self.copy {
+            $(
+                c if c == 2 * $tag => $self.$method::<false, { $tag }>($arg),
+                c if c == 2 * $tag + 1 && Self::EXACT_COPIES => {
+                    $self.$method::<true, { $tag }>($arg)
+                }
+            )*
+            _ => $self.$method::<false, { FIXED }>($arg),
+        }
+    };
+}
+
 impl<const P: usize, const N: usize> RegressorLaw<P, N> {
     /// The law's name as scenario files spell it.
     pub fn name(&self) -> &'static str {
@@ -849,34 +872,10 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         self.step_dispatch(input)
     }
 
-    /// One copy of the step per law (its tag a constant, the other laws' code
-    /// compiled out) and, for lengths equal to the capacities (a controller sized
-    /// for its loop), one with every length a constant, so loops unroll as in the
-    /// single-channel controller: one predictable jump per step chooses.
+    /// The step's copy for this law and these lengths (`by_law!`).
     #[inline(always)]
     fn step_dispatch(&mut self, input: &RegressorInput<P, N>) -> [f64; P] {
-        macro_rules! go {
-            ($($tag:expr),*) => {
-                match self.copy {
-                    $(
-                        c if c == 2 * $tag => self.step_impl::<false, { $tag }>(input),
-                        c if c == 2 * $tag + 1 && Self::EXACT_COPIES => {
-                            self.step_impl::<true, { $tag }>(input)
-                        }
-                    )*
-                    _ => self.step_impl::<false, { FIXED }>(input),
-                }
-            };
-        }
-        go!(
-            FEL,
-            INVERSE_MODEL,
-            FIXED,
-            COMPOSITE,
-            ORACLE,
-            NORMALIZED_GRADIENT,
-            AUGMENTED_FEL
-        )
+        by_law!(self, step_impl, input)
     }
 
     #[inline(always)]
@@ -902,28 +901,7 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
 
     /// Complete the pending update (moment 2 alone), dispatched as [`step`](Self::step).
     fn learn_dispatch(&mut self, v: &[f64; P]) {
-        macro_rules! go {
-            ($($tag:expr),*) => {
-                match self.copy {
-                    $(
-                        c if c == 2 * $tag => self.learn_inner::<false, { $tag }>(v),
-                        c if c == 2 * $tag + 1 && Self::EXACT_COPIES => {
-                            self.learn_inner::<true, { $tag }>(v)
-                        }
-                    )*
-                    _ => self.learn_inner::<false, { FIXED }>(v),
-                }
-            };
-        }
-        go!(
-            FEL,
-            INVERSE_MODEL,
-            FIXED,
-            COMPOSITE,
-            ORACLE,
-            NORMALIZED_GRADIENT,
-            AUGMENTED_FEL
-        )
+        by_law!(self, learn_inner, v)
     }
 
     /// Whether the constant-length copies of the step exist: for small capacities
