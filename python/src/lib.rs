@@ -583,7 +583,8 @@ fn simulate<'py>(py: Python<'py>, kind: &str, obj: &Bound<'py, PyAny>) -> PyResu
                     cols: (1..names.len()).map(|_| Vec::with_capacity(rows)).collect(),
                 };
                 let r = run(&scenario, &mut sink).map_err(|e| to_py(Some(&src.shown), e))?;
-                Ok((summary_text(&r.summary)?, sink))
+                // The command line's summary.json object (its null rule included).
+                Ok((summary_text(&r.summary.to_json())?, sink))
             })?;
             (summary, names, cols.k, cols.cols)
         }

@@ -12,7 +12,7 @@ import pytest
 
 import dtfel
 
-from conftest import ALL_SCENARIOS, GENERAL_SCENARIOS, SCENARIOS
+from conftest import ALL_SCENARIOS, GENERAL_SCENARIOS, REPO, SCENARIOS
 
 
 def bits(x):
@@ -53,6 +53,26 @@ def test_simulate_equals_the_cli_on_every_shipped_scenario(path, cli, tmp_path):
         same_float_column(run.trace[h].tolist(), cols[h])
     assert run.outcome == theirs["outcome"]
 
+
+
+def test_a_run_diverged_at_its_first_step_has_the_clis_null_statistics(cli, tmp_path):
+    """A one-channel run that diverged at k = 0 gave rms_error 0 in Python
+    (a claim of perfect tracking) where the CLI's summary.json says null."""
+    text = (REPO / "scenarios" / "s1.toml").read_text()
+    for old, new in [
+        ('kind = "sine"\namplitude = 1.0\nperiod = 100', 'kind = "constant"\nvalue = 1000'),
+        ("gains = [0.8, 1.0]", "gains = [1e306, 1e306]"),
+        ('d = "paper"', "d = 1.0"),
+    ]:
+        assert old in text, old
+        text = text.replace(old, new)
+    (tmp_path / "d0.toml").write_text(text)
+    cli("simulate", tmp_path / "d0.toml", "--out", tmp_path / "o", "--json")
+    theirs = json.loads((tmp_path / "o" / "summary.json").read_text())
+    run = dtfel.simulate(text)
+    assert theirs["steps"] == 0 and theirs["rms_error"] is None, theirs
+    assert run.summary == theirs
+    assert run.summary["max_abs_error"] is None
 
 def test_the_parity_test_covers_both_plant_families():
     # Guards the parametrisation above: a glob or filter that lost the

@@ -363,14 +363,11 @@ fn summary_json(results: &[(&Figure, Vec<LawRun>)]) -> Value {
     for (fig, runs) in results {
         let mut laws = Map::new();
         for r in runs {
-            laws.insert(
-                r.law.into(),
-                super::simulate::summary_json(&r.run.summary).unwrap_or(Value::Null),
-            );
+            laws.insert(r.law.into(), r.run.summary.to_json());
         }
         // The figure's own summary is the paper's law (fel); every law is under "laws".
-        let mut first = match super::simulate::summary_json(&runs[0].run.summary) {
-            Ok(Value::Object(m)) => m,
+        let mut first = match runs[0].run.summary.to_json() {
+            Value::Object(m) => m,
             _ => Map::new(),
         };
         first.insert("law".into(), json!(runs[0].law));

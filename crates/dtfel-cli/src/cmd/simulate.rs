@@ -31,7 +31,7 @@ pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
     let pb = progress::Delayed::new(scenario.steps, "simulating", Duration::from_secs(1));
     let (result, plot) = simulate_with_progress(&scenario, tx.dir(), &pb)?;
     pb.finish_and_clear();
-    let summary = summary_json(&result.summary)?;
+    let summary = result.summary.to_json();
     output::write_json(&tx.dir().join("summary.json"), &summary)?;
     crate::exit::panic_point("simulate:before-plot");
     figures::time_series_figure(&tx.dir().join("plot"), &plot.figure(&scenario, &result))?;
@@ -42,22 +42,6 @@ pub fn run_cmd(args: &SimulateArgs) -> Result<()> {
         print_summary(&scenario, &result, &dir);
     }
     Ok(())
-}
-
-/// `summary.json`: the library's summary, with `rms_error` and
-/// `max_abs_error` null when no step was simulated (a run that diverged at
-/// its first step): they are statistics over the steps before the
-/// divergence, and over no step there is no error to report, not an error
-/// of 0 (docs/scenario-format.md, "summary.json").
-pub fn summary_json(sm: &dtfel::sim::Summary) -> Result<serde_json::Value> {
-    let mut v = serde_json::to_value(sm)?;
-    if sm.steps == 0 {
-        if let Some(o) = v.as_object_mut() {
-            o.insert("rms_error".into(), serde_json::Value::Null);
-            o.insert("max_abs_error".into(), serde_json::Value::Null);
-        }
-    }
-    Ok(v)
 }
 
 /// Widest trace cell in bytes: `-1.2345678901234567e-308` has 24 characters,

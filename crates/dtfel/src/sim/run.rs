@@ -199,6 +199,25 @@ pub struct Summary {
     pub windows: ErrorWindows,
 }
 
+impl Summary {
+    /// `summary.json`'s object: the fields as serialised, with `rms_error`
+    /// and `max_abs_error` null when no step was simulated (a run that
+    /// diverged at its first step): they are statistics over the steps
+    /// before the divergence, and over no step there is no error to report,
+    /// not an error of 0 (docs/scenario-format.md, "summary.json"). Every
+    /// front end writes this value.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        if self.steps == 0 {
+            if let Some(o) = v.as_object_mut() {
+                o.insert("rms_error".into(), serde_json::Value::Null);
+                o.insert("max_abs_error".into(), serde_json::Value::Null);
+            }
+        }
+        v
+    }
+}
+
 /// What else a run knows (kept apart from the summary).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunInfo {
