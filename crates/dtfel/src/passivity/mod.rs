@@ -1060,11 +1060,11 @@ mod tests {
     struct Rng(u64);
     impl Rng {
         fn unit(&mut self) -> f64 {
+            // The library's SplitMix64 step (the same stream as the state
+            // advanced by the golden gamma, then mixed).
+            let z = crate::sim::signal::splitmix64(self.0);
             self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+            (z >> 11) as f64 / (1u64 << 53) as f64
         }
     }
 
