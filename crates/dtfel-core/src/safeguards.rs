@@ -228,38 +228,9 @@ impl<const N: usize> Safeguards<N> {
             *theta_hat += update.delta;
             return false;
         }
-        self.shape(theta_hat, theta0, *update, g)
-    }
-
-    /// [`apply`](Self::apply) with a safeguard on (out of line, and the update
-    /// by value so that the common path, no safeguard, never stores it).
-    #[inline(never)]
-    fn shape(
-        &self,
-        theta_hat: &mut SVector<f64, N>,
-        theta0: &SVector<f64, N>,
-        update: Update<N>,
-        g: f64,
-    ) -> bool {
-        if let Some(delta) = self.dead_zone {
-            if update.signal.abs() <= delta {
-                return true;
-            }
-        }
-        let mut step = update.delta;
-        if self.normalize {
-            step = normalized(step, g);
-        }
-        if let Some(sigma) = self.leakage {
-            step -= (*theta_hat - theta0) * sigma;
-        }
-        *theta_hat += step;
-        if let Some((min, max)) = &self.projection {
-            for i in 0..N {
-                theta_hat[i] = clamp(theta_hat[i], min[i], max[i]);
-            }
-        }
-        false
+        let (shaped, frozen) = shape(*self, *theta_hat, *theta0, update.delta, update.signal, g);
+        *theta_hat = shaped;
+        frozen
     }
 
     /// `u` clamped to the input limits (unchanged without saturation; NaN stays NaN).
@@ -270,6 +241,43 @@ impl<const N: usize> Safeguards<N> {
             None => u,
         }
     }
+}
+
+/// [`Safeguards::apply`] with a safeguard on: out of line, and everything by
+/// value. No address of the caller's state reaches the call: a controller
+/// whose fields are read and written only by inlined code is kept in
+/// registers by the compiler, where one pointer passed out of line would keep
+/// all of it in memory, stored and reloaded every step, although this path
+/// never runs without a safeguard. Returns the new estimate and whether the
+/// dead zone froze the update.
+#[inline(never)]
+fn shape<const N: usize>(
+    sg: Safeguards<N>,
+    mut theta_hat: SVector<f64, N>,
+    theta0: SVector<f64, N>,
+    delta: SVector<f64, N>,
+    signal: f64,
+    g: f64,
+) -> (SVector<f64, N>, bool) {
+    if let Some(width) = sg.dead_zone {
+        if signal.abs() <= width {
+            return (theta_hat, true);
+        }
+    }
+    let mut step = delta;
+    if sg.normalize {
+        step = normalized(step, g);
+    }
+    if let Some(sigma) = sg.leakage {
+        step -= (theta_hat - theta0) * sigma;
+    }
+    theta_hat += step;
+    if let Some((min, max)) = &sg.projection {
+        for i in 0..N {
+            theta_hat[i] = clamp(theta_hat[i], min[i], max[i]);
+        }
+    }
+    (theta_hat, false)
 }
 
 /// `step / (1 + g)`. Kept out of line so that the division is not computed (and

@@ -40,6 +40,17 @@ impl Ring {
         }
     }
 
+    /// The value at time `t`, read without the test for `t < 0`: a time before
+    /// 0 reads its slot, which still holds the zero the ring was made with as
+    /// long as no time `>= t + RING_CAPACITY` has been written. The caller
+    /// guarantees that (a history read at most `RING_CAPACITY` behind its
+    /// newest write: every read of the simulation loop, see
+    /// [`History::y_recent`]).
+    #[inline(always)]
+    pub fn get_recent(&self, t: i64) -> f64 {
+        self.buf[(t as usize) & (RING_CAPACITY - 1)]
+    }
+
     /// Sets the value at time `t >= 0`.
     #[inline(always)]
     pub fn set(&mut self, t: i64, v: f64) {
@@ -101,10 +112,30 @@ impl History {
         self.u.get(t)
     }
 
+    /// `y(t)` for `t >= k - y_lag` (the lag the history was made for), as
+    /// [`y`](Self::y) but without its test for `t < 0` ([`Ring::get_recent`]):
+    /// the output of time `t + RING_CAPACITY` is written at step
+    /// `t + RING_CAPACITY - n`, after every step that reads `y(t)` (the ring
+    /// holds `n + y_lag + 2 <= RING_CAPACITY` values), so a time before 0 still
+    /// reads zero.
+    #[inline(always)]
+    pub fn y_recent(&self, t: i64) -> f64 {
+        self.y.get_recent(t)
+    }
+
+    /// `u(t)` for `t >= k - u_lag`, as [`u`](Self::u) without the test for
+    /// `t < 0` (the input of time `t + RING_CAPACITY` is written at that step,
+    /// after every read of `u(t)`; see [`y_recent`](Self::y_recent)).
+    #[inline(always)]
+    pub fn u_recent(&self, t: i64) -> f64 {
+        self.u.get_recent(t)
+    }
+
     /// The newest state entry `x_n(k) = y(k+n-1)`.
     #[inline(always)]
     pub fn x_n(&self) -> f64 {
-        self.y(self.k + self.order as i64 - 1)
+        // Never before time 0 (`k >= 0`, `n >= 1`).
+        self.y_recent(self.k + self.order as i64 - 1)
     }
 
     /// Records `u(k)` and the new output `y(k+n)`, and moves to `k+1`.

@@ -416,19 +416,14 @@ struct Stats {
     sum_sq: f64,
     max_abs: f64,
     increases: u64,
-    /// Rows to skip before the next one goes to the sink (rows come in
-    /// order of `k`, so this is `k % every` without a division).
-    skip: u64,
-    /// Whether the sink takes rows.
-    rows_wanted: bool,
     windows: ErrorWindows,
 }
 
 impl Stats {
     /// Step `k` is over (its `u` and `theta^` finite): its error enters the
-    /// statistics; returns whether its row goes to the sink.
+    /// statistics.
     #[inline(always)]
-    fn take(&mut self, k: u64, e: f64, xd: f64, every: u64) -> bool {
+    fn take(&mut self, k: u64, e: f64, xd: f64) {
         self.rows += 1;
         self.sum_sq += e * e;
         // `max_abs.max(|e|)` without its NaN handling: `max_abs` is never
@@ -438,15 +433,6 @@ impl Stats {
             self.max_abs = a;
         }
         self.windows.push(k, e, xd);
-        if self.skip > 0 {
-            self.skip -= 1;
-            false
-        } else if self.rows_wanted {
-            self.skip = every - 1;
-            true
-        } else {
-            false
-        }
     }
 
     /// `dV = V(k+1) - V(k)` of a finished step, counted when it increases.
@@ -738,10 +724,17 @@ impl Tap {
         }
     }
 
+    /// The variable at the history's time (no test for a time before 0: the
+    /// offset is within the lags the history was made for, see
+    /// [`History::y_recent`]).
     #[inline(always)]
     fn read(self, h: &History) -> f64 {
         let t = h.time() + self.offset;
-        if self.input { h.u(t) } else { h.y(t) }
+        if self.input {
+            h.u_recent(t)
+        } else {
+            h.y_recent(t)
+        }
     }
 }
 
@@ -825,7 +818,7 @@ fn run_sized<const M: usize, const N: usize>(
 }
 
 /// The simulation loop for law `L` and model `Mo`.
-fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
+fn drive<const M: usize, const N: usize, L: Law<M, N> + Clone, Mo: LoopModel<N>>(
     s: &Scenario,
     sink: &mut dyn TraceSink,
     law: L,
@@ -836,8 +829,16 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
     let core = |field: &str, e: dtfel_core::CoreError| Error::invalid(field, e.to_string());
     let mut gains = [0.0; M];
     gains.copy_from_slice(&c.gains);
-    let gamma = AdaptationGain::<N>::full(SMatrix::<f64, N, N>::from_fn(|i, j| c.gamma[(i, j)]))
-        .map_err(|e| core("controller.gamma", e))?;
+    let gamma_m = SMatrix::<f64, N, N>::from_fn(|i, j| c.gamma[(i, j)]);
+    // One basis function: `Gamma = [g]` as a diagonal, whose `phi^T Gamma phi`
+    // is `(g phi) phi` as the full matrix's, without the full product's
+    // `+ 0` (the same bits: `(g phi) phi` is never `-0` for `g > 0`).
+    let gamma = if N == 1 && gamma_m[(0, 0)] > 0.0 && gamma_m[(0, 0)].is_finite() {
+        AdaptationGain::<N>::diagonal(gamma_m.diagonal())
+    } else {
+        AdaptationGain::<N>::full(gamma_m)
+    }
+    .map_err(|e| core("controller.gamma", e))?;
     let mut sg = Safeguards::<N>::new().with_normalization(c.normalize);
     if let Some(sigma) = c.leakage {
         sg = sg
@@ -872,7 +873,7 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
     }
     let init_errors = &init_buf[..older];
     let keep = init_errors.len().min(M - 1);
-    let mut ctrl = Controller::new(gains, gamma, law)
+    let ctrl = Controller::new(gains, gamma, law)
         .map_err(|e| core("controller.gains", e))?
         .with_theta0(SVector::<f64, N>::from_column_slice(&c.theta0))
         .map_err(|e| core("controller.theta0", e))?
@@ -880,6 +881,11 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
         .map_err(|e| core("controller", e))?
         .with_initial_errors(&init_errors[init_errors.len() - keep..])
         .map_err(|e| core("plant.initial", e))?;
+    // The loop's controller is a copy that only inlined code touches (the
+    // built one went through calls that return it by address): the compiler
+    // then keeps its state (E(k), theta^, the pending sample) in registers and
+    // spill slots across the steps, not in the struct.
+    let mut ctrl = ctrl.clone();
 
     let (py, pu) = s.plant.lags();
     let cy = std::iter::once(&c.known)
@@ -920,10 +926,13 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
         sum_sq: 0.0,
         max_abs: 0.0,
         increases: 0,
-        skip: 0,
-        rows_wanted: sink.wants_rows(),
         windows: ErrorWindows::new(s.steps),
     };
+    // The next step whose row goes to the sink (every `every`-th from 0).
+    let mut next_row = if sink.wants_rows() { 0 } else { u64::MAX };
+    // The next step that refills the reference's window or the disturbance's
+    // block (one test a step for both).
+    let mut next_fill = 0;
     // The row of step k waits for step k+1 (its e1, v and dV); updated in
     // place, and only for rows that go to the sink.
     let mut pending = Pending::<M, N> {
@@ -947,11 +956,17 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
     let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
     for k in 0..s.steps {
         let ki = k as i64;
-        if ki + ni >= xd_win.filled {
-            xd_win.refill(&s.reference);
-        }
-        if k % W_BLOCK as u64 == 0 {
-            fill_disturbance(&s.disturbance, k, s.steps, &mut w_block);
+        if k == next_fill {
+            if ki + ni >= xd_win.filled {
+                xd_win.refill(&s.reference);
+            }
+            if k % W_BLOCK as u64 == 0 {
+                fill_disturbance(&s.disturbance, k, s.steps, &mut w_block);
+            }
+            // The window needs the next block when `k + n` reaches `filled`
+            // (`filled > k + n` after the refill: `end = steps + n`).
+            let next_w = (k / W_BLOCK as u64 + 1) * W_BLOCK as u64;
+            next_fill = next_w.min((xd_win.filled - ni) as u64);
         }
         let (f0, phi) = model.regressors(s, &hist);
         let input = StepInput {
@@ -963,19 +978,21 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
         };
         let rep = ctrl.step_report(&input);
         let u = rep.u;
-        let v_now = match &monitor {
+        // Step k-1 is complete: its dV (with a monitor), and its row if the
+        // sink takes it.
+        let (v_now, dv) = match &monitor {
             Some(mo) => {
-                Some(mo.value(ctrl.error_state(), &rep.theta_hat)).filter(|v| v.is_finite())
+                let v =
+                    Some(mo.value(ctrl.error_state(), &rep.theta_hat)).filter(|v| v.is_finite());
+                let dv = if k > 0 { stats.change(v_prev, v) } else { None };
+                v_prev = v;
+                (v, dv)
             }
-            None => None,
+            None => (None, None),
         };
-        if k > 0 {
-            // Step k-1 is complete: its dV, and its row if the sink takes it.
-            let dv = stats.change(v_prev, v_now);
-            if have_pending {
-                emit(&pending, rep.e1, rep.v, dv, sink);
-                have_pending = false;
-            }
+        if have_pending {
+            emit(&pending, rep.e1, rep.v, dv, sink);
+            have_pending = false;
         }
         if !all_finite(u, &rep.theta_hat) {
             diverged_at = Some(k);
@@ -984,9 +1001,11 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
         last_theta = rep.theta_hat;
         let w = w_block[(k % W_BLOCK as u64) as usize];
         let y_next = model.next_output(s, &hist, f0, &phi, u, w);
-        let yk = hist.y(ki);
+        let yk = hist.y_recent(ki);
         let xdk = xd_win.get(ki);
-        if stats.take(k, yk - xdk, xdk, s.every) {
+        stats.take(k, yk - xdk, xdk);
+        if k == next_row {
+            next_row = k.saturating_add(s.every);
             let cols = [u, rep.u_ff, rep.u_fb, rep.u_ad, rep.g];
             keep_row(
                 &mut pending,
@@ -1000,7 +1019,6 @@ fn drive<const M: usize, const N: usize, L: Law<M, N>, Mo: LoopModel<N>>(
             );
             have_pending = true;
         }
-        v_prev = v_now;
         hist.advance(u, y_next);
         // `!y_next.is_finite() || |y_next| > divergence_limit` in one test.
         if !(y_next.abs() <= limit) {

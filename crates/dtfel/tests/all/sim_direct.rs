@@ -148,3 +148,77 @@ fn other_shapes_take_the_interpreted_loop() {
         assert!(!specialised(&load(&s1.replace(from, to))), "{to}");
     }
 }
+
+/// The specialised loop reads its two variables without the history's test
+/// for a time before 0 (a ring slot of a negative time still holds its zero
+/// until the ring comes round to it): with the deepest lags an expression may
+/// have (`y64`, `u64`, `u63`) and the highest orders the loop takes, over
+/// runs long enough for the rings to come round twice, the runs are the same
+/// bit for bit as the interpreted loop's, whose reads test the time.
+#[test]
+fn deepest_lags_read_zero_before_time_zero_bit_for_bit() {
+    let mut rng = Rng::new(0xdee9_1a95);
+    let mut compared = 0;
+    for case in 0..24 {
+        let order = 1 + case % 4;
+        let lag = |rng: &mut Rng| rng.int(56, 64);
+        let (kv, bv) = match case % 3 {
+            0 => (format!("y{}", lag(&mut rng)), format!("u{}", lag(&mut rng))),
+            1 => (format!("u{}", lag(&mut rng)), format!("y{}", lag(&mut rng))),
+            _ => (format!("x{order}"), format!("u{}", lag(&mut rng))),
+        };
+        let gains: Vec<String> = (0..order)
+            .map(|i| {
+                let g = if i + 1 == order {
+                    1.0
+                } else {
+                    rng.uniform(-0.2, 0.2)
+                };
+                format!("{g:?}")
+            })
+            .collect();
+        let text = format!(
+            r#"name = "deep"
+steps = {steps}
+
+[plant]
+order = {order}
+known = "{c:?}*{kv}"
+basis = ["sin({bv})"]
+theta = [0.3]
+initial = [{initial}]
+
+[reference]
+kind = "sine"
+amplitude = 1.0
+period = 37.0
+
+[controller]
+law = "{law}"
+gains = [{gains}]
+gamma = 0.1
+"#,
+            steps = rng.int(300, 400),
+            c = rng.uniform(-0.5, 0.5),
+            initial = (0..order)
+                .map(|_| format!("{:?}", rng.uniform(-1.0, 1.0)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            law = ["fel", "composite", "normalized-gradient"][case % 3],
+            gains = gains.join(", "),
+        );
+        let spec = ScenarioSpec::from_toml_str(&text).expect(&text);
+        let s = Scenario::from_spec(&spec, &no_csv).expect(&text);
+        assert!(specialised(&s), "not specialised:\n{text}");
+        let (mut a, mut b) = (VecTrace::default(), VecTrace::default());
+        let fast = run(&s, &mut a);
+        let slow = run_interpreted(&s, &mut b);
+        assert_eq!(format!("{fast:?}"), format!("{slow:?}"), "{text}");
+        assert_eq!(a.0.len(), b.0.len(), "{text}");
+        for (x, y) in a.0.iter().zip(&b.0) {
+            assert_eq!(format!("{x:?}"), format!("{y:?}"), "{text}");
+        }
+        compared += 1;
+    }
+    assert_eq!(compared, 24);
+}
