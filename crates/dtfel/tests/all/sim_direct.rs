@@ -169,8 +169,10 @@ fn deepest_lags_read_zero_before_time_zero_bit_for_bit() {
         };
         let gains: Vec<String> = (0..order)
             .map(|i| {
+                // (The last gain 0.5, not 1: `composite`'s `d` needs `A + I`
+                // invertible, which `K = [1]` is not.)
                 let g = if i + 1 == order {
-                    1.0
+                    0.5
                 } else {
                     rng.uniform(-0.2, 0.2)
                 };
