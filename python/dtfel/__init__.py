@@ -16,7 +16,8 @@ Quick start::
 
 Errors in what you pass raise :class:`ConfigError` (a ``ValueError``) with
 the message the command line prints; its ``path`` is the field the message
-names, as a tuple (``("plant", "basis", 2)`` for ``plant.basis[2]``), or None.
+names, as a tuple (``("plant", "basis", 1)`` for ``plant.basis[1]``, the
+second entry: list entries count from 0, as in a study's field), or None.
 """
 
 from __future__ import annotations

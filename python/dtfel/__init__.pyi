@@ -11,8 +11,8 @@ Scenario = Union[str, os.PathLike[str], Mapping[str, Any]]
 class ConfigError(ValueError):
     """Bad input: the message the command line prints (it names the field)."""
 
-    #: The field the message names, as segments (``("plant", "basis", 2)``
-    #: for ``plant.basis[2]``); None when it names none.
+    #: The field the message names, as segments (``("plant", "basis", 1)``
+    #: for ``plant.basis[1]``, entries counting from 0); None when it names none.
     path: Optional[Tuple[Union[str, int], ...]]
 
 class Certificate:

@@ -54,8 +54,9 @@ fn to_py(prefix: Option<&str>, e: dtfel::Error) -> PyErr {
 
 /// A `ConfigError` with the field it names as `path`: a tuple of the field
 /// path's segments, names and keys as `str`, indices as `int`
-/// (`("plant", "basis", 2)` for `plant.basis[2]`). Errors raised without a
-/// field keep the class's `path = None`.
+/// (`("plant", "basis", 1)` for `plant.basis[1]`, the second entry: list
+/// entries count from 0). Errors raised without a field keep the class's
+/// `path = None`.
 fn with_path(err: PyErr, field: &dtfel::FieldPath) -> PyErr {
     use dtfel::Segment;
     Python::attach(|py| {

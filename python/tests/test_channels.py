@@ -149,9 +149,9 @@ def test_a_channel_without_two_taps_is_refused_naming_its_gains(cli):
     with pytest.raises(dtfel.ConfigError) as e:
         dtfel.sweep(f, "0:1:2", "0:1:2", channel=2)
     msg = str(e.value)
-    assert "controller.gains[2]: a sweep needs exactly two taps" in msg and "channel 2 has 1" in msg, msg
+    assert "controller.gains[1]: a sweep needs exactly two taps" in msg and "channel 2 has 1" in msg, msg
     assert msg in line, (msg, line)
-    assert e.value.path == ("controller", "gains", 2)
+    assert e.value.path == ("controller", "gains", 1)
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, "1", True])

@@ -55,9 +55,9 @@ def test_a_config_error_carries_the_field_path():
     with pytest.raises(dtfel.ConfigError, match=r"controller\.gamma") as e:
         dtfel.simulate(edited(controller__gamma=-1.0))
     assert e.value.path == ("controller", "gamma")
-    with pytest.raises(dtfel.ConfigError, match=r"plant\.basis\[2\]") as e:
+    with pytest.raises(dtfel.ConfigError, match=r"plant\.basis\[1\]") as e:
         dtfel.simulate(edited(plant__basis=["sin(u1)", "nosuch(x1)"], plant__theta=[0.1, 0.2]))
-    assert e.value.path == ("plant", "basis", 2)
+    assert e.value.path == ("plant", "basis", 1)
     # An error raised in Python names no field path.
     with pytest.raises(dtfel.ConfigError, match="give num and den") as e:
         dtfel.spr(object())

@@ -162,10 +162,10 @@ fn expression(name: &str, field: &str, expr: &str, words: &[&str]) -> Case {
     let quoted = format!("{expr:?}");
     let text = match field {
         "plant.known" => BASE.replacen("known = \"-0.5*x1\"", &format!("known = {quoted}"), 1),
-        "plant.basis[1]" => {
+        "plant.basis[0]" => {
             BASE.replacen("basis = [\"sin(u1)\"]", &format!("basis = [{quoted}]"), 1)
         }
-        "controller.basis[1]" => format!("{BASE}basis = [{quoted}]\n"),
+        "controller.basis[0]" => format!("{BASE}basis = [{quoted}]\n"),
         "reference.expr" => BASE.replacen(
             "kind = \"sine\"\namplitude = 1.0\nperiod = 100",
             &format!("kind = \"expr\"\nexpr = {quoted}"),
@@ -985,7 +985,7 @@ fn catalogue() -> Vec<Case> {
             "x2",
             &["'x2'", "position 1"],
         ),
-        expression("unknown function", "plant.basis[1]", "foo(u1)", &["'foo'"]),
+        expression("unknown function", "plant.basis[0]", "foo(u1)", &["'foo'"]),
         // Found by the scenario fuzzer (session 2): a start beyond the
         // divergence limit made a "completed" run with an infinite RMS error.
         edited(
@@ -1080,7 +1080,7 @@ fn catalogue() -> Vec<Case> {
         ),
         expression(
             "two operands",
-            "controller.basis[1]",
+            "controller.basis[0]",
             "u1 u2",
             &["position 4"],
         ),
@@ -1100,7 +1100,7 @@ fn catalogue() -> Vec<Case> {
             "unknown name in rates",
             "tau - mgl*sin(th)",
             "tau - mgl*sin(phi)",
-            &["plant.rates[2]", "phi"],
+            &["plant.rates[1]", "phi"],
         ),
         general(
             "outputs and inputs differ in number",
@@ -1155,19 +1155,19 @@ fn catalogue() -> Vec<Case> {
             "channels: a channel that does not exist",
             "cos(u2[k-1])",
             "cos(u3[k-1])",
-            &["plant.basis[2][2]", "u3[k-1]"],
+            &["plant.basis[1][1]", "u3[k-1]"],
         ),
         channels(
             "channels: an output beyond the channel's state",
             "\"-0.3*y2[k]\"",
             "\"-0.3*y2[k+1]\"",
-            &["plant.known[2]", "y2[k+1]"],
+            &["plant.known[1]", "y2[k+1]"],
         ),
         channels(
             "channels: basis rows of different lengths",
             "[\"0\", \"cos(u2[k-1])\"]",
             "[\"cos(u2[k-1])\"]",
-            &["plant.basis[2]", "same N"],
+            &["plant.basis[1]", "same N"],
         ),
         channels(
             "channels: augmented-fel with two channels",

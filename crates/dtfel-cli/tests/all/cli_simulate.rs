@@ -873,13 +873,13 @@ fn bad_expressions_give_their_position() {
     rejected_text(
         "unbalanced parenthesis",
         &t,
-        &["plant.basis[1]", "position"],
+        &["plant.basis[0]", "position"],
     );
     let t = format!("{}\nbasis = [\"foo(u1)\"]\n", s1());
     rejected_text(
         "unknown function in controller.basis",
         &t,
-        &["controller.basis[1]", "foo"],
+        &["controller.basis[0]", "foo"],
     );
     rejected_text(
         "unknown name z",

@@ -232,10 +232,8 @@ pub fn expand(field: &str, entries: &[BasisEntry]) -> Result<Vec<String>> {
     for (i, e) in entries.iter().enumerate() {
         match e {
             BasisEntry::Expr(s) => out.push(s.clone()),
-            BasisEntry::Rbf { rbf } => rbf.expand(&format!("{field}[{}].rbf", i + 1), &mut out)?,
-            BasisEntry::Poly { poly } => {
-                poly.expand(&format!("{field}[{}].poly", i + 1), &mut out)?
-            }
+            BasisEntry::Rbf { rbf } => rbf.expand(&format!("{field}[{i}].rbf"), &mut out)?,
+            BasisEntry::Poly { poly } => poly.expand(&format!("{field}[{i}].poly"), &mut out)?,
         }
     }
     Ok(out)

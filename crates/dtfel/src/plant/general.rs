@@ -322,12 +322,7 @@ impl GeneralPlant {
         };
         let mut lets = Vec::with_capacity(text.lets.len());
         for (i, (_, src)) in text.lets.iter().enumerate() {
-            lets.push(compile(
-                &format!("plant.let[{}]", i + 1),
-                src,
-                n_par + i,
-                true,
-            )?);
+            lets.push(compile(&format!("plant.let[{i}]"), src, n_par + i, true)?);
         }
         let all = names.len();
         if text.dynamics.len() != ns {
@@ -343,7 +338,7 @@ impl GeneralPlant {
             .dynamics
             .iter()
             .enumerate()
-            .map(|(i, s)| compile(&format!("{}[{}]", text.dynamics_field, i + 1), s, all, true))
+            .map(|(i, s)| compile(&format!("{}[{i}]", text.dynamics_field), s, all, true))
             .collect::<Result<Vec<_>>>()?;
         let mass = match text.mass {
             None => None,
@@ -364,12 +359,7 @@ impl GeneralPlant {
                 let mut m = Vec::with_capacity(ns * ns);
                 for (i, r) in rows.iter().enumerate() {
                     for (j, s) in r.iter().enumerate() {
-                        m.push(compile(
-                            &format!("plant.mass[{}][{}]", i + 1, j + 1),
-                            s,
-                            all,
-                            true,
-                        )?);
+                        m.push(compile(&format!("plant.mass[{i}][{j}]"), s, all, true)?);
                     }
                 }
                 Some(m)
@@ -380,7 +370,7 @@ impl GeneralPlant {
             .outputs
             .iter()
             .enumerate()
-            .map(|(i, s)| compile(&format!("plant.outputs[{}]", i + 1), s, n_par, false))
+            .map(|(i, s)| compile(&format!("plant.outputs[{i}]"), s, n_par, false))
             .collect::<Result<Vec<_>>>()?;
         let fixed: Vec<(usize, f64)> = text
             .params

@@ -52,7 +52,7 @@ impl ExprPlant {
         let basis = basis
             .iter()
             .enumerate()
-            .map(|(i, b)| Expr::compile(&format!("plant.basis[{}]", i + 1), b, order))
+            .map(|(i, b)| Expr::compile(&format!("plant.basis[{i}]"), b, order))
             .collect::<Result<Vec<_>>>()?;
         if theta.len() != basis.len() {
             return Err(Error::invalid(

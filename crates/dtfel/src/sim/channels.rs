@@ -414,9 +414,9 @@ impl ChannelScenario {
                 .enumerate()
                 .map(|(j, t)| {
                     let f = if p == 1 {
-                        format!("plant.basis[{}]", j + 1)
+                        format!("plant.basis[{j}]")
                     } else {
-                        format!("plant.basis[{}][{}]", i + 1, j + 1)
+                        format!("plant.basis[{i}][{j}]")
                     };
                     namer.compile(&f, t, Role::Plant)
                 })
@@ -703,9 +703,9 @@ fn channel_controller(
     for (i, r) in basis_texts.iter().enumerate() {
         for (j, t) in r.iter().enumerate() {
             let f = if p == 1 {
-                format!("controller.basis[{}]", j + 1)
+                format!("controller.basis[{j}]")
             } else {
-                format!("controller.basis[{}][{}]", i + 1, j + 1)
+                format!("controller.basis[{i}][{j}]")
             };
             basis.push(namer.compile(&f, t, role)?);
         }

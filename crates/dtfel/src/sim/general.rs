@@ -507,12 +507,13 @@ pub fn worst(labels: &[Behaviour]) -> Behaviour {
 }
 
 /// The field of channel `i` (0-based) of `p`: `base` itself for one
-/// channel, else `base[i + 1]` (channels are numbered from 1, as `y_1`).
+/// channel, else `base[i]`: a TOML path, whose list entries count from 0 as in
+/// a study's FIELD (the prose says "channel i + 1", as `y_1` is the first).
 pub(super) fn chan_field(base: &str, i: usize, p: usize) -> String {
     if p == 1 {
         base.to_string()
     } else {
-        format!("{base}[{}]", i + 1)
+        format!("{base}[{i}]")
     }
 }
 
@@ -613,7 +614,7 @@ fn regressor_controller(
     let params: Vec<String> = plant.params().iter().map(|(n, _)| n.clone()).collect();
     let mut let_names: Vec<String> = Vec::new();
     for (i, (n, _)) in c.lets.iter().enumerate() {
-        let f = format!("controller.let[{}]", i + 1);
+        let f = format!("controller.let[{i}]");
         check_name(&f, n)?;
         if states.contains(n) || let_names.contains(n) || plant.inputs().contains(n) {
             return Err(Error::invalid(f, format!("'{n}' is already a name")));
@@ -703,7 +704,7 @@ fn regressor_controller(
     };
     let mut lets = Vec::new();
     for (i, (n, text)) in c.lets.iter().enumerate() {
-        let e = compile(&format!("controller.let[{}]", i + 1), text)?;
+        let e = compile(&format!("controller.let[{i}]"), text)?;
         let slot = match slot_of(Source::Let) {
             Var::Slot(s) => s as usize,
             _ => unreachable!("slot_of returns a slot"),
@@ -766,9 +767,9 @@ fn regressor_controller(
     for (i, r) in rows.iter().enumerate() {
         for (j, t) in r.iter().enumerate() {
             let f = if p == 1 {
-                format!("controller.regressor[{}]", j + 1)
+                format!("controller.regressor[{j}]")
             } else {
-                format!("controller.regressor[{}][{}]", i + 1, j + 1)
+                format!("controller.regressor[{i}][{j}]")
             };
             regressor.push(compile(&f, t)?);
         }

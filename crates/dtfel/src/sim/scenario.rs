@@ -513,7 +513,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
     let basis = basis_texts
         .iter()
         .enumerate()
-        .map(|(i, t)| Expr::compile(&format!("controller.basis[{}]", i + 1), t, n))
+        .map(|(i, t)| Expr::compile(&format!("controller.basis[{i}]"), t, n))
         .collect::<Result<Vec<_>>>()?;
     let nb = basis.len();
     let gamma = gamma_matrix(c.gamma.as_ref(), nb)?;
@@ -716,15 +716,14 @@ pub(crate) fn safeguards_of(
                 if bad {
                     return Err(Error::invalid(
                         "controller.projection",
-                        format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
+                        format!("min[{i}], max[{i}] = {lo}, {hi} are empty or not numbers"),
                     ));
                 }
                 if !(theta0[i] >= *lo && theta0[i] <= *hi) {
                     return Err(Error::invalid(
                         "controller.projection",
                         format!(
-                            "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
-                            i + 1,
+                            "theta0[{i}] = {} is outside its bounds [{lo}, {hi}]",
                             theta0[i]
                         ),
                     ));

@@ -387,7 +387,7 @@ impl Target {
                     format!("{two}; the scenario has {taps}"),
                 ),
                 Some(i) => Error::invalid(
-                    format!("controller.gains[{i}]"),
+                    format!("controller.gains[{}]", i - 1),
                     format!("{two}; channel {i} has {taps}"),
                 ),
             });

@@ -72,11 +72,11 @@ fn bad_families_are_refused_naming_the_field() {
     let e = refused(
         r#"[{ rbf = { inputs = ["x1"], lo = [-1.0], hi = [1.0], n = [3], width = 0.0 } }]"#,
     );
-    assert!(e.contains("controller.basis[1].rbf.width"), "{e}");
+    assert!(e.contains("controller.basis[0].rbf.width"), "{e}");
     let e = refused(
         r#"[{ rbf = { inputs = ["x1"], lo = [-1.0, 0.0], hi = [1.0], n = [3], width = 1.0 } }]"#,
     );
-    assert!(e.contains("controller.basis[1].rbf.lo"), "{e}");
+    assert!(e.contains("controller.basis[0].rbf.lo"), "{e}");
     // 7 functions: beyond the normal form's six.
     let e = refused(
         r#"[{ rbf = { inputs = ["x1"], lo = [-1.0], hi = [1.0], n = [7], width = 1.0 } }]"#,

@@ -410,7 +410,7 @@ fn refusals_name_the_field() {
         (
             "gains = [[0.8, 1.0], [0.5, 0.6]]",
             "gains = [[0.8, 1.0], []]",
-            "controller.gains[2]",
+            "controller.gains[1]",
             "no gains",
         ),
         (
@@ -446,13 +446,13 @@ fn refusals_name_the_field() {
         (
             "\"cos(u2[k-1])\"]]",
             "\"cos(u3[k-1])\"]]",
-            "plant.basis[2][2]",
+            "plant.basis[1][1]",
             "'u3[k-1]'",
         ),
         (
             "\"-0.3*y2[k]\"",
             "\"-0.3*y2[k+1]\"",
-            "plant.known[2]",
+            "plant.known[1]",
             "'y2[k+1]'",
         ),
         (
@@ -483,7 +483,7 @@ fn refusals_name_the_field() {
     // Rows of different N.
     let ragged = COUPLED_ORACLE.replacen("[\"0.5*y1[k]\", \"cos(u2[k-1])\"]", "[\"0.5*y1[k]\"]", 1);
     let (f, reason) = field_of(load(&ragged).unwrap_err());
-    assert_eq!(f, "plant.basis[2]");
+    assert_eq!(f, "plant.basis[1]");
     assert!(reason.contains("same N"), "{reason}");
 }
 

@@ -89,8 +89,54 @@ fn a_scenario_error_carries_its_path() {
         |_: &str, _: Option<&str>, _: Option<bool>| -> dtfel::Result<Vec<f64>> { unreachable!() };
     match dtfel::sim::ChannelScenario::from_spec(&spec, &no_csv).unwrap_err() {
         Error::Invalid { field, .. } => {
-            assert_eq!(field, FieldPath::new("plant").field("known").index(2));
+            assert_eq!(field, FieldPath::new("plant").field("known").index(1));
         }
         other => panic!("{other}"),
     }
+}
+
+/// The bug: the second basis function was `plant.basis[1]` when the file's
+/// reader refused its type and `plant.basis[2]` when the expression compiler
+/// refused its text. Every field path counts list entries from 0, as TOML
+/// paths and a study's FIELD (`plant.theta[1]` is the second parameter) do.
+#[test]
+fn one_entry_has_one_path_whoever_refuses_it() {
+    let no_csv =
+        |_: &str, _: Option<&str>, _: Option<bool>| -> dtfel::Result<Vec<f64>> { unreachable!() };
+    let s1 = |basis: &str| {
+        format!(
+            "steps = 10\n[plant]\norder = 1\nknown = \"-0.5*x1\"\nbasis = [\"sin(u1)\", {basis}]\n\
+             theta = [0.1, 0.2]\ninitial = [0.0]\n[controller]\nlaw = \"fel\"\n\
+             gains = [0.8, 1.0]\nd = \"paper\"\ngamma = 0.1\n"
+        )
+    };
+    let field = |e: Error| match e {
+        Error::Invalid { field, .. } => field,
+        other => panic!("{other}"),
+    };
+    let second = FieldPath::new("plant").field("basis").index(1);
+    // Refused by the reader: a number where an expression goes.
+    let read = dtfel::sim::ScenarioSpec::from_toml_str(&s1("3")).unwrap_err();
+    assert_eq!(field(read), second);
+    // Refused by the compiler: an unknown function.
+    let spec = dtfel::sim::ScenarioSpec::from_toml_str(&s1("\"nosuch(x1)\"")).unwrap();
+    let compiled = dtfel::sim::Scenario::from_spec(&spec, &no_csv).unwrap_err();
+    assert_eq!(field(compiled), second);
+    // A study's FIELD for the second parameter names the same entry of its list.
+    let mut t = dtfel::sim::parse_toml_table(&s1("\"cos(u1)\"")).unwrap();
+    dtfel::study::set_number(&mut t, "plant.theta[1]", 0.5).unwrap();
+    let spec = dtfel::sim::ScenarioSpec::from_toml_table(t).unwrap();
+    assert_eq!(spec.plant.theta, vec![0.1, 0.5]);
+    // A two-channel file (one parameter, every channel's row has one
+    // function): the second channel's row is `[1]`, its function `[1][0]`.
+    let text = "steps = 10\n[plant]\norder = [1, 1]\nknown = [\"0\", \"0\"]\n\
+                basis = [[\"sin(u1[k-1])\"], [\"nosuch(u2[k-1])\"]]\ntheta = [0.1]\n\
+                [controller]\nlaw = \"fixed\"\ngains = [[1.0], [1.0]]\n";
+    let spec = dtfel::sim::spec::ChannelScenarioSpec::from_toml_str(text).unwrap();
+    let e = dtfel::sim::ChannelScenario::from_spec(&spec, &no_csv).unwrap_err();
+    let f = field(e);
+    assert!(
+        f.to_string().starts_with("plant.basis[1][0]"),
+        "the second channel's function: {f}"
+    );
 }

@@ -341,7 +341,7 @@ fn bad_general_plants_are_refused_naming_the_field() {
     ));
     assert_eq!(f, "plant.mass", "{r}");
     let (f, r) = refused(&base.replace("tau - mgl*sin(th)", "tau - mgl*sin(phi)"));
-    assert!(f.starts_with("plant.rates[2]"), "{f}: {r}");
+    assert!(f.starts_with("plant.rates[1]"), "{f}: {r}");
     assert!(r.contains("unknown name 'phi'"), "{r}");
     let (f, _) = refused(&base.replace(r#"outputs = ["th"]"#, r#"outputs = ["th", "w"]"#));
     assert_eq!(f, "plant.outputs");
@@ -358,7 +358,7 @@ fn bad_general_plants_are_refused_naming_the_field() {
     assert!(r.contains("does not know the plant's params"), "{r}");
     // Outputs may not name inputs.
     let (f, _) = refused(&base.replace(r#"outputs = ["th"]"#, r#"outputs = ["tau"]"#));
-    assert_eq!(f, "plant.outputs[1]");
+    assert_eq!(f, "plant.outputs[0]");
     // A reserved name.
     let (f, _) = refused(&base.replace(r#"states = ["th", "w"]"#, r#"states = ["th", "t"]"#));
     assert_eq!(f, "plant.states");

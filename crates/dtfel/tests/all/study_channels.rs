@@ -183,7 +183,7 @@ fn channel_set_gains_refuses_what_the_file_refuses_and_changes_nothing() {
         other => panic!("{other}"),
     };
     let (f, r) = field(t.set_gains(1, &[0.5, 0.6, 0.7]).unwrap_err());
-    assert_eq!(f, "controller.gains[2]", "{r}");
+    assert_eq!(f, "controller.gains[1]", "{r}");
     let (f, _) = field(t.set_gains(2, &[0.5, 0.6]).unwrap_err());
     assert_eq!(f, "controller.gains");
     // One channel's zeros are fine while the other learns; both are not.
