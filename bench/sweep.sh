@@ -19,6 +19,7 @@
 # Usage: bench/sweep.sh [RUNS]       (default 3; CARGO_TARGET_DIR is honoured;
 #                                     DTFEL_BIN=path times another binary)
 #        bench/sweep.sh instructions (needs valgrind)
+#        bench/sweep.sh serial       (needs valgrind)
 #
 # `instructions` counts instead of timing (the stable figure on a loaded
 # machine): callgrind's instructions of `dtfel sweep --threads 1` on the two
@@ -26,6 +27,14 @@
 # count(21^2)) / (61^2 - 21^2) is the cost of one more point (its simulation,
 # its exact region cell, its share of the files), start-up cancelled. The
 # same for `dtfel gains` over the grid alone (the region map).
+#
+# `serial` counts the one-thread tail of a sweep: callgrind of `dtfel sweep
+# --threads 1` on the wide 201 x 201 grid with 2 steps a point (so the
+# simulations are nearly free), whole process beside the instructions of
+# the simulations and the region map (`sweep_target`) and of the files
+# (`write_outputs`: map.csv, map.svg, map.png, summary.json), with the
+# figure's two branches (SVG, PNG) beside it. Instruction counts do not move
+# with the load; what of the files runs side by side is in BENCHMARKS.md.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -37,6 +46,15 @@ trap 'rm -rf "$tmp"' EXIT
 
 if [ -z "${DTFEL_BIN:-}" ]; then
     cargo build --release --quiet -p dtfel-cli --manifest-path "$root/Cargo.toml"
+fi
+if [ "$runs" = serial ]; then
+    sed 's/^steps = .*/steps = 2/' "$root/scenarios/s1.toml" >"$tmp/s1-2.toml"
+    valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" "$bin" sweep "$tmp/s1-2.toml" \
+        --kp -1.2:1.2:201 --kd -2.4:2.4:201 --threads 1 --out "$tmp/out" >/dev/null 2>&1
+    callgrind_annotate --inclusive=yes "$tmp/cg.out" 2>/dev/null |
+        grep -E 'PROGRAM TOTALS|sweep::sweep_target |sweep::write_outputs |write_map_csv |figures::region_figure |RegionDraw as|PngEncoder<W>::encode_inner |classify_values ' |
+        sed 's/ *\[.*//'
+    exit 0
 fi
 if [ "$runs" = instructions ]; then
     count() {

@@ -281,6 +281,61 @@ fn render_both<F: Draw>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
     Ok(())
 }
 
+/// [`render_both`] with the two files rendered, encoded and synced side by
+/// side on the current rayon pool (a map's figure is part of its command's
+/// one-thread tail). Either both files are left or neither.
+fn render_pair<F: Draw + Sync>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
+    ensure_font()?;
+    let (w, h) = check_size(size)?;
+    let svg_path = with_suffix(base, "svg");
+    let png_path = with_suffix(base, "png");
+
+    let svg = || -> Result<()> {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(derr)?;
+            fig.draw(&root, Target::Svg)?;
+            root.present().map_err(derr)?;
+        }
+        let svg_file = PendingFile::new(&svg_path)?;
+        std::fs::write(svg_file.temp_path(), svg.as_bytes())
+            .map_err(|e| anyhow::Error::new(OutputError::new("write", &svg_path, e)))?;
+        svg_file.commit()
+    };
+    let png = || -> Result<()> {
+        let mut buf = vec![0u8; w as usize * h as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(derr)?;
+            fig.draw(&root, Target::Png)?;
+            root.present().map_err(derr)?;
+        }
+        // Encode the PNG into a temporary beside the target (the encoder
+        // picks the format from the ".png" extension the temporary keeps).
+        let png = PendingFile::new(&png_path)?;
+        {
+            let mut be = BitMapBackend::new(png.temp_path(), (w, h));
+            be.blit_bitmap((0, 0), (w, h), &buf).map_err(derr)?;
+            be.present()
+                .map_err(|e| OutputError::wrap("write", &png_path, write_err(&e)))?;
+        }
+        png.commit()
+    };
+    // Keep the pair consistent: neither file without the other.
+    match rayon::join(svg, png) {
+        (Ok(()), Ok(())) => Ok(()),
+        (Err(e), _) => {
+            let _ = std::fs::remove_file(&png_path);
+            Err(e)
+        }
+        (Ok(()), Err(e)) => {
+            let _ = std::fs::remove_file(&svg_path);
+            Err(e)
+        }
+    }
+}
+
 fn scale_of((w, h): (u32, u32)) -> f64 {
     (w as f64 / 1200.0).min(h as f64 / 800.0).clamp(0.4, 4.0)
 }
@@ -722,7 +777,7 @@ pub fn region_figure(base: &Path, fig: &RegionFigure) -> Result<()> {
 /// As [`region_figure`] with a size in pixels (`(0, 0)`: the default).
 pub fn region_figure_sized(base: &Path, fig: &RegionFigure, size: (u32, u32)) -> Result<()> {
     validate_region(fig)
-        .and_then(|_| render_both(base, size, &RegionDraw(fig)))
+        .and_then(|_| render_pair(base, size, &RegionDraw(fig)))
         .map_err(|e| OutputError::wrap("render figure", base, e))
 }
 

@@ -237,8 +237,9 @@ where
     let file = w
         .into_inner()
         .map_err(|e| out_err("write", path, e.into_error()))?;
-    file.sync_all().map_err(|e| out_err("write", path, e))?;
     drop(file);
+    // The commit syncs the file before its rename (once: a second fsync of
+    // the same file costs a journal commit on some filesystems).
     pending.commit()
 }
 

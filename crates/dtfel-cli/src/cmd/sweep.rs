@@ -15,6 +15,7 @@ use dtfel::gains::{Feedthrough, GridAxis};
 use dtfel::sim::sweep::{exact_regions, sweep_target};
 use dtfel::sim::{Behaviour, OutcomeRules, PointOutcome, SweepMap, SweepPoint};
 use dtfel::study::{Shard, Target};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -86,7 +87,9 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
     if shard != Shard::ALL {
         return write_shard(&meta, shard, &kp, &points, tx, run.json);
     }
-    write_outputs(&dir, &meta, &map)?;
+    // The files on the same pool: their writing is the command's one-thread
+    // tail, cut by writing map.csv and the figure's two files side by side.
+    pool.install(|| write_outputs(&dir, &meta, &map))?;
     let dir = tx.commit()?;
     print_outputs(&dir, &meta, &map, run.json)
 }
@@ -168,13 +171,17 @@ fn write_shard(
     let total = (kp.n * kd.n) as u64;
     crate::cmd::merge::write_shard(&dir, "sweep", sh, meta, |w| {
         writeln!(w, "index,kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
+        let mut row = String::new();
         for (i, p) in points {
             let i = *i as usize;
-            writeln!(
-                w,
-                "{i},{}",
-                map_row(kp.value(i % kp.n), kd.value(i / kp.n), p)
-            )?;
+            row.clear();
+            push_row(
+                &mut row,
+                &super::coordinate(kp.value(i % kp.n)),
+                &super::coordinate(kd.value(i / kp.n)),
+                p,
+            );
+            write!(w, "{i},{row}")?;
         }
         Ok(())
     })?;
@@ -215,14 +222,29 @@ pub fn finish(dir: &Path, meta: &SweepMeta, points: Vec<SweepPoint>) -> Result<S
     Ok(map)
 }
 
-/// Writes `map.csv`, the map figure and `summary.json`.
+/// Writes `map.csv`, the map figure and `summary.json`, side by side on the
+/// current rayon pool (the files do not depend on the number of threads).
 fn write_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap) -> Result<()> {
-    write_map_csv(&dir.join("map.csv"), map)?;
-    figures::region_figure(
-        &dir.join("map"),
-        &channel_map_figure(map, &crate::exit::echo(&meta.name), &meta.law, meta.channel),
-    )?;
-    output::write_json(&dir.join("summary.json"), &counts_json(map))
+    let (csv, (figure, summary)) = rayon::join(
+        || write_map_csv(&dir.join("map.csv"), map),
+        || {
+            rayon::join(
+                || {
+                    figures::region_figure(
+                        &dir.join("map"),
+                        &channel_map_figure(
+                            map,
+                            &crate::exit::echo(&meta.name),
+                            &meta.law,
+                            meta.channel,
+                        ),
+                    )
+                },
+                || output::write_json(&dir.join("summary.json"), &counts_json(map)),
+            )
+        },
+    );
+    csv.and(figure).and(summary)
 }
 
 /// `summary.json`: the counts, without the two comparisons with the exact PR
@@ -279,26 +301,60 @@ pub fn print_outputs(dir: &Path, meta: &SweepMeta, map: &SweepMap, json: bool) -
     Ok(())
 }
 
-/// One `map.csv` row after its index: `kp,kd,outcome,rms_tail,diverged_at,growth_rate`.
-fn map_row(kp: f64, kd: f64, p: &SweepPoint) -> String {
-    let rms = p.rms_tail.map(|x| format!("{x:?}")).unwrap_or_default();
-    let div = p.diverged_at.map(|k| k.to_string()).unwrap_or_default();
-    let rate = p.growth_rate.map(|x| format!("{x:?}")).unwrap_or_default();
-    format!(
-        "{},{},{},{rms},{div},{rate}",
-        super::coordinate(kp),
-        super::coordinate(kd),
-        p.outcome.name()
-    )
+/// Appends one `map.csv` row after its index, newline included:
+/// `kp,kd,outcome,rms_tail,diverged_at,growth_rate` (the coordinates given
+/// as text: a grid's axis values are formatted once, not once a row).
+fn push_row(s: &mut String, kp: &str, kd: &str, p: &SweepPoint) {
+    use std::fmt::Write as _;
+    s.push_str(kp);
+    s.push(',');
+    s.push_str(kd);
+    s.push(',');
+    s.push_str(p.outcome.name());
+    s.push(',');
+    if let Some(x) = p.rms_tail {
+        let _ = write!(s, "{x:?}");
+    }
+    s.push(',');
+    if let Some(k) = p.diverged_at {
+        let _ = write!(s, "{k}");
+    }
+    s.push(',');
+    if let Some(x) = p.growth_rate {
+        let _ = write!(s, "{x:?}");
+    }
+    s.push('\n');
 }
 
-/// `kp,kd,outcome,rms_tail,diverged_at,growth_rate`.
+/// `kp,kd,outcome,rms_tail,diverged_at,growth_rate`: the rows formatted in
+/// parallel (on the current rayon pool), a grid row at a time, then written
+/// in order.
 pub fn write_map_csv(path: &Path, map: &SweepMap) -> Result<()> {
+    let kp: Vec<String> = map.kp.iter().map(|&x| super::coordinate(x)).collect();
+    let kd: Vec<String> = map.kd.iter().map(|&x| super::coordinate(x)).collect();
+    anyhow::ensure!(
+        map.points.len() == kp.len() * kd.len(),
+        "a map of {} points on a {} x {} grid",
+        map.points.len(),
+        kp.len(),
+        kd.len()
+    );
+    let rows: Vec<String> = map
+        .points
+        .par_chunks(kp.len().max(1))
+        .zip(kd.par_iter())
+        .map(|(row, kd)| {
+            let mut s = String::with_capacity(64 * row.len());
+            for (kp, p) in kp.iter().zip(row) {
+                push_row(&mut s, kp, kd, p);
+            }
+            s
+        })
+        .collect();
     output::write_atomic_with(path, |w| {
         writeln!(w, "kp,kd,outcome,rms_tail,diverged_at,growth_rate")?;
-        let n = map.kp.len();
-        for (i, p) in map.points.iter().enumerate() {
-            writeln!(w, "{}", map_row(map.kp[i % n], map.kd[i / n], p))?;
+        for r in &rows {
+            w.write_all(r.as_bytes())?;
         }
         Ok(())
     })

@@ -50,6 +50,34 @@ fn map_does_not_depend_on_the_thread_count() {
     }
 }
 
+/// Every file of a sweep (map.csv, map.svg, map.png, summary.json) is the
+/// same bytes for 1, 2 and 3 threads on a grid large enough that the
+/// engine's chunks differ with the thread count (2091 points: 64 a chunk on
+/// one thread, 32 on two, 21 on three) and that the rows, the region map
+/// and the figure's two files are made side by side with the simulations.
+#[test]
+fn files_do_not_depend_on_the_thread_count_across_chunks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let files = |threads: &str| {
+        let out = format!("t{threads}");
+        let csv = sweep(tmp.path(), &out, threads, "-1.2:1.2:41", "-2.4:2.4:51");
+        assert_eq!(csv.lines().count(), 1 + 41 * 51);
+        ["map.svg", "map.png", "summary.json"]
+            .iter()
+            .map(|f| std::fs::read(tmp.path().join(&out).join(f)).unwrap())
+            .chain([csv.into_bytes()])
+            .collect::<Vec<_>>()
+    };
+    let one = files("1");
+    assert_eq!(one, files("2"));
+    assert_eq!(one, files("3"));
+    // Not a trivial map: every outcome of the wide grid is in it.
+    let csv = String::from_utf8(one[3].clone()).unwrap();
+    for label in ["converged", "diverged"] {
+        assert!(csv.contains(&format!(",{label},")), "{label}");
+    }
+}
+
 #[test]
 fn each_point_equals_simulate_at_those_gains() {
     let tmp = tempfile::tempdir().unwrap();

@@ -168,15 +168,34 @@ pub fn sweep_target(
     let no_csv = |_: &str, _: Option<&str>, _: Option<bool>| -> Result<Vec<f64>> {
         Err(Error::Infeasible("a sweep reads no files".into()))
     };
-    let points = study.run_points(
-        shard,
-        &no_csv,
-        &|n| progress(n as usize),
-        &|| false,
-        &|i, r| (i, SweepPoint::from(r.judged)),
-    )?;
     // The axes' values as the study computed them (field 0 is Kd, 1 is Kp).
     let (kps, kds) = (study.axis_values(1).to_vec(), study.axis_values(0).to_vec());
+    // The simulations and the exact regions in one join on the same pool:
+    // a worker idle at the end of one takes the other's work, so there is
+    // no barrier between two parallel passes (the region map's cells and
+    // the diverging points are both uneven in cost).
+    let (points, regions) = rayon::join(
+        || {
+            study.run_points(
+                shard,
+                &no_csv,
+                &|n| progress(n as usize),
+                &|| false,
+                &|i, r| (i, SweepPoint::from(r.judged)),
+            )
+        },
+        || match d_choice {
+            Some(d) if shard == Shard::ALL => Some(crate::gains::classify_values(
+                kps.clone(),
+                kds.clone(),
+                d,
+                &region_settings(),
+                &|_| {},
+            )),
+            _ => None,
+        },
+    );
+    let points = points?;
     if shard != Shard::ALL {
         let map = SweepMap {
             kp: kps,
@@ -186,9 +205,6 @@ pub fn sweep_target(
         };
         return Ok((map, points));
     }
-    let regions = d_choice.map(|d| {
-        crate::gains::classify_values(kps.clone(), kds.clone(), d, &region_settings(), &|_| {})
-    });
     Ok((
         SweepMap {
             kp: kps,
