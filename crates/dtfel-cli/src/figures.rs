@@ -1575,6 +1575,22 @@ mod tests {
         assert!(names(d.path()).is_empty());
     }
 
+    /// The map's SVG and PNG are written side by side: when either cannot
+    /// be put in place (a folder holds its name), the other is not left
+    /// behind either, nor any temporary.
+    #[test]
+    fn region_pair_written_side_by_side_is_both_or_neither() {
+        for blocked in ["png", "svg"] {
+            let d = tempfile::tempdir().unwrap();
+            let base = d.path().join("map");
+            let dir = d.path().join(format!("map.{blocked}"));
+            fs::create_dir(&dir).unwrap();
+            fs::write(dir.join("keep"), b"x").unwrap();
+            assert!(region_figure(&base, &region(30)).is_err(), "{blocked}");
+            assert_eq!(names(d.path()), vec![format!("map.{blocked}")], "{blocked}");
+        }
+    }
+
     #[test]
     fn missing_directory_writes_nothing() {
         let d = tempfile::tempdir().unwrap();
