@@ -190,15 +190,19 @@ impl PendingFile {
         self.sync()?;
         fs::rename(&self.tmp, &self.target).map_err(|e| out_err("write", &self.target, e))?;
         self.done = true;
-        // Best effort: make the rename durable.
+        // Best effort: make the rename durable. A file of a live staging
+        // folder is made durable by the folder's one sync when its
+        // transaction commits ([`OutputDir::commit`]), not a sync a file.
         if let Some(dir) = self.target.parent() {
             let dir = if dir.as_os_str().is_empty() {
                 Path::new(".")
             } else {
                 dir
             };
-            if let Ok(d) = File::open(dir) {
-                let _ = d.sync_all();
+            if !in_live_staging(dir) {
+                if let Ok(d) = File::open(dir) {
+                    let _ = d.sync_all();
+                }
             }
         }
         Ok(())
@@ -401,6 +405,17 @@ static ABORTING: AtomicBool = AtomicBool::new(false);
 /// Prefix of the staging folders (hidden, so a listing shows complete
 /// results only).
 pub const STAGING_PREFIX: &str = ".dtfel-tmp-";
+
+/// Whether `dir` is the staging folder of a transaction in progress. Never
+/// waits: when the lock is taken (a commit, or the process exiting) the
+/// answer is no, and the caller syncs as it would outside a transaction.
+fn in_live_staging(dir: &Path) -> bool {
+    match STAGING.try_lock() {
+        Ok(g) => g.iter().any(|p| p == dir),
+        Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner().iter().any(|p| p == dir),
+        Err(std::sync::TryLockError::WouldBlock) => false,
+    }
+}
 
 fn staging_lock() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     STAGING.lock().unwrap_or_else(|p| p.into_inner())
@@ -735,6 +750,14 @@ impl OutputDir {
     }
 
     fn commit_locked(&self) -> Result<PathBuf> {
+        // The staging folder's entries (its files skipped their own folder
+        // syncs) durable before the folder is renamed into place; replacing
+        // an existing folder's files syncs that folder instead.
+        if !matches!(self.dest, Dest::Existing { .. }) {
+            if let Ok(d) = File::open(&self.staging) {
+                let _ = d.sync_all();
+            }
+        }
         match &self.dest {
             Dest::Fresh { parent, base } => {
                 let mut n = 1u64;
