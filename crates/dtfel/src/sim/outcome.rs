@@ -177,12 +177,14 @@ impl ErrorWindows {
     /// Records step `k`'s error `e = y - x_d` and reference `x_d`.
     #[inline]
     pub fn push(&mut self, k: u64, e: f64, xd: f64) {
+        // `k + w >= K` as `k >= K - w` (saturating: the same test for every
+        // `w`): the bounds do not depend on `k`, and a loop computes them once.
         let w = self.window;
-        if k + w >= self.planned {
+        if k >= self.planned.saturating_sub(w) {
             self.last_sum_sq += e * e;
             self.reference_sum_sq += xd * xd;
             self.last_steps += 1;
-        } else if k + 2 * w >= self.planned {
+        } else if k >= self.planned.saturating_sub(2 * w) {
             self.prev_sum_sq += e * e;
             self.prev_steps += 1;
         }

@@ -982,8 +982,11 @@ fn drive<const M: usize, const N: usize, L: Law<M, N> + Clone, Mo: LoopModel<N>>
         // sink takes it.
         let (v_now, dv) = match &monitor {
             Some(mo) => {
-                let v =
-                    Some(mo.value(ctrl.error_state(), &rep.theta_hat)).filter(|v| v.is_finite());
+                // On copies: the quadratic forms index their vectors in
+                // loops, and an address of the controller's (or the report's)
+                // own fields taken there would keep them in memory.
+                let (e_state, theta) = (*ctrl.error_state(), rep.theta_hat);
+                let v = Some(mo.value(&e_state, &theta)).filter(|v| v.is_finite());
                 let dv = if k > 0 { stats.change(v_prev, v) } else { None };
                 v_prev = v;
                 (v, dv)
