@@ -4,7 +4,7 @@
 # Usage: bench/step-instructions.sh   (needs valgrind)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p dtfel-core --example step_count
+cargo build --release -q -p dtfel-core --example step_count --features step-count
 bin="${CARGO_TARGET_DIR:-target}/release/examples/step_count"
 count() {
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$@" 2>&1 >/dev/null |

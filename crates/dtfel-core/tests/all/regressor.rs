@@ -55,8 +55,9 @@ fn basis<const N: usize>(y: f64, u1: f64) -> SVector<f64, N> {
 }
 
 /// One step of the regressor form, out of line: one copy per capacity rather
-/// than one per law and capacity (the step is inlined at small capacities, and
-/// its copies for every law make each inlined call large to compile).
+/// than one per call site (the step is inlined at small capacities, and its copies
+/// for every law make each inlined call large to compile). Every test steps the
+/// regressor form through it.
 #[inline(never)]
 fn regressor_step<const PC: usize, const MC: usize, const NC: usize>(
     c: &mut RegressorController<PC, MC, NC>,
@@ -455,11 +456,11 @@ fn close(a: &[f64], b: &[f64]) {
 fn p2_fel_first_steps_by_hand() {
     let mut c = two_channel(RegressorLaw::Fel { alpha: -1.0 }, Safeguards::new());
     // u_ad = -G0 u_fb = [-0.5, -2]; u = kappa - u_fb + u_ad = [-1.25, -3].
-    assert_eq!(c.step(&two_channel_input(0)), [-1.25, -3.0]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-1.25, -3.0]);
     assert_eq!(c.report().g, [[0.5, 0.0], [0.0, 2.0]]);
     // theta(1) = -Gamma W0^T u_fb = -0.5 [1, 2] = [-0.5, -1].
     // u_ff = W1 theta = [-1.5, -0.5]; u_ad = -G1 [0.5, 0] = [-0.5, -0.25]; u = [-2.5, -0.75].
-    assert_eq!(c.step(&two_channel_input(1)), [-2.5, -0.75]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(1)), [-2.5, -0.75]);
     assert_eq!(c.theta_hat(), &[-0.5, -1.0]);
     let r = c.report();
     assert_eq!(r.e1, Some([1.0, 1.0]));
@@ -472,12 +473,12 @@ fn p2_fel_first_steps_by_hand() {
 #[test]
 fn p2_inverse_model_and_fixed_first_steps_by_hand() {
     let mut c = two_channel(RegressorLaw::InverseModel, Safeguards::new());
-    assert_eq!(c.step(&two_channel_input(0)), [-0.75, -1.0]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-0.75, -1.0]);
     // fel's update; u = W1 theta - u_fb = [-1.5 - 0.5, -0.5].
-    assert_eq!(c.step(&two_channel_input(1)), [-2.0, -0.5]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(1)), [-2.0, -0.5]);
     let mut c = two_channel(RegressorLaw::Fixed, Safeguards::new());
-    c.step(&two_channel_input(0));
-    assert_eq!(c.step(&two_channel_input(1)), [-0.5, 0.0]);
+    regressor_step(&mut c, &two_channel_input(0));
+    assert_eq!(regressor_step(&mut c, &two_channel_input(1)), [-0.5, 0.0]);
     assert_eq!(c.theta_hat(), &[0.0, 0.0]);
     assert_eq!(c.report().signal, None);
 }
@@ -486,10 +487,13 @@ fn p2_inverse_model_and_fixed_first_steps_by_hand() {
 fn p2_composite_first_steps_by_hand() {
     let d = [0.5, 0.25];
     let mut c = two_channel(RegressorLaw::Composite { d, aux: None }, Safeguards::new());
-    assert_eq!(c.step(&two_channel_input(0)), [-0.75, -1.0]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-0.75, -1.0]);
     // v = e(1) + u_fb(0) = [1.5, 1]; e1 = u_fb + D v = [1.75, 1.25];
     // theta(1) = -0.5 W0^T e1 = [-0.875, -1.25]; u = W1 theta - u_fb = [-2.625, -0.875].
-    assert_eq!(c.step(&two_channel_input(1)), [-2.625, -0.875]);
+    assert_eq!(
+        regressor_step(&mut c, &two_channel_input(1)),
+        [-2.625, -0.875]
+    );
     assert_eq!(c.report().v, Some([1.5, 1.0]));
     assert_eq!(c.report().e1, Some([1.75, 1.25]));
     // With the auxiliary term (alpha = -1): step 1 adds -G1 e1(0) = -[2.375, 1.5].
@@ -497,8 +501,11 @@ fn p2_composite_first_steps_by_hand() {
         RegressorLaw::Composite { d, aux: Some(-1.0) },
         Safeguards::new(),
     );
-    assert_eq!(c.step(&two_channel_input(0)), [-0.75, -1.0]);
-    assert_eq!(c.step(&two_channel_input(1)), [-5.0, -2.375]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-0.75, -1.0]);
+    assert_eq!(
+        regressor_step(&mut c, &two_channel_input(1)),
+        [-5.0, -2.375]
+    );
 }
 
 #[test]
@@ -507,10 +514,10 @@ fn p2_normalized_gradient_first_steps_by_hand() {
         RegressorLaw::NormalizedGradient { mu: 1.0 },
         Safeguards::new(),
     );
-    assert_eq!(c.step(&two_channel_input(0)), [-0.75, -1.0]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-0.75, -1.0]);
     // |W0|_F^2 = 5: theta(1) = -W0^T v / 6 = -[1.5, 2] / 6 = [-1/4, -1/3];
     // u = W1 theta - u_fb = [-7/12 - 1/2, -1/4].
-    let u = c.step(&two_channel_input(1));
+    let u = regressor_step(&mut c, &two_channel_input(1));
     close(c.theta_hat(), &[-0.25, -1.0 / 3.0]);
     close(&u, &[-13.0 / 12.0, -0.25]);
 }
@@ -526,7 +533,7 @@ fn p2_oracle_first_steps_by_hand() {
     let mut c = two_channel(law, Safeguards::new());
     // theta~ = [-1, 0]; D W0 theta~ = [-0.5, 0]; rhs = u_fb + D W theta~ = [0.5, 1];
     // I - alpha D G0 = diag(1.25, 1.5); e1 = [0.4, 2/3]; u_ad = -G0 e1 = [-0.2, -4/3].
-    let u = c.step(&two_channel_input(0));
+    let u = regressor_step(&mut c, &two_channel_input(0));
     close(&u, &[0.25 - 1.0 - 0.2, -1.0 - 4.0 / 3.0]);
     // theta(1) = -0.5 W0^T e1 = [-0.2, -2/3]; theta~ = [-1.2, -2/3];
     // rhs = [0.5, 0] + D W1 theta~ = [0.5 - 14/15, -0.3]... with W = [[1,1],[1,0]]:
@@ -539,7 +546,7 @@ fn p2_oracle_first_steps_by_hand() {
         (1.5 * rhs[1] - 0.125 * rhs[0]) / det,
     ];
     let u_ad = [-(e1[0] + 0.5 * e1[1]), -(0.5 * e1[0] + 0.5 * e1[1])];
-    let u = c.step(&two_channel_input(1));
+    let u = regressor_step(&mut c, &two_channel_input(1));
     close(c.theta_hat(), &[-0.2, -2.0 / 3.0]);
     close(&u, &[-0.2 - 2.0 / 3.0 - 0.5 + u_ad[0], -0.2 + u_ad[1]]);
     close(&c.report().e1.unwrap(), &[0.4, 2.0 / 3.0]);
@@ -550,29 +557,29 @@ fn p2_safeguards_by_hand() {
     let fel = RegressorLaw::Fel { alpha: 0.0 };
     // Dead zone on |e1| = |[1, 1]| = sqrt 2 ~ 1.414: a width of 1.5 freezes, 1.4 does not.
     let mut c = two_channel(fel, Safeguards::new().with_dead_zone(1.5).unwrap());
-    c.step(&two_channel_input(0));
-    c.step(&two_channel_input(1));
+    regressor_step(&mut c, &two_channel_input(0));
+    regressor_step(&mut c, &two_channel_input(1));
     assert!(c.report().frozen);
     assert_eq!(c.theta_hat(), &[0.0, 0.0]);
     let mut c = two_channel(fel, Safeguards::new().with_dead_zone(1.4).unwrap());
-    c.step(&two_channel_input(0));
-    c.step(&two_channel_input(1));
+    regressor_step(&mut c, &two_channel_input(0));
+    regressor_step(&mut c, &two_channel_input(1));
     assert!(!c.report().frozen);
     assert_eq!(c.theta_hat(), &[-0.5, -1.0]);
     // Normalisation by 1 + trace G0 = 3.5.
     let mut c = two_channel(fel, Safeguards::new().with_normalization(true));
-    c.step(&two_channel_input(0));
-    c.step(&two_channel_input(1));
+    regressor_step(&mut c, &two_channel_input(0));
+    regressor_step(&mut c, &two_channel_input(1));
     close(c.theta_hat(), &[-0.5 / 3.5, -1.0 / 3.5]);
     // Input limits per channel: u(0) = [-0.75, -1] without u_ad.
     let mut c = two_channel(fel, Safeguards::new())
         .with_input_limits(&[-0.5, -2.0], &[1.0, 2.0])
         .unwrap();
-    assert_eq!(c.step(&two_channel_input(0)), [-0.5, -1.0]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-0.5, -1.0]);
     assert_eq!(c.report().u_unsaturated, [-0.75, -1.0]);
     // The safeguards' one saturation clamps every channel.
     let mut c = two_channel(fel, Safeguards::new().with_saturation(-0.8, 0.0).unwrap());
-    assert_eq!(c.step(&two_channel_input(0)), [-0.75, -0.8]);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), [-0.75, -0.8]);
 }
 
 /// Two channels that share nothing (block-diagonal regressor, separate parameters)
@@ -639,9 +646,9 @@ fn p2_decoupled_channels_equal_two_p1_runs() {
                 in1.preview[0] = rp;
                 in1.known[0] = 0.5 * y[i];
                 in1.regressor[0][0] = -phi;
-                u_single[i] = ones[i].step(&in1)[0];
+                u_single[i] = regressor_step(&mut ones[i], &in1)[0];
             }
-            let u = two.step(&in2);
+            let u = regressor_step(&mut two, &in2);
             for i in 0..2 {
                 assert_eq!(u[i], u_single[i], "{name}: step {k} channel {i}");
                 assert_eq!(
@@ -685,7 +692,7 @@ fn measured_output_pd_learns() {
         input.target[0] = r(k);
         input.known[0] = (r(k + 1) - 0.9 * r(k)) / 0.1;
         input.regressor[0][0] = r(k);
-        let u = c.step(&input)[0];
+        let u = regressor_step(&mut c, &input)[0];
         if k > 19_000 {
             late = late.max((y - r(k)).abs());
         }
@@ -980,7 +987,7 @@ fn every_refusal_is_named() {
 #[test]
 fn finish_completes_the_last_update_and_reset_restarts() {
     let mut c = two_channel(RegressorLaw::Fel { alpha: -1.0 }, Safeguards::new());
-    let u0 = c.step(&two_channel_input(0));
+    let u0 = regressor_step(&mut c, &two_channel_input(0));
     assert_eq!(c.pending_feedback(), Some(&[1.0, 1.0][..]));
     c.finish(&[0.5, 0.0], &[0.0, 0.0]);
     assert_eq!(c.theta_hat(), &[-0.5, -1.0]);
@@ -989,7 +996,7 @@ fn finish_completes_the_last_update_and_reset_restarts() {
     assert_eq!(c.theta_hat(), &[-0.5, -1.0]);
     c.reset();
     assert_eq!(c.theta_hat(), &[0.0, 0.0]);
-    assert_eq!(c.step(&two_channel_input(0)), u0);
+    assert_eq!(regressor_step(&mut c, &two_channel_input(0)), u0);
 }
 
 /// Two coupled channels at the full capacity `<8, 8, 64>` (the simulator's and the C
