@@ -11,6 +11,7 @@ use crate::scenario_file;
 use anyhow::Result;
 use dtfel::sim::{PointOutcome, parse_toml_table};
 use dtfel::study::{OUTCOMES, Shard, Study, StudyPoint, Vary, VaryKind, summarize};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -110,8 +111,10 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
         .map_err(from_lib)?;
     pb.finish_and_clear();
     if let Some(sh) = shard {
-        crate::cmd::merge::write_shard(&dir, "study", sh, &meta, |w| {
-            write_rows(w, &study.vary, meta.n_theta, &points, true)
+        pool.install(|| {
+            crate::cmd::merge::write_shard(&dir, "study", sh, &meta, |w| {
+                write_rows(w, &study.vary, meta.n_theta, &points, true)
+            })
         })?;
         let dir = tx.commit()?;
         if run.json {
@@ -132,7 +135,8 @@ pub fn run_cmd(args: &StudyArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let summary = write_outputs(&dir, &meta, &study.vary, &points)?;
+    // The files on the same pool (see write_outputs).
+    let summary = pool.install(|| write_outputs(&dir, &meta, &study.vary, &points))?;
     let dir = tx.commit()?;
     print_summary(run.json, &meta, &summary, &dir)
 }
@@ -178,19 +182,34 @@ pub fn print_summary(
     Ok(())
 }
 
-/// Writes `study.csv`, `summary.json` and the figure of a whole study.
+/// Writes `study.csv`, `summary.json` and the figure of a whole study, side
+/// by side on the current rayon pool (they are the command's one-thread
+/// tail; the files do not depend on the number of threads).
 pub fn write_outputs(
     dir: &Path,
     meta: &StudyMeta,
     vary: &[Vary],
     points: &[StudyPoint],
 ) -> Result<dtfel::study::StudySummary> {
-    output::write_atomic_with(&dir.join("study.csv"), |w| {
-        write_rows(w, vary, meta.n_theta, points, false)
-    })?;
-    let summary = summarize(vary, points);
-    output::write_json(&dir.join("summary.json"), &summary)?;
-    write_figure(&dir.join("study"), meta, vary, points)?;
+    let (csv, (summary, figure)) = rayon::join(
+        || {
+            output::write_atomic_with(&dir.join("study.csv"), |w| {
+                write_rows(w, vary, meta.n_theta, points, false)
+            })
+        },
+        || {
+            rayon::join(
+                || {
+                    let summary = summarize(vary, points);
+                    output::write_json(&dir.join("summary.json"), &summary).map(|()| summary)
+                },
+                || write_figure(&dir.join("study"), meta, vary, points),
+            )
+        },
+    );
+    csv?;
+    let summary = summary?;
+    figure?;
     Ok(summary)
 }
 
@@ -214,27 +233,55 @@ pub fn write_rows(
     );
     head.extend((1..=n_theta).map(|i| format!("theta_hat_{i}")));
     writeln!(w, "{}", head.join(","))?;
-    let num = |x: Option<f64>| x.map(|x| format!("{x:?}")).unwrap_or_default();
-    for p in points {
-        let mut cells: Vec<String> = Vec::with_capacity(head.len());
-        if index {
-            cells.push(p.index.to_string());
-        }
-        cells.extend(p.values.iter().map(|x| format!("{x:?}")));
-        cells.push(p.outcome.name().to_string());
-        cells.push(num(p.rms_tail));
-        cells.push(num(p.max_abs_error));
-        cells.push(p.diverged_at.map(|k| k.to_string()).unwrap_or_default());
-        for i in 0..n_theta {
-            cells.push(num(p
-                .theta_hat_final
-                .get(i)
-                .copied()
-                .filter(|x| x.is_finite())));
-        }
-        writeln!(w, "{}", cells.join(","))?;
+    // The rows formatted in parallel (on the current rayon pool), a block of
+    // points at a time, then written in order.
+    let blocks: Vec<String> = points
+        .par_chunks(256)
+        .map(|ps| {
+            let mut s = String::with_capacity(ps.len() * 32 * (6 + n_theta));
+            for p in ps {
+                push_row(&mut s, p, n_theta, index);
+            }
+            s
+        })
+        .collect();
+    for b in &blocks {
+        w.write_all(b.as_bytes())?;
     }
     Ok(())
+}
+
+/// Appends one row of `study.csv`, newline included: `[index,]` the values,
+/// the outcome, `rms_tail`, `max_abs_error`, `diverged_at`, the final
+/// estimates (an undefined number is an empty cell).
+fn push_row(s: &mut String, p: &StudyPoint, n_theta: usize, index: bool) {
+    use std::fmt::Write as _;
+    let num = |s: &mut String, x: Option<f64>| {
+        s.push(',');
+        if let Some(x) = x {
+            let _ = write!(s, "{x:?}");
+        }
+    };
+    if index {
+        let _ = write!(s, "{},", p.index);
+    }
+    for x in &p.values {
+        let _ = write!(s, "{x:?},");
+    }
+    s.push_str(p.outcome.name());
+    num(s, p.rms_tail);
+    num(s, p.max_abs_error);
+    s.push(',');
+    if let Some(k) = p.diverged_at {
+        let _ = write!(s, "{k}");
+    }
+    for i in 0..n_theta {
+        num(
+            s,
+            p.theta_hat_final.get(i).copied().filter(|x| x.is_finite()),
+        );
+    }
+    s.push('\n');
 }
 
 /// A map for a two-field grid (the first field up, the last across), else a

@@ -211,29 +211,42 @@ fn grid_is_row_major_and_each_point_is_the_simulation_with_its_values() {
     assert_eq!(summary["rms_tail_quantiles"]["1"].as_f64().unwrap(), max);
 }
 
+/// Every file of a study is the same bytes for 1, 2 and 3 threads: a
+/// sampled study (the histogram figure) and a two-field grid (the map
+/// figure), both larger than a block of `study.csv`'s rows formatted in
+/// parallel (256) and than the engine's chunks.
 #[test]
 fn study_does_not_depend_on_the_thread_count() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let run = |threads: &str| {
-        ok(
-            t,
-            &[
-                "study",
-                &s1(),
-                "--vary",
-                "controller.gamma~U(0.01,3)",
-                "--samples",
-                "17",
-                "--threads",
-                threads,
-                "--out",
-                threads,
-            ],
-        );
-        std::fs::read(t.join(threads).join("study.csv")).unwrap()
+    let run = |vary: &[&str], threads: &str, out: &str| {
+        let mut args = vec!["study".to_string(), s1()];
+        for v in vary {
+            args.extend(["--vary".to_string(), v.to_string()]);
+        }
+        if vary.len() == 1 {
+            args.extend(["--samples".into(), "600".into()]);
+        }
+        args.extend([
+            "--threads".into(),
+            threads.into(),
+            "--out".into(),
+            out.into(),
+        ]);
+        ok(t, &args.iter().map(String::as_str).collect::<Vec<_>>());
+        ["study.csv", "summary.json", "study.svg", "study.png"]
+            .map(|f| std::fs::read(t.join(out).join(f)).unwrap())
     };
-    assert_eq!(run("1"), run("3"));
+    let sampled = ["controller.gamma~U(0.01,3)"];
+    let grid = [
+        "controller.gains[0]=-1.2:1.2:31",
+        "controller.gains[1]=-2.4:2.4:29",
+    ];
+    for (name, vary) in [("sampled", &sampled[..]), ("grid", &grid[..])] {
+        let one = run(vary, "1", &format!("{name}1"));
+        assert_eq!(one, run(vary, "2", &format!("{name}2")), "{name}");
+        assert_eq!(one, run(vary, "3", &format!("{name}3")), "{name}");
+    }
 }
 
 #[test]
