@@ -13,7 +13,15 @@
 //!   gains are undefined (`d = paper` with `A + I` singular), whose error
 //!   message is a string;
 //! - a study of the two gains (`Study::run`): the same, plus exactly the two
-//!   vectors each output row owns (`values`, `theta_hat_final`) per point.
+//!   vectors each output row owns (`values`, `theta_hat_final`) per point;
+//! - a study over fields that are not gains (`plant.theta[0]` and
+//!   `controller.gamma` of S1, set in place by their typed setters): the same
+//!   rule as the study of the gains;
+//! - a study of a multi-channel normal-form plant's gains (channel 1's two
+//!   taps of `mimo-normal-form`, `d = "paper"`) and of a discrete general
+//!   plant's gains (one tap of each channel of `mimo-discrete`): the same rule
+//!   (their runs' buffers are the worker's, `sim::channels::ChannelWork` and
+//!   `sim::general::GeneralWork`).
 //!
 //! A counting global allocator (counting every thread: the points run on
 //! rayon's workers), hence a test binary of its own with a single test (the
@@ -23,6 +31,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dtfel::gains::GridAxis;
+
 use dtfel::sim::{OutcomeRules, Scenario, ScenarioSpec};
 use dtfel::study::{Shard, Study, Target, Vary};
 
@@ -105,11 +114,63 @@ fn study_allocations(n: usize) -> usize {
     let vary = [
         format!("controller.gains[1]=-2.4:2.4:{n}"),
         format!("controller.gains[0]=-1.2:1.2:{n}"),
-    ]
-    .iter()
-    .map(|v| Vary::parse("--vary", v).unwrap())
-    .collect();
-    let table = dtfel::sim::parse_toml_table(&s1_text()).unwrap();
+    ];
+    table_study_allocations(&s1_text(), &vary, n)
+}
+
+/// Allocations of a study of S1 over two fields that are not gains (the
+/// plant's parameter and the adaptation gain: points of every outcome).
+fn field_study_allocations(n: usize) -> usize {
+    let vary = [
+        format!("plant.theta[0]=-2:2:{n}"),
+        format!("controller.gamma=0.01:3:{n}"),
+    ];
+    table_study_allocations(&s1_text(), &vary, n)
+}
+
+/// A shipped scenario at 300 steps, with `edit` applied to its table.
+fn shipped(text: &str, edit: impl FnOnce(&mut toml::Table)) -> String {
+    let mut t = dtfel::sim::parse_toml_table(text).unwrap();
+    t.insert("steps".into(), toml::Value::Integer(300));
+    edit(&mut t);
+    t.to_string()
+}
+
+const MIMO_NORMAL_FORM: &str = include_str!("../../../scenarios/mimo-normal-form.toml");
+const MIMO_DISCRETE: &str = include_str!("../../../scenarios/mimo-discrete.toml");
+
+/// Allocations of a study of channel 1's two gains of the two-channel
+/// normal-form scenario (with `d = "paper"`: `d = "spr"` designs `d` per point).
+fn channel_study_allocations(n: usize) -> usize {
+    let text = shipped(MIMO_NORMAL_FORM, |t| {
+        let c = t.get_mut("controller").unwrap().as_table_mut().unwrap();
+        c.insert("d".into(), toml::Value::String("paper".into()));
+    });
+    let vary = [
+        format!("controller.gains[0][1]=-2.4:2.4:{n}"),
+        format!("controller.gains[0][0]=-1.2:1.2:{n}"),
+    ];
+    table_study_allocations(&text, &vary, n)
+}
+
+/// Allocations of a study of the discrete two-channel plant's gains (one
+/// tap a channel).
+fn general_study_allocations(n: usize) -> usize {
+    let text = shipped(MIMO_DISCRETE, |_| {});
+    let vary = [
+        format!("controller.gains[0][0]=0.1:1.9:{n}"),
+        format!("controller.gains[1][0]=0.1:1.9:{n}"),
+    ];
+    table_study_allocations(&text, &vary, n)
+}
+
+/// Allocations of a study of `text` over the fields `vary` (`n x n` points).
+fn table_study_allocations(text: &str, vary: &[String], n: usize) -> usize {
+    let vary = vary
+        .iter()
+        .map(|v| Vary::parse("--vary", v).unwrap())
+        .collect();
+    let table = dtfel::sim::parse_toml_table(text).unwrap();
     let study = Study::new(table, vary, None, 0, 1e-2).unwrap();
     let before = allocations();
     let points = study.run(Shard::ALL, &no_csv, &|_| {}, &|| false).unwrap();
@@ -131,13 +192,32 @@ fn sweep_and_study_points_allocate_nothing() {
         .num_threads(2)
         .build()
         .unwrap();
-    let (small, large) = pool.install(|| {
+    let studies: [(&str, fn(usize) -> usize); 4] = [
+        ("study of the gains", study_allocations),
+        (
+            "study of plant.theta[0] and controller.gamma",
+            field_study_allocations,
+        ),
+        (
+            "study of a two-channel plant's gains",
+            channel_study_allocations,
+        ),
+        (
+            "study of a discrete plant's gains",
+            general_study_allocations,
+        ),
+    ];
+    let (small, large, counts) = pool.install(|| {
         // Warm up: once-per-process caches (rayon's, the library's).
         sweep_allocations(3);
-        study_allocations(3);
+        for (_, f) in &studies {
+            f(3);
+        }
+        let counts: Vec<[usize; 2]> = studies.iter().map(|(_, f)| [f(11), f(41)]).collect();
         (
-            [sweep_allocations(11), study_allocations(11)],
-            [sweep_allocations(41), study_allocations(41)],
+            [sweep_allocations(11), counts[0][0]],
+            [sweep_allocations(41), counts[0][1]],
+            counts,
         )
     });
     let (points, rows) = (41 * 41 - 11 * 11, 41 - 11);
@@ -158,8 +238,22 @@ fn sweep_and_study_points_allocate_nothing() {
         extra(sweep) <= extra(regions) + 8 * rows,
         "sweep: {sweep:?} allocations with the regions' {regions:?}, for {points} more points"
     );
+    for ((name, _), c) in studies.iter().zip(&counts) {
+        eprintln!(
+            "{name}: {} then {} ({:.2} per extra point)",
+            c[0],
+            c[1],
+            (c[1] as f64 - c[0] as f64) / points as f64
+        );
+    }
     assert!(
         extra(study) <= 8 * rows + 2 * points,
         "study: {study:?} allocations for {points} more points"
     );
+    for ((name, _), c) in studies.iter().zip(&counts) {
+        assert!(
+            extra(*c) <= 8 * rows + 2 * points,
+            "{name}: {c:?} allocations for {points} more points"
+        );
+    }
 }

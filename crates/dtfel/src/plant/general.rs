@@ -451,6 +451,32 @@ impl GeneralPlant {
         }
     }
 
+    /// Sets `w` (made by [`work`](Self::work) of this plant) back to what
+    /// `work` makes, without the heap: a study's worker reuses it for its
+    /// points' runs.
+    pub fn reset_work(&self, w: &mut PlantWork) {
+        let ns = self.states.len();
+        let slots = ns + self.inputs.len() + self.params.len() + self.lets.len() + 1;
+        if w.eval.slots.len() != slots || w.next.len() != ns || w.eval.mass.len() != ns * ns {
+            // Another plant's scratch.
+            *w = self.work();
+            return;
+        }
+        let e = &mut w.eval;
+        e.slots.fill(0.0);
+        for (i, (_, v)) in self.params.iter().enumerate() {
+            e.slots[ns + self.inputs.len() + i] = *v;
+        }
+        match (&mut e.regs, &self.compiled) {
+            (Some(r), Some(c)) => c.tape.reset_registers(r),
+            (r, c) => *r = c.as_ref().map(|c| c.tape.registers()),
+        }
+        e.mass.fill(0.0);
+        e.evaluations = 0;
+        w.next.fill(0.0);
+        w.ode.clear();
+    }
+
     fn load(&self, w: &mut EvalWork, t: f64, x: &[f64], u: &[f64]) {
         let ns = x.len();
         w.slots[..ns].copy_from_slice(x);

@@ -87,6 +87,12 @@ impl ExprPlant {
     pub fn theta(&self) -> &[f64] {
         &self.theta
     }
+
+    /// The true parameters, to set one in place (a study point; the caller
+    /// checks the value as [`new`](Self::new) does: finite).
+    pub(crate) fn theta_mut(&mut self) -> &mut [f64] {
+        &mut self.theta
+    }
 }
 
 impl Plant for ExprPlant {

@@ -82,6 +82,17 @@ impl Workspace {
         self.h_next = 0.0;
         self.fsal = false;
     }
+
+    /// Back to what [`new`](Self::new) makes for the same `n` (a run that
+    /// reuses the scratch of an earlier one starts as a fresh run).
+    pub fn clear(&mut self) {
+        for k in &mut self.k {
+            k.fill(0.0);
+        }
+        self.tmp.fill(0.0);
+        self.y5.fill(0.0);
+        self.reset();
+    }
 }
 
 /// Counts of one adaptive integration (for tests and benchmarks).

@@ -118,6 +118,11 @@ impl Tape {
         self.init.clone()
     }
 
+    /// Sets a register file back to [`registers`](Self::registers)' values.
+    pub fn reset_registers(&self, r: &mut Registers) {
+        r.copy_from_slice(&self.init[..]);
+    }
+
     /// Sets `k` (the discrete time step) in a register file.
     #[inline(always)]
     pub fn set_k(&self, r: &mut Registers, k: f64) {

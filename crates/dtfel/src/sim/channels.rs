@@ -23,8 +23,8 @@
 
 use super::Outcome;
 use super::general::{
-    ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel, TailStatistics, chan_field,
-    per_channel,
+    ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel, Stop, TailStatistics,
+    chan_field, per_channel, refill,
 };
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{
@@ -814,15 +814,22 @@ fn rename(e: Error, gains_field: &str, d_field: &str) -> Error {
 type Core = dtfel_core::RegressorController<MAX_CHANNELS, MAX_TAPS, MAX_BASIS>;
 type CoreInput = dtfel_core::RegressorInput<MAX_CHANNELS, MAX_BASIS>;
 
-fn core_controller(s: &ChannelScenario) -> Result<Box<Core>> {
+/// The core controller of `s` into `slot` (the box of an earlier run of the
+/// worker reused); `flat` is scratch for `Gamma`'s entries.
+fn core_controller(
+    s: &ChannelScenario,
+    flat: &mut Vec<f64>,
+    slot: &mut Option<Box<Core>>,
+) -> Result<()> {
     use dtfel_core::nalgebra::SVector;
     use dtfel_core::{ErrorStructure, RegressorGain, RegressorLaw as CoreLaw, Safeguards};
     let c = &s.controller;
     let internal = |field: &str, e: dtfel_core::CoreError| Error::invalid(field, e.to_string());
     let n = c.n;
-    let flat: Vec<f64> = (0..n * n).map(|i| c.gamma[(i / n, i % n)]).collect();
+    flat.clear();
+    flat.extend((0..n * n).map(|i| c.gamma[(i / n, i % n)]));
     let gamma =
-        RegressorGain::<MAX_BASIS>::full(n, &flat).map_err(|e| internal("controller.gamma", e))?;
+        RegressorGain::<MAX_BASIS>::full(n, flat).map_err(|e| internal("controller.gamma", e))?;
     let mut d = [0.0; MAX_CHANNELS];
     for (i, v) in c.d.iter().enumerate() {
         d[i] = v.unwrap_or(0.0);
@@ -847,7 +854,11 @@ fn core_controller(s: &ChannelScenario) -> Result<Box<Core>> {
         LawKind::NormalizedGradient => CoreLaw::NormalizedGradient { mu: c.mu },
         LawKind::AugmentedFel => CoreLaw::AugmentedFel { mu: c.mu },
     };
-    let gains: Vec<&[f64]> = c.gains.iter().map(|g| g.as_slice()).collect();
+    let mut gains: [&[f64]; MAX_CHANNELS] = [&[]; MAX_CHANNELS];
+    for (g, k) in gains.iter_mut().zip(&c.gains) {
+        *g = k.as_slice();
+    }
+    let gains = &gains[..c.gains.len().min(MAX_CHANNELS)];
     let mut sg = Safeguards::<MAX_BASIS>::new().with_normalization(c.normalize);
     if let Some(sigma) = c.leakage {
         sg = sg
@@ -872,7 +883,7 @@ fn core_controller(s: &ChannelScenario) -> Result<Box<Core>> {
             .with_saturation(lo, hi)
             .map_err(|e| internal("controller.u_limits", e))?;
     }
-    let mut ctl = Core::new(ErrorStructure::NormalForm, &gains, gamma, law)
+    let mut ctl = Core::new(ErrorStructure::NormalForm, gains, gamma, law)
         .map_err(|e| internal("controller", e))?
         .with_theta0(&c.theta0)
         .map_err(|e| internal("controller.theta0", e))?
@@ -881,14 +892,20 @@ fn core_controller(s: &ChannelScenario) -> Result<Box<Core>> {
     // E_i(0) holds e_i(0..n_i-1) from the initial state: the older n_i - 1
     // are given here, e_i(n_i-1) is formed by step 0 itself.
     for (i, ch) in s.plant.iter().enumerate() {
-        let init: Vec<f64> = (0..ch.order - 1)
-            .map(|j| ch.initial[j] - s.reference[i].at(j as i64))
-            .collect();
-        let keep = init.len().min(c.gains[i].len() - 1);
-        ctl.set_initial_errors(i, &init[init.len() - keep..])
+        let mut init = [0.0; MAX_ORDER];
+        let len = ch.order - 1;
+        for (j, e) in init[..len].iter_mut().enumerate() {
+            *e = ch.initial[j] - s.reference[i].at(j as i64);
+        }
+        let keep = len.min(c.gains[i].len() - 1);
+        ctl.set_initial_errors(i, &init[len - keep..len])
             .map_err(|e| internal(&chan_field("plant.initial", i, s.channels()), e))?;
     }
-    Ok(Box::new(ctl))
+    match slot {
+        Some(b) => **b = ctl,
+        None => *slot = Some(Box::new(ctl)),
+    }
+    Ok(())
 }
 
 /// The Lyapunov monitor of the channels: `P_i` per channel, `Gamma^-1`, the true theta.
@@ -971,6 +988,7 @@ pub struct ChannelRun {
     pub windows: Vec<ErrorWindows>,
 }
 
+#[derive(Default)]
 struct Pending {
     k: u64,
     chans: Vec<ChannelValues>,
@@ -978,6 +996,7 @@ struct Pending {
     v: Option<f64>,
 }
 
+#[derive(Default)]
 struct Stats {
     rows: u64,
     skip: u64,
@@ -1032,25 +1051,165 @@ fn emit(
     }
 }
 
+/// A multi-channel run's buffers (rings, slots, the core controller, the
+/// statistics, the pending row), kept by a study's worker from one point to
+/// the next so that a point's run takes nothing from the heap; each run sets
+/// them up as a fresh run would.
+#[derive(Default)]
+pub struct ChannelWork {
+    yh: Vec<Ring>,
+    uh: Vec<Ring>,
+    slots: Vec<f64>,
+    ctl: Option<Box<Core>>,
+    input: Option<Box<CoreInput>>,
+    flat: Vec<f64>,
+    stats: Stats,
+    pending: Pending,
+    last_theta: Vec<f64>,
+    theta: Vec<f64>,
+    y_next: Vec<f64>,
+}
+
+impl std::fmt::Debug for ChannelWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ChannelWork").finish_non_exhaustive()
+    }
+}
+
+/// How a run in a [`ChannelWork`] ended (its statistics stay in the work).
+struct Ended {
+    diverged_at: Option<u64>,
+    reason: Option<Stop>,
+    monitor: bool,
+    monitor_note: Option<String>,
+}
+
+/// What a study point keeps of a multi-channel run (its windows are the
+/// work's, [`ChannelWork::windows`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelPoint {
+    /// Where the run diverged.
+    pub diverged_at: Option<u64>,
+    /// `max |e|` over every channel, if some row was written.
+    pub max_abs_error: Option<f64>,
+}
+
+impl ChannelWork {
+    /// Each channel's windowed error sums of the last run.
+    pub fn windows(&self) -> &[ErrorWindows] {
+        &self.stats.windows
+    }
+
+    /// The last run's final estimate `theta^`.
+    pub fn theta_hat_final(&self) -> &[f64] {
+        &self.last_theta
+    }
+}
+
 /// Runs a multi-channel normal-form scenario, sending every `every`-th row to `sink`.
 ///
 /// Row `k` holds `theta^(k)`, the `e1_i`, `v_i` of the update
 /// `theta^(k) -> theta^(k+1)` (made at `k+1`), `V(k)` and `dV(k) = V(k+1) - V(k)`.
 pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<ChannelRun> {
+    let mut w = ChannelWork::default();
+    let end = run_in(s, sink, &mut w)?;
+    let p = s.channels();
+    let ChannelWork {
+        stats, last_theta, ..
+    } = w;
+    let diverged_at = end.diverged_at;
+    let rows = stats.rows.max(1) as f64;
+    let assessed: Vec<_> = stats
+        .windows
+        .iter()
+        .map(|w| assess(w, diverged_at, &OutcomeRules::default()))
+        .collect();
+    let judged: Vec<Behaviour> = assessed.iter().map(|a| a.behaviour).collect();
+    // One channel: the one-channel loop's summary, key for key.
+    let tail = match assessed.as_slice() {
+        [a] => Some(TailStatistics {
+            tail_rms_error: a.tail_rms_error,
+            growth_rate: a.growth_rate,
+        }),
+        _ => None,
+    };
+    Ok(ChannelRun {
+        summary: GeneralSummary {
+            outcome: if diverged_at.is_some() {
+                Outcome::Diverged
+            } else {
+                Outcome::Completed
+            },
+            behaviour: super::general::worst(&judged),
+            channel_behaviour: (p > 1).then_some(judged),
+            tail,
+            steps: stats.rows,
+            diverged_at,
+            reason: end.reason.map(|s| s.reason()),
+            rms_error: (stats.rows > 0)
+                .then(|| PerChannel::of(stats.sum_sq.iter().map(|s| (s / rows).sqrt()).collect())),
+            max_abs_error: (stats.rows > 0).then(|| PerChannel::of(stats.max_abs.clone())),
+            theta_hat_final: last_theta,
+            lyapunov_increases: end.monitor.then_some(stats.increases),
+        },
+        info: ChannelRunInfo {
+            monitor: end.monitor,
+            monitor_note: end.monitor_note,
+        },
+        windows: stats.windows,
+    })
+}
+
+/// [`run_channels`] with no rows and no monitor, in `w` (a study point):
+/// the statistics the study judges stay in `w` ([`ChannelWork::windows`],
+/// [`ChannelWork::theta_hat_final`]); the same run bit for bit.
+pub fn run_channels_point(s: &ChannelScenario, w: &mut ChannelWork) -> Result<ChannelPoint> {
+    let end = run_in(s, &mut super::general::GeneralSummaryOnly, w)?;
+    let max_abs_error = (w.stats.rows > 0)
+        .then(|| w.stats.max_abs.iter().fold(0.0_f64, |m, &x| m.max(x)))
+        .filter(|x| x.is_finite());
+    Ok(ChannelPoint {
+        diverged_at: end.diverged_at,
+        max_abs_error,
+    })
+}
+
+/// The loop of [`run_channels`] on the buffers of `w`.
+fn run_in(s: &ChannelScenario, sink: &mut dyn GeneralSink, w: &mut ChannelWork) -> Result<Ended> {
     let c = &s.controller;
     let p = s.channels();
     let n = c.n;
     let lag = MAX_LAG + MAX_ORDER + 2;
-    let mut yh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
-    let mut uh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
+    let ChannelWork {
+        yh,
+        uh,
+        slots,
+        ctl,
+        input,
+        flat,
+        stats,
+        pending,
+        last_theta,
+        theta: theta_buf,
+        y_next,
+    } = w;
+    yh.clear();
+    yh.extend((0..p).map(|_| Ring::new(lag)));
+    uh.clear();
+    uh.extend((0..p).map(|_| Ring::new(lag)));
     for (i, ch) in s.plant.iter().enumerate() {
         for (t, &y) in ch.initial.iter().enumerate() {
             yh[i].set(t as i64, y);
         }
     }
-    let mut slots = vec![0.0; s.sources.len().max(1)];
-    let mut ctl = core_controller(s)?;
-    let mut input = Box::new(CoreInput::zeros());
+    refill(slots, s.sources.len().max(1), 0.0);
+    core_controller(s, flat, ctl)?;
+    let ctl: &mut Core = ctl.as_mut().expect("set up above");
+    match input {
+        Some(b) => **b = CoreInput::zeros(),
+        None => *input = Some(Box::new(CoreInput::zeros())),
+    }
+    let input: &mut CoreInput = input.as_mut().expect("set up above");
     let (monitor, monitor_note) = if !sink.wants_monitor() {
         (None, None)
     } else {
@@ -1059,25 +1218,23 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
             Err(why) => (None, Some(why)),
         }
     };
-    let mut stats = Stats {
-        rows: 0,
-        skip: 0,
-        increases: 0,
-        sum_sq: vec![0.0; p],
-        max_abs: vec![0.0; p],
-        windows: vec![ErrorWindows::new(s.steps); p],
-    };
-    let mut pending = Pending {
-        k: 0,
-        chans: vec![ChannelValues::default(); p],
-        theta_hat: c.theta0.clone(),
-        v: None,
-    };
+    stats.rows = 0;
+    stats.skip = 0;
+    stats.increases = 0;
+    refill(&mut stats.sum_sq, p, 0.0);
+    refill(&mut stats.max_abs, p, 0.0);
+    refill(&mut stats.windows, p, ErrorWindows::new(s.steps));
+    pending.k = 0;
+    refill(&mut pending.chans, p, ChannelValues::default());
+    pending.theta_hat.clear();
+    pending.theta_hat.extend_from_slice(&c.theta0);
+    pending.v = None;
     let mut have_pending = false;
     let mut diverged_at: Option<u64> = None;
-    let mut reason: Option<String> = None;
-    let mut last_theta = c.theta0.clone();
-    let mut y_next = vec![0.0; p];
+    let mut reason: Option<Stop> = None;
+    last_theta.clear();
+    last_theta.extend_from_slice(&c.theta0);
+    refill(y_next, p, 0.0);
     let v_of = |ctl: &Core| -> Option<f64> {
         monitor.as_ref().and_then(|m| {
             let errs: Vec<&[f64]> = (0..p).map(|i| ctl.error_state(i)).collect();
@@ -1114,12 +1271,12 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
             if have_pending {
                 let (e1, v) = (rep.e1, rep.v);
                 emit(
-                    &mut pending,
+                    pending,
                     e1.as_ref().map(|e| &e[..p]),
                     v.as_ref().map(|v| &v[..p]),
                     v_now,
                     s.every,
-                    &mut stats,
+                    stats,
                     sink,
                 );
                 have_pending = false;
@@ -1128,14 +1285,11 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
         let theta = ctl.theta_hat();
         if u[..p].iter().any(|x| !x.is_finite()) || theta.iter().any(|t| !t.is_finite()) {
             diverged_at = Some(k);
-            reason = Some(format!(
-                "non-finite {} at k = {k}",
-                if theta.iter().any(|t| !t.is_finite()) {
-                    "estimate theta^"
-                } else {
-                    "input u"
-                }
-            ));
+            reason = Some(if theta.iter().any(|t| !t.is_finite()) {
+                Stop::Estimate(k)
+            } else {
+                Stop::Input(k)
+            });
             break;
         }
         last_theta.copy_from_slice(theta);
@@ -1178,16 +1332,7 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
         }
         if let Some((i, at)) = bad {
             diverged_at = Some(at);
-            reason = Some(if y_next[i].is_finite() {
-                format!(
-                    "|y_{}| = {:e} is beyond the divergence limit {:e}",
-                    i + 1,
-                    y_next[i].abs(),
-                    s.divergence_limit
-                )
-            } else {
-                format!("output y_{} is not finite", i + 1)
-            });
+            reason = Some(Stop::output(i, y_next[i], s.divergence_limit));
             break;
         }
     }
@@ -1195,15 +1340,17 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
         if diverged_at.is_none() {
             // The last row's update from the following sample, and V(K).
             let kk = s.steps as i64;
-            let mut out = vec![0.0; p];
-            let mut tgt = vec![0.0; p];
+            let mut out = [0.0; MAX_CHANNELS];
+            let mut tgt = [0.0; MAX_CHANNELS];
             for i in 0..p {
                 let ni = s.plant[i].order as i64;
                 out[i] = yh[i].get(kk + ni - 1);
                 tgt[i] = s.reference[i].at(kk + ni - 1);
             }
-            ctl.finish(&out, &tgt);
-            let theta = ctl.theta_hat().to_vec();
+            ctl.finish(&out[..p], &tgt[..p]);
+            theta_buf.clear();
+            theta_buf.extend_from_slice(ctl.theta_hat());
+            let theta = &theta_buf[..];
             let v_next = monitor.as_ref().and_then(|m| {
                 let errs: Vec<Vec<f64>> = (0..p)
                     .map(|i| {
@@ -1215,64 +1362,30 @@ pub fn run_channels(s: &ChannelScenario, sink: &mut dyn GeneralSink) -> Result<C
                     })
                     .collect();
                 let refs: Vec<&[f64]> = errs.iter().map(|e| e.as_slice()).collect();
-                finite(Some(m.value(&refs, &theta)))
+                finite(Some(m.value(&refs, theta)))
             });
             if theta.iter().all(|t| t.is_finite()) {
-                last_theta = theta;
+                last_theta.copy_from_slice(theta);
             }
             let rep = ctl.report();
             let (e1, v) = (rep.e1, rep.v);
             emit(
-                &mut pending,
+                pending,
                 e1.as_ref().map(|e| &e[..p]),
                 v.as_ref().map(|v| &v[..p]),
                 v_next,
                 s.every,
-                &mut stats,
+                stats,
                 sink,
             );
         } else {
-            emit(&mut pending, None, None, None, s.every, &mut stats, sink);
+            emit(pending, None, None, None, s.every, stats, sink);
         }
     }
-    let rows = stats.rows.max(1) as f64;
-    let assessed: Vec<_> = stats
-        .windows
-        .iter()
-        .map(|w| assess(w, diverged_at, &OutcomeRules::default()))
-        .collect();
-    let judged: Vec<Behaviour> = assessed.iter().map(|a| a.behaviour).collect();
-    // One channel: the one-channel loop's summary, key for key.
-    let tail = match assessed.as_slice() {
-        [a] => Some(TailStatistics {
-            tail_rms_error: a.tail_rms_error,
-            growth_rate: a.growth_rate,
-        }),
-        _ => None,
-    };
-    Ok(ChannelRun {
-        summary: GeneralSummary {
-            outcome: if diverged_at.is_some() {
-                Outcome::Diverged
-            } else {
-                Outcome::Completed
-            },
-            behaviour: super::general::worst(&judged),
-            channel_behaviour: (p > 1).then_some(judged),
-            tail,
-            steps: stats.rows,
-            diverged_at,
-            reason,
-            rms_error: (stats.rows > 0)
-                .then(|| PerChannel::of(stats.sum_sq.iter().map(|s| (s / rows).sqrt()).collect())),
-            max_abs_error: (stats.rows > 0).then(|| PerChannel::of(stats.max_abs.clone())),
-            theta_hat_final: last_theta,
-            lyapunov_increases: monitor.as_ref().map(|_| stats.increases),
-        },
-        info: ChannelRunInfo {
-            monitor: monitor.is_some(),
-            monitor_note,
-        },
-        windows: stats.windows,
+    Ok(Ended {
+        diverged_at,
+        reason,
+        monitor: monitor.is_some(),
+        monitor_note,
     })
 }

@@ -1024,19 +1024,31 @@ type CoreInput =
     dtfel_core::RegressorInput<{ crate::plant::general::MAX_CHANNELS }, MAX_REGRESSORS>;
 
 /// The core controller for a validated configuration (measured-output error states).
-fn core_controller(c: &RegressorController) -> Result<Box<Core>> {
+/// The core controller of `c` into `slot` (the box of an earlier run of
+/// the worker reused); `flat` is scratch for `Gamma`'s entries.
+fn core_controller(
+    c: &RegressorController,
+    flat: &mut Vec<f64>,
+    slot: &mut Option<Box<Core>>,
+) -> Result<()> {
     use dtfel_core::nalgebra::SVector;
     use dtfel_core::{ErrorStructure, RegressorGain, RegressorLaw as CoreLaw, Safeguards};
     let internal = |e: dtfel_core::CoreError| Error::invalid("controller", e.to_string());
     let n = c.n;
-    let flat: Vec<f64> = (0..n * n).map(|i| c.gamma[(i / n, i % n)]).collect();
-    let gamma = RegressorGain::<MAX_REGRESSORS>::full(n, &flat).map_err(internal)?;
+    flat.clear();
+    flat.extend((0..n * n).map(|i| c.gamma[(i / n, i % n)]));
+    let gamma = RegressorGain::<MAX_REGRESSORS>::full(n, flat).map_err(internal)?;
     let law = match c.law {
         RegressorLaw::Fel { alpha } => CoreLaw::Fel { alpha },
         RegressorLaw::InverseModel => CoreLaw::InverseModel,
         RegressorLaw::Fixed => CoreLaw::Fixed,
     };
-    let gains: Vec<&[f64]> = c.gains.iter().map(|g| g.as_slice()).collect();
+    const P: usize = crate::plant::general::MAX_CHANNELS;
+    let mut gains: [&[f64]; P] = [&[]; P];
+    for (g, k) in gains.iter_mut().zip(&c.gains) {
+        *g = k.as_slice();
+    }
+    let gains = &gains[..c.gains.len().min(P)];
     let mut sg = Safeguards::<MAX_REGRESSORS>::new().with_normalization(c.normalize);
     if let Some(sigma) = c.leakage {
         sg = sg.with_leakage(sigma).map_err(internal)?;
@@ -1055,13 +1067,117 @@ fn core_controller(c: &RegressorController) -> Result<Box<Core>> {
     if let Some((lo, hi)) = c.u_limits {
         sg = sg.with_saturation(lo, hi).map_err(internal)?;
     }
-    let ctl = Core::new(ErrorStructure::MeasuredOutput, &gains, gamma, law)
+    let ctl = Core::new(ErrorStructure::MeasuredOutput, gains, gamma, law)
         .map_err(internal)?
         .with_theta0(&c.theta0)
         .map_err(internal)?
         .with_safeguards(sg)
         .map_err(internal)?;
-    Ok(Box::new(ctl))
+    match slot {
+        Some(b) => **b = ctl,
+        None => *slot = Some(Box::new(ctl)),
+    }
+    Ok(())
+}
+
+/// A general run's buffers (the plant's scratch, states, rings, slots, the
+/// core controller, the statistics), kept by a study's worker from one
+/// point to the next so that a point's run takes nothing from the heap;
+/// each run sets them up as a fresh run would.
+#[derive(Default)]
+pub struct GeneralWork {
+    plant: Option<crate::plant::general::PlantWork>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    yh: Vec<Ring>,
+    uh: Vec<Ring>,
+    slots: Vec<f64>,
+    ctl: Option<Box<Core>>,
+    input: Option<Box<CoreInput>>,
+    flat: Vec<f64>,
+    chans: Vec<ChannelValues>,
+    u_in: Vec<f64>,
+    sum_sq: Vec<f64>,
+    max_abs: Vec<f64>,
+    windows: Vec<ErrorWindows>,
+    last_theta: Vec<f64>,
+    rows: u64,
+}
+
+impl std::fmt::Debug for GeneralWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GeneralWork").finish_non_exhaustive()
+    }
+}
+
+impl GeneralWork {
+    /// The last run's final estimate `theta^`.
+    pub fn theta_hat_final(&self) -> &[f64] {
+        &self.last_theta
+    }
+
+    /// `max |e|` over every channel of the last run, if some row was
+    /// written and it is finite.
+    pub fn max_abs_error(&self) -> Option<f64> {
+        (self.rows > 0)
+            .then(|| self.max_abs.iter().fold(0.0_f64, |m, &x| m.max(x)))
+            .filter(|x| x.is_finite())
+    }
+}
+
+/// Why a run stopped before its last step, written out as `summary.json`'s
+/// `reason` only where a summary is made (a study point keeps no reason,
+/// and formats none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Stop {
+    /// A non-finite estimate `theta^` at step `k`.
+    Estimate(u64),
+    /// A non-finite input `u` at step `k`.
+    Input(u64),
+    /// The integrator (or the discrete map) failed.
+    Plant(crate::plant::ode::OdeFailure),
+    /// `|y_i|` (0-based `channel`) beyond the divergence limit.
+    Limit { channel: usize, y: f64, limit: f64 },
+    /// `y_i` not finite.
+    NotFinite { channel: usize },
+}
+
+impl Stop {
+    /// The one-line reason.
+    pub(crate) fn reason(&self) -> String {
+        match *self {
+            Stop::Estimate(k) => format!("non-finite estimate theta^ at k = {k}"),
+            Stop::Input(k) => format!("non-finite input u at k = {k}"),
+            Stop::Plant(f) => f.reason(),
+            Stop::Limit { channel, y, limit } => format!(
+                "|y_{}| = {:e} is beyond the divergence limit {:e}",
+                channel + 1,
+                y,
+                limit
+            ),
+            Stop::NotFinite { channel } => format!("output y_{} is not finite", channel + 1),
+        }
+    }
+
+    /// The stop for output `y` of channel `channel` (0-based), which is not
+    /// finite or beyond `limit`.
+    pub(crate) fn output(channel: usize, y: f64, limit: f64) -> Stop {
+        if y.is_finite() {
+            Stop::Limit {
+                channel,
+                y: y.abs(),
+                limit,
+            }
+        } else {
+            Stop::NotFinite { channel }
+        }
+    }
+}
+
+/// Sets `v` to `len` copies of `x`, keeping its allocation.
+pub(crate) fn refill<T: Clone>(v: &mut Vec<T>, len: usize, x: T) {
+    v.clear();
+    v.resize(len, x);
 }
 
 /// Runs a general scenario, sending every `every`-th row to `sink`.
@@ -1070,30 +1186,110 @@ fn core_controller(c: &RegressorController) -> Result<Box<Core>> {
 /// with measured-output error states; this loop evaluates `kappa` and `W`,
 /// moves the plant and keeps the trace.
 pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<GeneralRun> {
+    let mut w = GeneralWork::default();
+    let (diverged_at, stop) = run_general_in(s, sink, &mut w)?;
+    let reason = stop.map(|s| s.reason());
+    let p = s.channels();
+    let GeneralWork {
+        plant,
+        sum_sq,
+        max_abs,
+        windows,
+        last_theta,
+        rows,
+        ..
+    } = w;
+    let evaluations = plant.as_ref().map_or(0, |w| w.evaluations());
+    let r = rows.max(1) as f64;
+    let judged: Vec<Behaviour> = windows
+        .iter()
+        .map(|w| assess(w, diverged_at, &OutcomeRules::default()).behaviour)
+        .collect();
+    Ok(GeneralRun {
+        summary: GeneralSummary {
+            outcome: if diverged_at.is_some() {
+                Outcome::Diverged
+            } else {
+                Outcome::Completed
+            },
+            behaviour: worst(&judged),
+            channel_behaviour: (p > 1).then_some(judged),
+            tail: None,
+            steps: rows,
+            diverged_at,
+            reason,
+            rms_error: (rows > 0)
+                .then(|| PerChannel::of(sum_sq.iter().map(|s| (s / r).sqrt()).collect())),
+            max_abs_error: (rows > 0).then(|| PerChannel::of(max_abs)),
+            theta_hat_final: last_theta,
+            lyapunov_increases: None,
+        },
+        evaluations,
+    })
+}
+
+/// [`run_general`]'s loop on the buffers of `w` (the statistics stay in
+/// `w`): where it diverged and why. The same run bit for bit.
+pub(crate) fn run_general_in(
+    s: &GeneralScenario,
+    sink: &mut dyn GeneralSink,
+    w: &mut GeneralWork,
+) -> Result<(Option<u64>, Option<Stop>)> {
     let c = &s.controller;
     let p = s.channels();
     let n = c.n;
     let dt = s.dt.unwrap_or(0.0);
-    let mut work = s.plant.work();
-    let mut x = s.initial.clone();
-    let mut y = vec![0.0; p];
+    let GeneralWork {
+        plant,
+        x,
+        y,
+        yh,
+        uh,
+        slots,
+        ctl,
+        input,
+        flat,
+        chans,
+        u_in,
+        sum_sq,
+        max_abs,
+        windows,
+        last_theta,
+        rows: rows_out,
+    } = w;
+    match plant {
+        Some(pw) => s.plant.reset_work(pw),
+        None => *plant = Some(s.plant.work()),
+    }
+    let work = plant.as_mut().expect("set up above");
+    x.clear();
+    x.extend_from_slice(&s.initial);
+    refill(y, p, 0.0);
     let lag = 66;
-    let mut yh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
-    let mut uh: Vec<Ring> = (0..p).map(|_| Ring::new(lag)).collect();
-    let mut slots = vec![0.0; c.sources.len().max(1)];
-    let mut ctl = core_controller(c)?;
-    let mut input = Box::new(CoreInput::zeros());
-    let mut chans = vec![ChannelValues::default(); p];
-    let mut u_in = vec![0.0; p];
-    let mut sum_sq = vec![0.0; p];
-    let mut max_abs = vec![0.0_f64; p];
-    let mut windows = vec![ErrorWindows::new(s.steps); p];
+    yh.clear();
+    yh.extend((0..p).map(|_| Ring::new(lag)));
+    uh.clear();
+    uh.extend((0..p).map(|_| Ring::new(lag)));
+    refill(slots, c.sources.len().max(1), 0.0);
+    core_controller(c, flat, ctl)?;
+    let ctl: &mut Core = ctl.as_mut().expect("set up above");
+    match input {
+        Some(b) => **b = CoreInput::zeros(),
+        None => *input = Some(Box::new(CoreInput::zeros())),
+    }
+    let input: &mut CoreInput = input.as_mut().expect("set up above");
+    refill(chans, p, ChannelValues::default());
+    refill(u_in, p, 0.0);
+    refill(sum_sq, p, 0.0);
+    refill(max_abs, p, 0.0);
+    refill(windows, p, ErrorWindows::new(s.steps));
     let mut rows = 0u64;
     let mut skip = 0u64;
     let mut diverged_at = None;
     let mut reason = None;
-    let mut last_theta: Vec<f64> = c.theta0.clone();
-    s.plant.outputs(&mut work, 0, 0.0, &x, &mut y);
+    last_theta.clear();
+    last_theta.extend_from_slice(&c.theta0);
+    s.plant.outputs(work, 0, 0.0, x, y);
     for k in 0..s.steps {
         let ki = k as i64;
         let t = k as f64 * dt;
@@ -1135,7 +1331,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
                 input.regressor[i][j] = c.regressor[i * n + j].eval(&sig);
             }
         }
-        let u = ctl.step(&input);
+        let u = ctl.step(input);
         let rep = ctl.report();
         let mut finite = true;
         for i in 0..p {
@@ -1151,7 +1347,7 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
         let theta = ctl.theta_hat();
         if theta.iter().any(|v| !v.is_finite()) {
             diverged_at = Some(k);
-            reason = Some(format!("non-finite estimate theta^ at k = {k}"));
+            reason = Some(Stop::Estimate(k));
             break;
         }
         last_theta.copy_from_slice(theta);
@@ -1165,74 +1361,43 @@ pub fn run_general(s: &GeneralScenario, sink: &mut dyn GeneralSink) -> Result<Ge
                 k,
                 channels: &chans,
                 theta_hat: theta,
-                states: &x,
+                states: x,
                 lyapunov: None,
                 lyapunov_change: None,
             });
         }
         if !finite {
             diverged_at = Some(k);
-            reason = Some(format!("non-finite input u at k = {k}"));
+            reason = Some(Stop::Input(k));
             break;
         }
         for i in 0..p {
             uh[i].set(ki, u[i]);
             u_in[i] = u[i] + s.disturbance[i].at(ki);
         }
-        if let Err(f) = s.plant.advance(&mut work, k, &mut x, &u_in) {
+        if let Err(f) = s.plant.advance(work, k, x, u_in) {
             diverged_at = Some(k + 1);
-            reason = Some(f.reason());
+            reason = Some(Stop::Plant(f));
             break;
         }
-        s.plant
-            .outputs(&mut work, k + 1, (k + 1) as f64 * dt, &x, &mut y);
+        s.plant.outputs(work, k + 1, (k + 1) as f64 * dt, x, y);
         if let Some(i) = (0..p).find(|&i| !y[i].is_finite() || y[i].abs() > s.divergence_limit) {
             diverged_at = Some(k + 1);
-            reason = Some(if y[i].is_finite() {
-                format!(
-                    "|y_{}| = {:e} is beyond the divergence limit {:e}",
-                    i + 1,
-                    y[i].abs(),
-                    s.divergence_limit
-                )
-            } else {
-                format!("output y_{} is not finite", i + 1)
-            });
+            reason = Some(Stop::output(i, y[i], s.divergence_limit));
             break;
         }
     }
     if diverged_at.is_none() {
         // The last step's update, from the following sample (theta_hat_final).
-        let target: Vec<f64> = (0..p).map(|i| s.reference[i].at(s.steps as i64)).collect();
-        ctl.finish(&y, &target);
+        let mut target = [0.0; crate::plant::general::MAX_CHANNELS];
+        for (i, t) in target[..p].iter_mut().enumerate() {
+            *t = s.reference[i].at(s.steps as i64);
+        }
+        ctl.finish(y, &target[..p]);
         if ctl.theta_hat().iter().all(|v| v.is_finite()) {
             last_theta.copy_from_slice(ctl.theta_hat());
         }
     }
-    let r = rows.max(1) as f64;
-    let judged: Vec<Behaviour> = windows
-        .iter()
-        .map(|w| assess(w, diverged_at, &OutcomeRules::default()).behaviour)
-        .collect();
-    Ok(GeneralRun {
-        summary: GeneralSummary {
-            outcome: if diverged_at.is_some() {
-                Outcome::Diverged
-            } else {
-                Outcome::Completed
-            },
-            behaviour: worst(&judged),
-            channel_behaviour: (p > 1).then_some(judged),
-            tail: None,
-            steps: rows,
-            diverged_at,
-            reason,
-            rms_error: (rows > 0)
-                .then(|| PerChannel::of(sum_sq.iter().map(|s| (s / r).sqrt()).collect())),
-            max_abs_error: (rows > 0).then(|| PerChannel::of(max_abs)),
-            theta_hat_final: last_theta,
-            lyapunov_increases: None,
-        },
-        evaluations: work.evaluations(),
-    })
+    *rows_out = rows;
+    Ok((diverged_at, reason))
 }

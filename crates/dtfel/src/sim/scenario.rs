@@ -224,16 +224,7 @@ impl Scenario {
                         format!("has {} values; the plant has order {n}", v.len()),
                     ));
                 }
-                check_finite("plant.initial", v)?;
-                // A start beyond the divergence limit would be a run that has
-                // diverged before its first step (and whose error statistics
-                // overflow): refused.
-                if let Some(y) = v.iter().find(|y| y.abs() > divergence_limit) {
-                    return Err(Error::invalid(
-                        "plant.initial",
-                        format!("{y} is beyond the divergence limit {divergence_limit}"),
-                    ));
-                }
+                check_initial(v, divergence_limit)?;
                 v.clone()
             }
         };
@@ -267,14 +258,7 @@ impl Scenario {
         // finite by the checks above.
         // A reference beyond the divergence limit cannot be tracked without
         // "diverging" (and its error statistics overflow): refused.
-        if let Some(b) = reference.bound() {
-            if b > divergence_limit {
-                return Err(Error::invalid(
-                    "reference",
-                    format!("|x_d| reaches {b}, beyond the divergence limit {divergence_limit}"),
-                ));
-            }
-        }
+        check_reference_bound(&reference, divergence_limit)?;
         if let Reference::Expr(e) = &reference {
             let steps = 0..spec.steps as i64 + n as i64 + 1;
             check_signal_over("reference.expr", steps, Some(divergence_limit), |k| {
@@ -351,6 +335,98 @@ impl Scenario {
         self.controller.d = d;
         Ok(())
     }
+}
+
+/// `plant.initial`: finite, and not beyond the divergence limit (a start
+/// beyond it would be a run that has diverged before its first step, and
+/// whose error statistics overflow).
+pub(crate) fn check_initial(v: &[f64], divergence_limit: f64) -> Result<()> {
+    check_finite("plant.initial", v)?;
+    if let Some(y) = v.iter().find(|y| y.abs() > divergence_limit) {
+        return Err(Error::invalid(
+            "plant.initial",
+            format!("{y} is beyond the divergence limit {divergence_limit}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A reference beyond the divergence limit cannot be tracked without
+/// "diverging" (and its error statistics overflow): refused.
+pub(crate) fn check_reference_bound(reference: &Reference, divergence_limit: f64) -> Result<()> {
+    if let Some(b) = reference.bound() {
+        if b > divergence_limit {
+            return Err(Error::invalid(
+                "reference",
+                format!("|x_d| reaches {b}, beyond the divergence limit {divergence_limit}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `controller.mu`, which must lie in `(0, 2)`.
+pub(crate) fn check_mu(mu: f64) -> Result<()> {
+    if !(mu > 0.0 && mu < 2.0) {
+        return Err(Error::invalid(
+            "controller.mu",
+            format!("{mu} is outside (0, 2)"),
+        ));
+    }
+    Ok(())
+}
+
+/// A scalar `Gamma = s I`: finite and positive (then `s I` is positive
+/// definite, the check of [`gamma_matrix`]).
+pub(crate) fn check_gamma_scalar(s: f64) -> Result<()> {
+    let field = "controller.gamma";
+    check_finite(field, &[s])?;
+    if s <= 0.0 {
+        return Err(Error::invalid(
+            field,
+            format!("not positive definite ({s} <= 0)"),
+        ));
+    }
+    Ok(())
+}
+
+/// `controller.leakage`: in `[0, 1)`.
+pub(crate) fn leakage_of(leakage: Option<f64>) -> Result<Option<f64>> {
+    match leakage {
+        None => Ok(None),
+        Some(s) if (0.0..1.0).contains(&s) => Ok(Some(s)),
+        Some(s) => Err(Error::invalid(
+            "controller.leakage",
+            format!("{s} is outside [0, 1)"),
+        )),
+    }
+}
+
+/// `controller.dead_zone`: a finite number `>= 0`.
+pub(crate) fn dead_zone_of(dead_zone: Option<f64>) -> Result<Option<f64>> {
+    match dead_zone {
+        None => Ok(None),
+        Some(s) if s.is_finite() && s >= 0.0 => Ok(Some(s)),
+        Some(s) => Err(Error::invalid(
+            "controller.dead_zone",
+            format!("{s} must be a finite number >= 0"),
+        )),
+    }
+}
+
+/// `theta0[i]` (0-based) must lie within its projection bounds `[lo, hi]`.
+pub(crate) fn check_within_projection(i: usize, theta0: f64, lo: f64, hi: f64) -> Result<()> {
+    if !(theta0 >= lo && theta0 <= hi) {
+        return Err(Error::invalid(
+            "controller.projection",
+            format!(
+                "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
+                i + 1,
+                theta0
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A reference or disturbance value, which must be finite: a `NaN` from an
@@ -489,12 +565,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
             "only normalized-gradient and augmented-fel take mu",
         ));
     }
-    if !(mu > 0.0 && mu < 2.0) {
-        return Err(Error::invalid(
-            "controller.mu",
-            format!("{mu} is outside (0, 2)"),
-        ));
-    }
+    check_mu(mu)?;
     let known_text = c
         .known
         .clone()
@@ -608,13 +679,7 @@ pub fn gamma_matrix(g: Option<&GammaSpec>, nb: usize) -> Result<DMatrix<f64>> {
     let m = match g {
         None => DMatrix::identity(nb, nb) * 0.1,
         Some(GammaSpec::Scalar(s)) => {
-            check_finite(field, &[*s])?;
-            if *s <= 0.0 {
-                return Err(Error::invalid(
-                    field,
-                    format!("not positive definite ({s} <= 0)"),
-                ));
-            }
+            check_gamma_scalar(*s)?;
             DMatrix::identity(nb, nb) * *s
         }
         Some(GammaSpec::Diagonal(v)) => {
@@ -678,26 +743,8 @@ pub(crate) fn safeguards_of(
     theta0: &[f64],
 ) -> Result<Safeguarded> {
     let nb = theta0.len();
-    let leakage = match leakage {
-        None => None,
-        Some(s) if (0.0..1.0).contains(&s) => Some(s),
-        Some(s) => {
-            return Err(Error::invalid(
-                "controller.leakage",
-                format!("{s} is outside [0, 1)"),
-            ));
-        }
-    };
-    let dead_zone = match dead_zone {
-        None => None,
-        Some(s) if s.is_finite() && s >= 0.0 => Some(s),
-        Some(s) => {
-            return Err(Error::invalid(
-                "controller.dead_zone",
-                format!("{s} must be a finite number >= 0"),
-            ));
-        }
-    };
+    let leakage = leakage_of(leakage)?;
+    let dead_zone = dead_zone_of(dead_zone)?;
     let projection = match projection {
         None => None,
         Some(p) => {
@@ -719,16 +766,7 @@ pub(crate) fn safeguards_of(
                         format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
                     ));
                 }
-                if !(theta0[i] >= *lo && theta0[i] <= *hi) {
-                    return Err(Error::invalid(
-                        "controller.projection",
-                        format!(
-                            "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
-                            i + 1,
-                            theta0[i]
-                        ),
-                    ));
-                }
+                check_within_projection(i, theta0[i], *lo, *hi)?;
             }
             Some((p.min.clone(), p.max.clone()))
         }

@@ -61,12 +61,12 @@ impl Reference {
     /// Checks the parameters (finite, positive periods), naming `field`.
     pub fn validate(&self, field: &str) -> Result<()> {
         match self {
-            Reference::Constant { value } => check_finite(&format!("{field}.value"), &[*value]),
+            Reference::Constant { value } => finite_field(field, "value", *value),
             Reference::Step {
                 amplitude, initial, ..
             } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
-                check_finite(&format!("{field}.initial"), &[*initial])
+                finite_field(field, "amplitude", *amplitude)?;
+                finite_field(field, "initial", *initial)
             }
             Reference::Sine {
                 amplitude,
@@ -74,19 +74,19 @@ impl Reference {
                 phase,
                 offset,
             } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
-                check_period(&format!("{field}.period"), *period)?;
-                check_finite(&format!("{field}.phase"), &[*phase])?;
-                check_finite(&format!("{field}.offset"), &[*offset])
+                finite_field(field, "amplitude", *amplitude)?;
+                check_period(field, *period)?;
+                finite_field(field, "phase", *phase)?;
+                finite_field(field, "offset", *offset)
             }
             Reference::Square {
                 amplitude,
                 period,
                 offset,
             } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
-                check_period(&format!("{field}.period"), *period)?;
-                check_finite(&format!("{field}.offset"), &[*offset])
+                finite_field(field, "amplitude", *amplitude)?;
+                check_period(field, *period)?;
+                finite_field(field, "offset", *offset)
             }
             Reference::Expr(_) => Ok(()),
             Reference::Samples(v) => {
@@ -294,15 +294,13 @@ impl Disturbance {
     pub fn validate(&self, field: &str) -> Result<()> {
         match self {
             Disturbance::None | Disturbance::Expr(_) => Ok(()),
-            Disturbance::Constant { amplitude } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])
-            }
+            Disturbance::Constant { amplitude } => finite_field(field, "amplitude", *amplitude),
             Disturbance::Pulse {
                 amplitude,
                 start,
                 end,
             } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                finite_field(field, "amplitude", *amplitude)?;
                 if start > end {
                     return Err(Error::invalid(
                         format!("{field}.start"),
@@ -312,11 +310,11 @@ impl Disturbance {
                 Ok(())
             }
             Disturbance::Sine { amplitude, period } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
-                check_period(&format!("{field}.period"), *period)
+                finite_field(field, "amplitude", *amplitude)?;
+                check_period(field, *period)
             }
             Disturbance::Noise { amplitude, .. } => {
-                check_finite(&format!("{field}.amplitude"), &[*amplitude])?;
+                finite_field(field, "amplitude", *amplitude)?;
                 if *amplitude < 0.0 {
                     return Err(Error::invalid(format!("{field}.amplitude"), "must be >= 0"));
                 }
@@ -388,16 +386,28 @@ fn sine_at(k: f64, period: f64, phase: f64) -> f64 {
 /// 1e-320 was NaN at every step after the first).
 pub const MIN_PERIOD: f64 = 1e-290;
 
+/// `field.name` must be finite (the field's name is formatted only for the
+/// error: a study checks a varied signal at every point without the heap).
+fn finite_field(field: &str, name: &str, x: f64) -> Result<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        check_finite(&format!("{field}.{name}"), &[x])
+    }
+}
+
+/// `field.period` must be a positive number not below [`MIN_PERIOD`].
 fn check_period(field: &str, period: f64) -> Result<()> {
+    let field = || format!("{field}.period");
     if !period.is_finite() || period <= 0.0 {
         return Err(Error::invalid(
-            field,
+            field(),
             format!("must be a positive number, not {period}"),
         ));
     }
     if period < MIN_PERIOD {
         return Err(Error::invalid(
-            field,
+            field(),
             format!("{period:e} is below {MIN_PERIOD:e} (k / period would overflow)"),
         ));
     }

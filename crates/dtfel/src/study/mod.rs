@@ -3,6 +3,7 @@
 //! point a full simulation, in parallel, the result independent of the number
 //! of threads and of how the points are split into shards.
 
+mod field;
 mod target;
 mod vary;
 
@@ -11,7 +12,6 @@ pub use vary::{Vary, VaryKind, set_number};
 
 use crate::error::{Error, Result};
 use crate::gains::GridAxis;
-use crate::sim::outcome::ErrorWindows;
 use crate::sim::scenario::CsvLoader;
 use crate::sim::{OutcomeRules, PointOutcome};
 use rayon::prelude::*;
@@ -27,10 +27,16 @@ pub const MAX_POINTS: u64 = 100_000_000;
 ///
 /// A point sets its values on the scenario. Where every varied field is a
 /// gain (`controller.gains[j]`, or `controller.gains[i][j]` for channel `i`
-/// of a scenario with several), the points share one validated scenario and
-/// set the gains in place (what `dtfel sweep` does: the two gains of one
-/// channel); any other field is set in the scenario's TOML table, which is
-/// read and validated again at every point. Both give the same result.
+/// of a scenario with several) or, for a one-channel normal-form plant, a
+/// number of the plant, controller, reference or disturbance that has a typed
+/// setter (`plant.theta[i]`, `plant.initial[i]`, `controller.gamma` as a
+/// number, `alpha`, `mu`, `leakage`, `dead_zone`, `theta0[i]`, `d` as a
+/// number, the reference's and disturbance's numbers), each worker keeps
+/// one validated scenario and sets the values in place, checked by the
+/// rules the file's reading applies to those fields (what `dtfel sweep`
+/// does: the two gains of one channel); any other field is set in the
+/// scenario's TOML table, which is read and validated again at every point.
+/// Both give the same result.
 #[derive(Debug, Clone)]
 pub struct Study {
     /// The scenario's table (None: a study made from a validated scenario,
@@ -73,6 +79,22 @@ enum Setter {
     Path,
     /// Tap `tap` of the gains of channel `channel` (0-based), in place.
     Gain { channel: usize, tap: usize },
+    /// A typed field of a one-channel normal-form scenario, in place.
+    Field(field::TypedField),
+}
+
+/// How a point sets `path` of `table`: a gain, a typed field of a
+/// one-channel normal-form scenario, or through the table.
+fn setter_of(table: &toml::Table, path: &str) -> Setter {
+    match gain_setter(table, path) {
+        Setter::Path
+            if crate::sim::scenario_family_of_table(table)
+                == crate::sim::ScenarioFamily::NormalForm =>
+        {
+            field::typed_field(table, path).map_or(Setter::Path, Setter::Field)
+        }
+        s => s,
+    }
 }
 
 /// The gain a path names in `table`: `controller.gains[j]` (a flat list)
@@ -259,7 +281,7 @@ impl Study {
             vary::set_number(&mut probe, &v.path, x)?;
         }
         let n_theta = target::probe(probe)?;
-        let setters = vary.iter().map(|v| gain_setter(&base, &v.path)).collect();
+        let setters = vary.iter().map(|v| setter_of(&base, &v.path)).collect();
         Ok(Study {
             axes: axes_of(&vary),
             base: Some(base),
@@ -412,18 +434,30 @@ impl Study {
             target,
             values,
             gains,
-            windows,
-            spare,
+            work,
         } = scratch;
         match target {
             Some(t) => {
                 self.values_into(i, values);
                 // Start from the scenario's gains (the base's, except for the
-                // varied taps, which every point sets), then set the varied ones.
+                // varied taps, which every point sets), then set the varied
+                // ones. Every varied field is set at every point, so what an
+                // earlier point set (or left half set, refused) is overwritten.
                 gains.clear();
+                let mut touched = field::Touched::default();
                 for (s, &x) in self.setters.iter().zip(values.iter()) {
-                    let Setter::Gain { channel, tap } = *s else {
-                        unreachable!("a typed study varies gains only")
+                    let (channel, tap) = match *s {
+                        Setter::Gain { channel, tap } => (channel, tap),
+                        Setter::Field(f) => {
+                            let Target::Normal(sc) = t else {
+                                unreachable!("typed fields are set on a one-channel scenario")
+                            };
+                            if field::set(sc, f, x, &mut touched).is_err() {
+                                return PointRun::undefined();
+                            }
+                            continue;
+                        }
+                        Setter::Path => unreachable!("a typed study has no table path"),
                     };
                     match gains.iter_mut().find(|(c, _, _)| *c == channel) {
                         Some((_, m, g)) if tap < *m => g[tap] = x,
@@ -440,15 +474,30 @@ impl Study {
                         }
                     }
                 }
+                if let Target::Normal(sc) = t {
+                    if field::check(sc, &touched).is_err() {
+                        return PointRun::undefined();
+                    }
+                    if touched.d && gains.is_empty() {
+                        // `d` is derived again from its new choice and the gains.
+                        let now = &sc.controller.gains;
+                        let mut g = [0.0; crate::sim::general::MAX_TAPS];
+                        if now.len() > g.len() {
+                            return PointRun::undefined();
+                        }
+                        g[..now.len()].copy_from_slice(now);
+                        gains.push((0, now.len(), g));
+                    }
+                }
                 for (channel, m, g) in gains.iter() {
                     if t.set_gains(*channel, &g[..*m]).is_err() {
                         return PointRun::undefined();
                     }
                 }
-                t.run_point_with(&self.rules, windows, spare)
+                t.run_point_with(&self.rules, work)
             }
             None => match self.target_at(i, load_csv) {
-                Ok(t) => t.run_point_with(&self.rules, windows, spare),
+                Ok(t) => t.run_point_with(&self.rules, work),
                 Err(_) => PointRun::undefined(),
             },
         }
@@ -505,10 +554,8 @@ impl Study {
     /// A worker's scratch space: a copy of the validated scenario when every
     /// field is a gain (built from the table once if the study has none).
     fn scratch(&self, load_csv: &CsvLoader<'_>) -> Scratch {
-        let typed = self
-            .setters
-            .iter()
-            .all(|s| matches!(s, Setter::Gain { .. }));
+        let typed = self.setters.iter().all(|s| *s != Setter::Path);
+        let fields = self.setters.iter().any(|s| matches!(s, Setter::Field(_)));
         let target = if !typed {
             None
         } else if let Some(t) = &self.target {
@@ -518,16 +565,19 @@ impl Study {
                 .clone()
                 .and_then(|b| Target::from_table(b, load_csv).ok())
         };
-        let target = target.map(|mut t| {
-            t.every_row();
-            t
-        });
+        // Typed fields are set on a one-channel scenario only (a table of
+        // that family read otherwise runs every point through the table).
+        let target = target
+            .filter(|t| !fields || matches!(t, Target::Normal(_)))
+            .map(|mut t| {
+                t.every_row();
+                t
+            });
         Scratch {
             target,
             values: Vec::with_capacity(self.vary.len()),
             gains: Vec::new(),
-            windows: Vec::new(),
-            spare: Vec::new(),
+            work: target::RunWork::default(),
         }
     }
 
@@ -559,7 +609,7 @@ impl Study {
         self.run_with(shard, load_csv, progress, cancelled, &|i, s| {
             let r = self.run_at(i, s, load_csv);
             let kept = keep(i, &r);
-            s.spare = r.theta_hat_final;
+            s.work.spare = r.theta_hat_final;
             kept
         })
     }
@@ -639,9 +689,8 @@ struct Scratch {
     values: Vec<f64>,
     /// The gains being set, per channel: (channel, taps, gains).
     gains: Vec<(usize, usize, [f64; crate::sim::general::MAX_TAPS])>,
-    windows: Vec<ErrorWindows>,
-    /// A vector for the next point's final estimate (one a kept run gave back).
-    spare: Vec<f64>,
+    /// The runs' buffers.
+    work: target::RunWork,
 }
 
 /// `summary.json` of a study.

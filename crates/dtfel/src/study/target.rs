@@ -2,15 +2,15 @@
 //! what one point's run gives the study.
 
 use crate::error::{Error, Result, check_finite};
+use crate::sim::channels::{ChannelWork, run_channels_point};
 use crate::sim::general::{
-    GeneralRow, GeneralScenario, GeneralSink, GeneralSummaryOnly, RegressorLaw, run_general,
+    GeneralRow, GeneralScenario, GeneralSink, GeneralWork, RegressorLaw, run_general_in,
 };
 use crate::sim::outcome::{Assessment, Behaviour, ErrorWindows, OutcomeRules, assess};
 use crate::sim::scenario::CsvLoader;
 use crate::sim::spec::{BasisEntry, ChannelScenarioSpec, GainsLike, GeneralScenarioSpec};
 use crate::sim::{
-    ChannelScenario, Scenario, ScenarioFamily, ScenarioSpec, run, run_channels,
-    scenario_family_of_table,
+    ChannelScenario, Scenario, ScenarioFamily, ScenarioSpec, run, scenario_family_of_table,
 };
 
 /// A validated scenario a study can run.
@@ -122,10 +122,24 @@ fn worst_channel(
     judged.unwrap_or_else(Assessment::undefined)
 }
 
-/// `max |e|` over every channel, if some step ran and it is finite.
-fn max_over(v: &Option<crate::sim::general::PerChannel>) -> Option<f64> {
-    let v = v.as_ref()?.to_vec();
-    Some(v.into_iter().fold(0.0_f64, f64::max)).filter(|x| x.is_finite())
+/// A worker's buffers for its points' runs: a general plant's channels'
+/// error windows, a vector for the next point's final estimate, and the
+/// runs' own buffers ([`ChannelWork`], [`GeneralWork`]).
+#[derive(Debug, Default)]
+pub(crate) struct RunWork {
+    pub windows: Vec<ErrorWindows>,
+    /// A vector for the next point's final estimate (one a kept run gave back).
+    pub spare: Vec<f64>,
+    pub channels: ChannelWork,
+    pub general: GeneralWork,
+}
+
+/// `theta` into the vector `spare` (taken: one an earlier point gave back).
+fn into_spare(spare: &mut Vec<f64>, theta: &[f64]) -> Vec<f64> {
+    let mut v = std::mem::take(spare);
+    v.clear();
+    v.extend_from_slice(theta);
+    v
 }
 
 /// The sink of a one-channel study point: no rows, no Lyapunov monitor
@@ -297,18 +311,25 @@ impl Target {
     /// bounded < growing < undefined < diverged; the first such channel),
     /// and so are the tail RMS and growth rate.
     pub fn run_point(&self, rules: &OutcomeRules, windows: &mut Vec<ErrorWindows>) -> PointRun {
-        self.run_point_with(rules, windows, &mut Vec::new())
+        let mut work = RunWork {
+            windows: std::mem::take(windows),
+            ..RunWork::default()
+        };
+        let r = self.run_point_with(rules, &mut work);
+        *windows = work.windows;
+        r
     }
 
-    /// [`run_point`](Self::run_point), the final estimate of a one-channel
-    /// scenario written into `spare` (taken: a vector an earlier point gave
-    /// back), so that a worker's points allocate nothing.
-    pub(crate) fn run_point_with(
-        &self,
-        rules: &OutcomeRules,
-        windows: &mut Vec<ErrorWindows>,
-        spare: &mut Vec<f64>,
-    ) -> PointRun {
+    /// [`run_point`](Self::run_point) on a worker's buffers `work`, the
+    /// final estimate written into `work.spare` (taken: a vector an earlier
+    /// point gave back), so that a worker's points allocate nothing.
+    pub(crate) fn run_point_with(&self, rules: &OutcomeRules, work: &mut RunWork) -> PointRun {
+        let RunWork {
+            windows,
+            spare,
+            channels,
+            general,
+        } = work;
         let finite = |x: f64| Some(x).filter(|x| x.is_finite());
         match self {
             Target::Normal(s) => match run(s, &mut PointSink(spare)) {
@@ -324,20 +345,21 @@ impl Target {
                 let p = s.channels();
                 windows.clear();
                 windows.resize(p, ErrorWindows::new(s.steps));
-                let Ok(r) = run_general(s, &mut WindowSink(windows)) else {
+                let Ok((diverged_at, _)) = run_general_in(s, &mut WindowSink(windows), general)
+                else {
                     return PointRun::undefined();
                 };
                 PointRun {
-                    judged: worst_channel(windows, r.summary.diverged_at, rules),
-                    max_abs_error: max_over(&r.summary.max_abs_error),
-                    theta_hat_final: r.summary.theta_hat_final,
+                    judged: worst_channel(windows, diverged_at, rules),
+                    max_abs_error: general.max_abs_error(),
+                    theta_hat_final: into_spare(spare, general.theta_hat_final()),
                 }
             }
-            Target::Channels(s) => match run_channels(s, &mut GeneralSummaryOnly) {
+            Target::Channels(s) => match run_channels_point(s, channels) {
                 Ok(r) => PointRun {
-                    judged: worst_channel(&r.windows, r.summary.diverged_at, rules),
-                    max_abs_error: max_over(&r.summary.max_abs_error),
-                    theta_hat_final: r.summary.theta_hat_final,
+                    judged: worst_channel(channels.windows(), r.diverged_at, rules),
+                    max_abs_error: r.max_abs_error,
+                    theta_hat_final: into_spare(spare, channels.theta_hat_final()),
                 },
                 Err(_) => PointRun::undefined(),
             },

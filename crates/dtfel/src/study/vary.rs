@@ -157,12 +157,16 @@ fn check_path(field: &str, path: &str) -> Result<()> {
         .map_err(|m| Error::invalid(field, m))
 }
 
-enum Step<'a> {
+/// One step of a field path.
+pub(super) enum Step<'a> {
+    /// `.key` (or the first key).
     Key(&'a str),
+    /// `[index]`.
     Index(usize),
 }
 
-fn parse_path(path: &str) -> std::result::Result<Vec<Step<'_>>, String> {
+/// The steps of a field path `key(.key | [index])*`.
+pub(super) fn parse_path(path: &str) -> std::result::Result<Vec<Step<'_>>, String> {
     let mut out = Vec::new();
     for part in path.split('.') {
         let (key, mut rest) = match part.find('[') {
