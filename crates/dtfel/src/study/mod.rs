@@ -377,6 +377,13 @@ impl Study {
         self.axes.get(j).map_or(&[], Vec::as_slice)
     }
 
+    /// Whether every varied field is set in place on a worker's validated
+    /// scenario (a gain, or a typed field of a one-channel normal-form
+    /// scenario; see [`Study`]) rather than through the scenario's table.
+    pub fn sets_in_place(&self) -> bool {
+        self.setters.iter().all(|s| *s != Setter::Path)
+    }
+
     /// Number of points.
     pub fn points(&self) -> u64 {
         self.points
@@ -554,7 +561,7 @@ impl Study {
     /// A worker's scratch space: a copy of the validated scenario when every
     /// field is a gain (built from the table once if the study has none).
     fn scratch(&self, load_csv: &CsvLoader<'_>) -> Scratch {
-        let typed = self.setters.iter().all(|s| *s != Setter::Path);
+        let typed = self.sets_in_place();
         let fields = self.setters.iter().any(|s| matches!(s, Setter::Field(_)));
         let target = if !typed {
             None

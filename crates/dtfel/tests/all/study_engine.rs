@@ -53,6 +53,99 @@ fn gains_set_in_place_equal_the_scenario_read_again() {
     }
 }
 
+/// Fields that are not gains, set in place by their typed setters, give
+/// what the scenario file read again at every point gives (the study with
+/// `steps` set to its own value besides), bit for bit: points refused by the
+/// file's rules (`Gamma <= 0`, a start or reference beyond the divergence
+/// limit, a non-whole period where the file has an integer, `alpha`
+/// or `mu` where the law has none, leakage outside `[0, 1)`, `theta0`
+/// outside its projection box) are undefined in both, every other point is
+/// the same run.
+#[test]
+fn fields_set_in_place_equal_the_scenario_read_again() {
+    const PROJECTION: &str = include_str!("../../../../scenarios/robust-projection.toml");
+    // `d` left at its default (the table's `d` is then a number a point sets);
+    // an explicit `theta0` inside the projection box.
+    let s1_no_d = S1.replace("d = \"paper\"\n", "");
+    assert_ne!(s1_no_d, S1);
+    let proj_theta0 = PROJECTION.replace("gamma = 5.0\n", "gamma = 5.0\ntheta0 = [0.0]\n");
+    assert_ne!(proj_theta0, PROJECTION);
+    let cases: [(&str, &[&str]); 12] = [
+        (
+            S1,
+            &["plant.theta[0]=-2:2:5", "controller.gamma=-0.1:0.3:5"],
+        ),
+        (
+            S1,
+            &["plant.initial[0]=-1.5e6:1.5e6:5", "plant.theta[0]=0:0.5:2"],
+        ),
+        (
+            S1,
+            &[
+                "reference.amplitude=-2:2e6:4",
+                "reference.offset=0:1:2",
+                "reference.period=50:101:3",
+            ],
+        ),
+        (
+            S1,
+            &["reference.phase=0:3:3", "disturbance.amplitude=-1:1:3"],
+        ),
+        (
+            &s1_no_d,
+            &["controller.d=-1:1:5", "controller.gains[0]=-1:1:3"],
+        ),
+        (&s1_no_d, &["controller.d=-1:1:5"]),
+        (S1, &["controller.alpha=-1:0:2"]),
+        (S1, &["controller.mu=0:2:5"]),
+        (
+            S1,
+            &[
+                "controller.leakage=-0.5:1.5:5",
+                "controller.dead_zone=-0.1:0.1:3",
+            ],
+        ),
+        (
+            &proj_theta0,
+            &[
+                "controller.theta0[0]=-1:1:5",
+                "controller.gamma=1:5:2",
+                "controller.alpha=-1:1:3",
+            ],
+        ),
+        (
+            PROJECTION,
+            &["reference.value=-1:1:3", "disturbance.amplitude=-0.2:0.2:3"],
+        ),
+        (S3, &["plant.theta[0]=-1:1:3", "reference.amplitude=0:2:3"]),
+    ];
+    for (text, fields) in cases {
+        let typed = study(text, fields);
+        assert!(typed.sets_in_place(), "{fields:?}");
+        let steps = parse_toml_table(text).unwrap()["steps"]
+            .as_integer()
+            .unwrap();
+        let again = format!("steps={steps}:{steps}:1");
+        let mut with_steps = vec![again.as_str()];
+        with_steps.extend_from_slice(fields);
+        let reread = study(text, &with_steps);
+        assert!(!reread.sets_in_place());
+        let (a, b) = (all(&typed, Shard::ALL), all(&reread, Shard::ALL));
+        assert_eq!(a.len(), b.len());
+        for (a, b) in a.iter().zip(&b) {
+            assert_eq!(a.values[..], b.values[1..]);
+            assert_eq!(a.outcome, b.outcome, "{fields:?} at {:?}", a.values);
+            assert_eq!(a.rms_tail.map(f64::to_bits), b.rms_tail.map(f64::to_bits));
+            assert_eq!(
+                a.max_abs_error.map(f64::to_bits),
+                b.max_abs_error.map(f64::to_bits)
+            );
+            assert_eq!(a.diverged_at, b.diverged_at);
+            assert_eq!(a.theta_hat_final, b.theta_hat_final);
+        }
+    }
+}
+
 /// `sweep` is the study of `controller.gains[1]` (Kd, slow) and
 /// `controller.gains[0]` (Kp, fast), and each point is `sweep_point`.
 #[test]
