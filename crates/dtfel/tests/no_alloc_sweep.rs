@@ -180,6 +180,9 @@ fn table_study_allocations(text: &str, vary: &[String], n: usize) -> usize {
     used
 }
 
+/// The allocations of a study over an `n x n` grid.
+type Allocations = fn(usize) -> usize;
+
 #[test]
 fn sweep_and_study_points_allocate_nothing() {
     // The counter counts.
@@ -192,7 +195,7 @@ fn sweep_and_study_points_allocate_nothing() {
         .num_threads(2)
         .build()
         .unwrap();
-    let studies: [(&str, fn(usize) -> usize); 4] = [
+    let studies: [(&str, Allocations); 4] = [
         ("study of the gains", study_allocations),
         (
             "study of plant.theta[0] and controller.gamma",

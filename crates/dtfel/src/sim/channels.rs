@@ -1250,10 +1250,7 @@ fn run_in(s: &ChannelScenario, sink: &mut dyn GeneralSink, w: &mut ChannelWork) 
                 Source::U(i, j) => uh[i].get(ki - j as i64),
             };
         }
-        let sig = SlotSignals {
-            slots: &slots,
-            k: k as f64,
-        };
+        let sig = SlotSignals { slots, k: k as f64 };
         for i in 0..p {
             let ni = s.plant[i].order as i64;
             input.output[i] = yh[i].get(ki + ni - 1);
@@ -1264,8 +1261,8 @@ fn run_in(s: &ChannelScenario, sink: &mut dyn GeneralSink, w: &mut ChannelWork) 
                 input.regressor[i][j] = -c.basis[i * n + j].eval(&sig);
             }
         }
-        let u = ctl.step(&input);
-        let v_now = v_of(&ctl);
+        let u = ctl.step(input);
+        let v_now = v_of(ctl);
         {
             let rep = ctl.report();
             if have_pending {

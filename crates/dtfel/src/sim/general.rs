@@ -1315,16 +1315,10 @@ pub(crate) fn run_general_in(
             };
         }
         for (slot, e) in &c.lets {
-            let v = e.eval(&SlotSignals {
-                slots: &slots,
-                k: k as f64,
-            });
+            let v = e.eval(&SlotSignals { slots, k: k as f64 });
             slots[*slot] = v;
         }
-        let sig = SlotSignals {
-            slots: &slots,
-            k: k as f64,
-        };
+        let sig = SlotSignals { slots, k: k as f64 };
         for i in 0..p {
             input.known[i] = c.kappa[i].eval(&sig);
             for j in 0..n {
@@ -1359,7 +1353,7 @@ pub(crate) fn run_general_in(
             skip = s.every - 1;
             sink.record(&GeneralRow {
                 k,
-                channels: &chans,
+                channels: chans,
                 theta_hat: theta,
                 states: x,
                 lyapunov: None,
