@@ -414,16 +414,12 @@ pub(crate) fn dead_zone_of(dead_zone: Option<f64>) -> Result<Option<f64>> {
     }
 }
 
-/// `theta0[i]` (0-based) must lie within its projection bounds `[lo, hi]`.
+/// `theta0[i]` must lie within its projection bounds `[lo, hi]`.
 pub(crate) fn check_within_projection(i: usize, theta0: f64, lo: f64, hi: f64) -> Result<()> {
     if !(theta0 >= lo && theta0 <= hi) {
         return Err(Error::invalid(
             "controller.projection",
-            format!(
-                "theta0[{}] = {} is outside its bounds [{lo}, {hi}]",
-                i + 1,
-                theta0
-            ),
+            format!("theta0[{i}] = {theta0} is outside its bounds [{lo}, {hi}]"),
         ));
     }
     Ok(())
@@ -584,7 +580,7 @@ fn controller(c: &ControllerSpec, plant: &ExprPlant) -> Result<ControllerConfig>
     let basis = basis_texts
         .iter()
         .enumerate()
-        .map(|(i, t)| Expr::compile(&format!("controller.basis[{}]", i + 1), t, n))
+        .map(|(i, t)| Expr::compile(&format!("controller.basis[{i}]"), t, n))
         .collect::<Result<Vec<_>>>()?;
     let nb = basis.len();
     let gamma = gamma_matrix(c.gamma.as_ref(), nb)?;
@@ -763,7 +759,7 @@ pub(crate) fn safeguards_of(
                 if bad {
                     return Err(Error::invalid(
                         "controller.projection",
-                        format!("bounds {} are empty or not numbers: [{lo}, {hi}]", i + 1),
+                        format!("min[{i}], max[{i}] = {lo}, {hi} are empty or not numbers"),
                     ));
                 }
                 check_within_projection(i, theta0[i], *lo, *hi)?;
