@@ -21,7 +21,11 @@ LONG = {
 def test_ctrl_c_stops_a_study_promptly():
     code = textwrap.dedent(
         f"""
-        import dtfel, sys, time
+        import dtfel, signal, sys, time
+        # Ctrl-C raises KeyboardInterrupt, as in a terminal or a notebook, even
+        # when this test runs under a shell that started it in the background
+        # (which leaves SIGINT ignored, and Python then installs no handler).
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         print("start", flush=True)
         t = time.perf_counter()
         try:
