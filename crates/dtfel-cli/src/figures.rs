@@ -238,53 +238,27 @@ fn check_size((w, h): (u32, u32)) -> Result<(u32, u32)> {
     Ok((w, h))
 }
 
-/// Render `fig` to SVG (string) and PNG (buffer), then write both atomically.
-fn render_both<F: Draw>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
-    ensure_font()?;
-    let (w, h) = check_size(size)?;
-    let svg_path = with_suffix(base, "svg");
-    let png_path = with_suffix(base, "png");
-
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(derr)?;
-        fig.draw(&root, Target::Svg)?;
-        root.present().map_err(derr)?;
-    }
-    let mut buf = vec![0u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(derr)?;
-        fig.draw(&root, Target::Png)?;
-        root.present().map_err(derr)?;
-    }
-
-    // Encode the PNG into a temporary beside the target (the encoder picks the
-    // format from the ".png" extension the temporary keeps).
-    let png = PendingFile::new(&png_path)?;
-    {
-        let mut be = BitMapBackend::new(png.temp_path(), (w, h));
-        be.blit_bitmap((0, 0), (w, h), &buf).map_err(derr)?;
-        be.present()
-            .map_err(|e| OutputError::wrap("write", &png_path, write_err(&e)))?;
-    }
-    let svg_file = PendingFile::new(&svg_path)?;
-    std::fs::write(svg_file.temp_path(), svg.as_bytes())
-        .map_err(|e| anyhow::Error::new(OutputError::new("write", &svg_path, e)))?;
-    svg_file.commit()?;
-    if let Err(e) = png.commit() {
-        // Keep the pair consistent: no SVG without its PNG.
-        let _ = std::fs::remove_file(&svg_path);
-        return Err(e);
-    }
-    Ok(())
+/// Render `fig` to SVG (string) and PNG (buffer), then write both atomically,
+/// one after the other (a run's figures: no thread pool is started for them).
+fn render_both<F: Draw + Sync>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
+    render_svg_and_png(base, size, fig, false)
 }
 
 /// [`render_both`] with the two files rendered, encoded and synced side by
 /// side on the current rayon pool (a map's figure is part of its command's
-/// one-thread tail). Either both files are left or neither.
+/// one-thread tail).
 fn render_pair<F: Draw + Sync>(base: &Path, size: (u32, u32), fig: &F) -> Result<()> {
+    render_svg_and_png(base, size, fig, true)
+}
+
+/// `<base>.svg` and `<base>.png` of `fig`, each through a temporary put in
+/// place whole; either both files are left or neither.
+fn render_svg_and_png<F: Draw + Sync>(
+    base: &Path,
+    size: (u32, u32),
+    fig: &F,
+    side_by_side: bool,
+) -> Result<()> {
     ensure_font()?;
     let (w, h) = check_size(size)?;
     let svg_path = with_suffix(base, "svg");
@@ -323,7 +297,15 @@ fn render_pair<F: Draw + Sync>(base: &Path, size: (u32, u32), fig: &F) -> Result
         png.commit()
     };
     // Keep the pair consistent: neither file without the other.
-    match rayon::join(svg, png) {
+    // (One after the other, a failed SVG stops before the PNG is written: there
+    // is no PNG of this call to remove.)
+    let done = if side_by_side {
+        rayon::join(svg, png)
+    } else {
+        svg()?;
+        (Ok(()), png())
+    };
+    match done {
         (Ok(()), Ok(())) => Ok(()),
         (Err(e), _) => {
             let _ = std::fs::remove_file(&png_path);
