@@ -24,7 +24,7 @@
 use super::Outcome;
 use super::general::{
     ChannelValues, GeneralRow, GeneralSink, GeneralSummary, PerChannel, Stop, TailStatistics,
-    chan_field, per_channel, refill,
+    chan_field, per_channel, reboxed, refill,
 };
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{
@@ -1193,10 +1193,8 @@ fn run_in(s: &ChannelScenario, sink: &mut dyn GeneralSink, w: &mut ChannelWork) 
         theta: theta_buf,
         y_next,
     } = w;
-    yh.clear();
-    yh.extend((0..p).map(|_| Ring::new(lag)));
-    uh.clear();
-    uh.extend((0..p).map(|_| Ring::new(lag)));
+    refill(yh, p, Ring::new(lag));
+    refill(uh, p, Ring::new(lag));
     for (i, ch) in s.plant.iter().enumerate() {
         for (t, &y) in ch.initial.iter().enumerate() {
             yh[i].set(t as i64, y);
@@ -1205,11 +1203,7 @@ fn run_in(s: &ChannelScenario, sink: &mut dyn GeneralSink, w: &mut ChannelWork) 
     refill(slots, s.sources.len().max(1), 0.0);
     core_controller(s, flat, ctl)?;
     let ctl: &mut Core = ctl.as_mut().expect("set up above");
-    match input {
-        Some(b) => **b = CoreInput::zeros(),
-        None => *input = Some(Box::new(CoreInput::zeros())),
-    }
-    let input: &mut CoreInput = input.as_mut().expect("set up above");
+    let input = reboxed(input, CoreInput::zeros());
     let (monitor, monitor_note) = if !sink.wants_monitor() {
         (None, None)
     } else {

@@ -1181,6 +1181,16 @@ pub(crate) fn refill<T: Clone>(v: &mut Vec<T>, len: usize, x: T) {
     v.resize(len, x);
 }
 
+/// The value boxed in `slot`, set to `x`: boxed at a run's first set-up, the
+/// box reused by every later one (a worker's runs allocate it once).
+pub(crate) fn reboxed<T>(slot: &mut Option<Box<T>>, x: T) -> &mut T {
+    match slot {
+        Some(b) => **b = x,
+        None => *slot = Some(Box::new(x)),
+    }
+    slot.as_deref_mut().expect("set just above")
+}
+
 /// Runs a general scenario, sending every `every`-th row to `sink`.
 ///
 /// The controller is the core's [`RegressorController`](dtfel_core::RegressorController)
@@ -1267,18 +1277,12 @@ pub(crate) fn run_general_in(
     x.extend_from_slice(&s.initial);
     refill(y, p, 0.0);
     let lag = 66;
-    yh.clear();
-    yh.extend((0..p).map(|_| Ring::new(lag)));
-    uh.clear();
-    uh.extend((0..p).map(|_| Ring::new(lag)));
+    refill(yh, p, Ring::new(lag));
+    refill(uh, p, Ring::new(lag));
     refill(slots, c.sources.len().max(1), 0.0);
     core_controller(c, flat, ctl)?;
     let ctl: &mut Core = ctl.as_mut().expect("set up above");
-    match input {
-        Some(b) => **b = CoreInput::zeros(),
-        None => *input = Some(Box::new(CoreInput::zeros())),
-    }
-    let input: &mut CoreInput = input.as_mut().expect("set up above");
+    let input = reboxed(input, CoreInput::zeros());
     refill(chans, p, ChannelValues::default());
     refill(u_in, p, 0.0);
     refill(sum_sq, p, 0.0);
