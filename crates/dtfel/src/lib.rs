@@ -23,6 +23,8 @@ pub mod plant;
 pub mod report;
 pub mod sim;
 pub mod study;
+#[doc(hidden)]
+pub mod test_support;
 pub mod text;
 
 pub use error::{Error, FieldPath, Result, Segment, check_finite};

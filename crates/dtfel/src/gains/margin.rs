@@ -88,7 +88,7 @@ fn lt_scaled(l: &BigInt, le: i64, r: &BigInt, re: i64) -> bool {
 }
 
 /// `p / (x - root)` when it divides exactly (`root = +-1`).
-fn div_linear(p: &IntPoly, root: i64) -> Option<IntPoly> {
+pub fn div_linear(p: &IntPoly, root: i64) -> Option<IntPoly> {
     if p.is_zero() {
         return Some(p.clone());
     }
@@ -187,18 +187,20 @@ fn sqrt_down(c: f64) -> f64 {
 }
 
 /// The exact test `c < (distance to the Schur boundary)^2` of `gains`.
-struct SchurTest {
+pub struct SchurTest {
     m: usize,
-    e: i64,
+    /// The exponent of the scaled coefficients (`a = A 2^e`, `A` integers).
+    pub e: i64,
     /// `D(1)` and `D(-1)` in units of `2^e`.
     at_plus: BigInt,
     at_minus: BigInt,
     /// `f = 2^(2e) n1 / m1` on `[-1, 1]` (`m1 > 0`); none for `m = 1`.
-    ratio: Option<(IntPoly, IntPoly)>,
+    pub ratio: Option<(IntPoly, IntPoly)>,
 }
 
 impl SchurTest {
-    fn new(gains: &[f64]) -> Self {
+    /// The test of `gains`, its exact parts computed once.
+    pub fn new(gains: &[f64]) -> Self {
         let m = gains.len();
         let (a, e) = scaled(gains, &[]);
         let at_plus: BigInt = a.iter().sum();
@@ -661,54 +663,4 @@ pub fn paper_margin(gains: &[f64]) -> f64 {
     let test = PaperTest::new(gains);
     let r = largest_accepted(est.min(schur), BOUND_TOL, false, |r| test.accepts(r));
     r.min(schur)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The exact ratio `f = N1 / M1` agrees with the least-norm distance of
-    /// the estimate at a few angles (the two derivations of the same formula).
-    #[test]
-    fn schur_ratio_matches_least_norm_distance() {
-        let gains = [0.12, -0.3, 0.25, 0.4];
-        let test = SchurTest::new(&gains);
-        let (n1, d1) = test.ratio.clone().unwrap();
-        let f = |p: &IntPoly, x: f64| {
-            p.0.iter()
-                .rev()
-                .fold(0.0, |acc, c| acc * x + c.to_f64().unwrap())
-        };
-        let m = gains.len();
-        for w in [0.3, 1.1, 2.0, 2.9] {
-            let x: f64 = f64::cos(w);
-            let scale = 2f64.powi(2 * test.e as i32);
-            let exact = scale * f(&n1, x) / f(&d1, x);
-            // Least-norm correction to a root at e^{jw}, directly.
-            let (mut s_cc, mut s_ss, mut s_cs) = (0.0, 0.0, 0.0);
-            let (mut rc, mut rs) = ((m as f64 * w).cos(), (m as f64 * w).sin());
-            for (i, k) in gains.iter().enumerate() {
-                let (c, s) = ((i as f64 * w).cos(), (i as f64 * w).sin());
-                s_cc += c * c;
-                s_ss += s * s;
-                s_cs += c * s;
-                rc += k * c;
-                rs += k * s;
-            }
-            let det = s_cc * s_ss - s_cs * s_cs;
-            let direct = (s_ss * rc * rc - 2.0 * s_cs * rc * rs + s_cc * rs * rs) / det;
-            assert!(
-                (exact - direct).abs() <= 1e-9 * direct,
-                "{w}: {exact} vs {direct}"
-            );
-        }
-    }
-
-    #[test]
-    fn div_linear_examples() {
-        let p = IntPoly::new(vec![BigInt::from(-1), BigInt::zero(), BigInt::from(1)]);
-        let q = div_linear(&p, 1).unwrap();
-        assert_eq!(q, IntPoly::new(vec![BigInt::from(1), BigInt::from(1)]));
-        assert!(div_linear(&q, 1).is_none());
-    }
 }

@@ -3,8 +3,8 @@
 //! and gain regions over a `(Kp, Kd)` grid.
 
 pub mod design;
-mod grid;
-mod margin;
+pub(crate) mod grid;
+pub(crate) mod margin;
 
 pub(crate) use grid::classify_values;
 pub use grid::{

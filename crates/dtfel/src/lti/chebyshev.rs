@@ -6,7 +6,7 @@
 //! monomial basis in `x` would not.
 
 /// Derivative `d/dx` of a Chebyshev series.
-pub(crate) fn derivative(a: &[f64]) -> Vec<f64> {
+pub fn derivative(a: &[f64]) -> Vec<f64> {
     let n = a.len().saturating_sub(1);
     if n == 0 {
         return vec![0.0];
@@ -21,7 +21,7 @@ pub(crate) fn derivative(a: &[f64]) -> Vec<f64> {
 }
 
 /// Product of two Chebyshev series (`T_i T_j = (T_{i+j} + T_{|i-j|}) / 2`).
-pub(crate) fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+pub fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; a.len() + b.len() - 1];
     for (i, &ai) in a.iter().enumerate() {
         if ai == 0.0 {
@@ -37,7 +37,7 @@ pub(crate) fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
 }
 
 /// `a - b`.
-pub(crate) fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
+pub fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; a.len().max(b.len())];
     for (i, &v) in a.iter().enumerate() {
         out[i] += v;
@@ -49,7 +49,7 @@ pub(crate) fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
 }
 
 /// Value at a real point (Clenshaw).
-pub(crate) fn eval(a: &[f64], x: f64) -> f64 {
+pub fn eval(a: &[f64], x: f64) -> f64 {
     if a.is_empty() {
         return 0.0;
     }
@@ -64,7 +64,7 @@ pub(crate) fn eval(a: &[f64], x: f64) -> f64 {
 
 /// Cosine coefficients `r_k` of `Re[P(e^{jt}) Q(e^{-jt})] = sum_k r_k cos(k t)`,
 /// for `P`, `Q` given by ascending coefficients.
-pub(crate) fn cross_cosine_series(p: &[f64], q: &[f64]) -> Vec<f64> {
+pub fn cross_cosine_series(p: &[f64], q: &[f64]) -> Vec<f64> {
     let len = p.len().max(q.len());
     let mut r = vec![0.0; len];
     for (i, &pi) in p.iter().enumerate() {
@@ -73,47 +73,4 @@ pub(crate) fn cross_cosine_series(p: &[f64], q: &[f64]) -> Vec<f64> {
         }
     }
     r
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn derivative_of_t3() {
-        // T3 = 4x^3 - 3x, T3' = 12 x^2 - 3 = 6 T2 + 3 T0
-        let d = derivative(&[0.0, 0.0, 0.0, 1.0]);
-        assert_eq!(d, vec![3.0, 0.0, 6.0]);
-    }
-
-    #[test]
-    fn product_matches_values() {
-        let a = [0.3, -1.0, 0.5];
-        let b = [1.0, 2.0, 0.0, -0.25];
-        let p = mul(&a, &b);
-        for &x in &[-1.0, -0.3, 0.2, 0.9] {
-            assert!((eval(&p, x) - eval(&a, x) * eval(&b, x)).abs() < 1e-13);
-        }
-    }
-
-    #[test]
-    fn cosine_series_matches_direct_evaluation() {
-        let p = [0.5, -1.0, 2.0];
-        let q = [1.0, 0.3, 0.0, -0.7];
-        let r = cross_cosine_series(&p, &q);
-        for &t in &[0.0, 0.4, 1.7, 3.0] {
-            let z = num_complex::Complex64::from_polar(1.0, t);
-            let pz: num_complex::Complex64 = p
-                .iter()
-                .enumerate()
-                .map(|(i, &c)| c * z.powi(i as i32))
-                .sum();
-            let qz: num_complex::Complex64 = q
-                .iter()
-                .enumerate()
-                .map(|(i, &c)| c * z.conj().powi(i as i32))
-                .sum();
-            assert!(((pz * qz).re - eval(&r, t.cos())).abs() < 1e-12);
-        }
-    }
 }

@@ -19,7 +19,7 @@ use num_complex::Complex64;
 const SCHUR_MAX_ITER: usize = 10_000;
 
 /// Roots of `sum c[i] z^(n-i)` (descending, leading zeros allowed and ignored).
-pub(crate) fn poly_roots(coeffs: &[f64]) -> Result<Vec<Complex64>> {
+pub fn poly_roots(coeffs: &[f64]) -> Result<Vec<Complex64>> {
     let Some(first) = coeffs.iter().position(|&c| c != 0.0) else {
         return Ok(Vec::new());
     };
@@ -199,7 +199,7 @@ fn newton_polygon_starts(asc: &[f64]) -> Vec<Complex64> {
 }
 
 /// Roots of `sum c[i] z^(n-i)` (descending, `c[0] != 0`, `c[n] != 0`) by Aberth–Ehrlich.
-fn aberth_poly(c: &[f64]) -> Option<Vec<Complex64>> {
+pub fn aberth_poly(c: &[f64]) -> Option<Vec<Complex64>> {
     let n = c.len() - 1;
     let asc: Vec<f64> = c.iter().rev().copied().collect();
     let starts = newton_polygon_starts(&asc);
@@ -237,7 +237,7 @@ fn aberth_poly(c: &[f64]) -> Option<Vec<Complex64>> {
 
 /// Roots of a Chebyshev series (ascending, `a[n] != 0`) by Aberth–Ehrlich,
 /// started near the Chebyshev points (slightly off the real axis).
-fn aberth_cheb(a: &[f64]) -> Option<Vec<Complex64>> {
+pub fn aberth_cheb(a: &[f64]) -> Option<Vec<Complex64>> {
     let n = a.len() - 1;
     let d = crate::lti::chebyshev::derivative(a);
     let abs_a: Vec<f64> = a.iter().map(|v| v.abs()).collect();
@@ -260,7 +260,7 @@ fn aberth_cheb(a: &[f64]) -> Option<Vec<Complex64>> {
 }
 
 /// Stable quadratic formula for `a z^2 + b z + c`, `a != 0`.
-pub(crate) fn quadratic(a: f64, b: f64, c: f64) -> [Complex64; 2] {
+pub fn quadratic(a: f64, b: f64, c: f64) -> [Complex64; 2] {
     let disc = b * b - 4.0 * a * c;
     if disc >= 0.0 {
         let s = disc.sqrt();
@@ -398,7 +398,7 @@ fn polish(c: &[f64], mut z: Complex64) -> Complex64 {
 /// Roots of a Chebyshev series `sum_k a[k] T_k(x)` (ascending in k), from the
 /// eigenvalues of its colleague matrix (Good 1961), each polished by Newton on
 /// the series. Trailing coefficients below `1e-15` times the largest are dropped.
-pub(crate) fn chebyshev_roots(a: &[f64]) -> Result<Vec<Complex64>> {
+pub fn chebyshev_roots(a: &[f64]) -> Result<Vec<Complex64>> {
     let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if scale == 0.0 {
         return Ok(Vec::new());
@@ -476,94 +476,4 @@ fn polish_cheb(a: &[f64], mut x: Complex64) -> Complex64 {
         dp = dpn;
     }
     x
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn close(a: Complex64, b: Complex64, tol: f64) -> bool {
-        (a - b).norm() <= tol
-    }
-
-    #[test]
-    fn roots_of_known_cubic() {
-        // (z - 1)(z + 2)(z - 0.5) = z^3 + 0.5 z^2 - 2.5 z + 1
-        let mut r = poly_roots(&[1.0, 0.5, -2.5, 1.0]).unwrap();
-        r.sort_by(|a, b| a.re.partial_cmp(&b.re).unwrap());
-        assert!(close(r[0], Complex64::new(-2.0, 0.0), 1e-13));
-        assert!(close(r[1], Complex64::new(0.5, 0.0), 1e-13));
-        assert!(close(r[2], Complex64::new(1.0, 0.0), 1e-13));
-    }
-
-    #[test]
-    fn aberth_matches_known_roots() {
-        // (z - 1)(z + 2)(z - 0.5)(z^2 + 0.25)
-        let c = [1.0, 0.5, -2.25, 1.125, -0.625, 0.25];
-        let r = aberth_poly(&c).unwrap();
-        assert_eq!(r.len(), 5);
-        let want = [
-            Complex64::new(-2.0, 0.0),
-            Complex64::new(0.0, -0.5),
-            Complex64::new(0.0, 0.5),
-            Complex64::new(0.5, 0.0),
-            Complex64::new(1.0, 0.0),
-        ];
-        for b in &want {
-            assert!(r.iter().any(|a| close(*a, *b, 1e-12)), "{b} not in {r:?}");
-        }
-        // Chebyshev: T3 roots.
-        let mut x = aberth_cheb(&[0.0, 0.0, 0.0, 1.0]).unwrap();
-        x.sort_by(|a, b| a.re.total_cmp(&b.re));
-        assert!(close(x[1], Complex64::new(0.0, 0.0), 1e-13));
-    }
-
-    #[test]
-    fn extreme_coefficients_are_scaled() {
-        // z^5 - 0.9 z^4 - 1e308: one root near 1e61.6, four on a circle of
-        // the same radius (the fuzzer's input gave radius 0.9 before).
-        let r = poly_roots(&[1.0, -0.9, 0.0, 0.0, 0.0, -1e308]).unwrap();
-        let rad = 1e308f64.powf(0.2);
-        for z in &r {
-            assert!((z.norm() / rad - 1.0).abs() < 1e-10, "{z}");
-        }
-        // A tiny leading coefficient: 1e-300 z^2 + z + 1 has roots -1 and -1e300.
-        let mut r = poly_roots(&[1e-300, 1.0, 1.0]).unwrap();
-        r.sort_by(|a, b| a.re.total_cmp(&b.re));
-        assert!((r[0].re / -1e300 - 1.0).abs() < 1e-12, "{r:?}");
-        assert!((r[1].re + 1.0).abs() < 1e-12, "{r:?}");
-    }
-
-    #[test]
-    fn stalled_schur_falls_back() {
-        // z^40 + 0.5: nalgebra's Schur stalls on this companion matrix.
-        let mut c = vec![0.0; 41];
-        c[0] = 1.0;
-        c[40] = 0.5;
-        let r = poly_roots(&c).unwrap();
-        assert_eq!(r.len(), 40);
-        let rad = 0.5f64.powf(1.0 / 40.0);
-        for z in &r {
-            assert!((z.norm() - rad).abs() < 1e-12, "{z}");
-            assert!((z.powi(40) + 0.5).norm() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn quadratic_complex_pair() {
-        let r = quadratic(1.0, 2.0, 5.0);
-        assert!(close(r[0], Complex64::new(-1.0, 2.0), 1e-15));
-        assert!(close(r[1], Complex64::new(-1.0, -2.0), 1e-15));
-    }
-
-    #[test]
-    fn chebyshev_roots_of_t3() {
-        // T3(x) = 4x^3 - 3x, roots 0, ±sqrt(3)/2.
-        let mut r = chebyshev_roots(&[0.0, 0.0, 0.0, 1.0]).unwrap();
-        r.sort_by(|a, b| a.re.partial_cmp(&b.re).unwrap());
-        let s = 3f64.sqrt() / 2.0;
-        assert!(close(r[0], Complex64::new(-s, 0.0), 1e-14));
-        assert!(close(r[1], Complex64::new(0.0, 0.0), 1e-14));
-        assert!(close(r[2], Complex64::new(s, 0.0), 1e-14));
-    }
 }

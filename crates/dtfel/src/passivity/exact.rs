@@ -28,7 +28,7 @@ use std::time::Instant;
 /// An integer polynomial, ascending powers, without trailing zeros (the
 /// zero polynomial is empty).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) struct IntPoly(pub(crate) Vec<BigInt>);
+pub struct IntPoly(pub Vec<BigInt>);
 
 /// `x = m 2^e` exactly (`m` odd, or zero).
 fn f64_parts(x: f64) -> (BigInt, i64) {
@@ -53,7 +53,7 @@ fn f64_parts(x: f64) -> (BigInt, i64) {
 }
 
 /// Integers `c_i` and an exponent `e` with `values[i] = c_i 2^e` exactly.
-pub(crate) fn dyadic_ints(values: &[f64]) -> (Vec<BigInt>, i64) {
+pub fn dyadic_ints(values: &[f64]) -> (Vec<BigInt>, i64) {
     let parts: Vec<(BigInt, i64)> = values.iter().map(|&v| f64_parts(v)).collect();
     let emin = parts
         .iter()
@@ -76,7 +76,7 @@ pub(crate) fn dyadic_ints(values: &[f64]) -> (Vec<BigInt>, i64) {
 
 impl IntPoly {
     /// From ascending coefficients (trailing zeros dropped).
-    pub(crate) fn new(mut c: Vec<BigInt>) -> Self {
+    pub fn new(mut c: Vec<BigInt>) -> Self {
         while c.last().is_some_and(|v| v.is_zero()) {
             c.pop();
         }
@@ -125,7 +125,8 @@ impl IntPoly {
         IntPoly(self.0.into_iter().map(|c| -c).collect())
     }
 
-    pub(crate) fn add(&self, o: &Self) -> Self {
+    /// `self + o`.
+    pub fn add(&self, o: &Self) -> Self {
         let n = self.0.len().max(o.0.len());
         IntPoly::new(
             (0..n)
@@ -137,11 +138,13 @@ impl IntPoly {
         )
     }
 
-    pub(crate) fn sub(&self, o: &Self) -> Self {
+    /// `self - o`.
+    pub fn sub(&self, o: &Self) -> Self {
         self.add(&o.clone().neg())
     }
 
-    pub(crate) fn mul(&self, o: &Self) -> Self {
+    /// `self o`.
+    pub fn mul(&self, o: &Self) -> Self {
         if self.is_zero() || o.is_zero() {
             return IntPoly(Vec::new());
         }
@@ -184,7 +187,7 @@ impl IntPoly {
     }
 
     /// The sign of `p(x)`.
-    pub(crate) fn sign_at(&self, x: &Dyadic) -> Sign {
+    pub fn sign_at(&self, x: &Dyadic) -> Sign {
         if self.is_zero() {
             return Sign::NoSign;
         }
@@ -258,13 +261,14 @@ impl IntPoly {
 
 /// A dyadic rational `m / 2^k`.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) struct Dyadic {
+pub struct Dyadic {
     pub(crate) m: BigInt,
     pub(crate) k: u32,
 }
 
 impl Dyadic {
-    pub(crate) fn int(v: i64) -> Self {
+    /// The integer `v`.
+    pub fn int(v: i64) -> Self {
         Dyadic {
             m: BigInt::from(v),
             k: 0,
@@ -272,7 +276,7 @@ impl Dyadic {
     }
 
     /// The exact value of a finite `f64`.
-    pub(crate) fn from_f64(x: f64) -> Self {
+    pub fn from_f64(x: f64) -> Self {
         let (m, e) = f64_parts(x);
         if e >= 0 {
             Dyadic {
@@ -291,7 +295,8 @@ impl Dyadic {
         Dyadic { m: a + b, k: k + 1 }
     }
 
-    pub(crate) fn to_f64(&self) -> f64 {
+    /// The nearest `f64` (NaN if out of range).
+    pub fn to_f64(&self) -> f64 {
         BigRational::new(self.m.clone(), BigInt::one() << (self.k as usize))
             .to_f64()
             .unwrap_or(f64::NAN)
@@ -301,7 +306,7 @@ impl Dyadic {
 /// All roots of `p` (integer, ascending) in `|z| < 1`: the Schur–Cohn
 /// recursion in exact arithmetic. A constant has no roots (true); the zero
 /// polynomial is not Schur.
-pub(crate) fn schur(p: &IntPoly) -> bool {
+pub fn schur(p: &IntPoly) -> bool {
     let mut a = p.clone().primitive();
     if a.is_zero() {
         return false;
@@ -324,7 +329,7 @@ pub(crate) fn schur(p: &IntPoly) -> bool {
 
 /// Whether `p` has a root on the unit circle or a pair of roots `r, 1/r`
 /// (both are roots of `p` and of its reverse): `gcd(p, p*)` not constant.
-pub(crate) fn has_reciprocal_roots(p: &IntPoly) -> bool {
+pub fn has_reciprocal_roots(p: &IntPoly) -> bool {
     p.gcd(&p.reversed()).degree() > 0
 }
 
@@ -375,10 +380,13 @@ fn chebyshev_to_power(c: &[BigInt]) -> IntPoly {
 
 /// `H = 2^exp * num / den` with integer polynomials (ascending).
 #[derive(Clone, Debug)]
-pub(crate) struct ExactTf {
-    pub(crate) num: IntPoly,
-    pub(crate) den: IntPoly,
-    pub(crate) exp: i64,
+pub struct ExactTf {
+    /// The numerator.
+    pub num: IntPoly,
+    /// The denominator.
+    pub den: IntPoly,
+    /// The binary exponent of the gain.
+    pub exp: i64,
 }
 
 impl ExactTf {
@@ -395,32 +403,35 @@ impl ExactTf {
     }
 
     /// `R(x)` with `Re H(e^{j theta}) = 2^exp R(x) / Q(x)`, `x = cos(theta)`.
-    pub(crate) fn re_numerator(&self) -> IntPoly {
+    pub fn re_numerator(&self) -> IntPoly {
         chebyshev_to_power(&cross_cosine(&self.num.0, &self.den.0))
     }
 
     /// `Q(x) = |D(e^{j theta})|^2`.
-    pub(crate) fn re_denominator(&self) -> IntPoly {
+    pub fn re_denominator(&self) -> IntPoly {
         chebyshev_to_power(&cross_cosine(&self.den.0, &self.den.0))
     }
 }
 
 /// The sign of a polynomial on `[-1, 1]`.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) enum SignOnInterval {
+pub enum SignOnInterval {
     /// Positive everywhere on `[-1, 1]`.
     Positive,
     /// Nonnegative, and zero somewhere (or everywhere).
     Touches,
     /// Negative at `at` (a dyadic point of `[-1, 1]`).
-    Negative { at: Dyadic },
+    Negative {
+        /// The point.
+        at: Dyadic,
+    },
 }
 
 /// What the exact sign decision may spend.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Budget {
+pub struct Budget {
     /// Sturm sequence evaluations left.
-    pub(crate) evaluations: usize,
+    pub evaluations: usize,
 }
 
 /// A Sturm sequence of a square-free polynomial.
@@ -469,7 +480,7 @@ const QUICK_SIGN_STEPS: usize = 4_000;
 
 /// The sign of `r` on `[-1, 1]`, exactly; `None` when `budget` runs out
 /// (roots so close that separating them would take more bisections).
-pub(crate) fn sign_on_unit_interval(r: &IntPoly, budget: &mut Budget) -> Option<SignOnInterval> {
+pub fn sign_on_unit_interval(r: &IntPoly, budget: &mut Budget) -> Option<SignOnInterval> {
     if r.is_zero() {
         return Some(SignOnInterval::Touches);
     }
@@ -832,13 +843,18 @@ fn flip(s: Sign) -> Sign {
 
 /// `inf Re H(e^{j theta})` over the circle minus the poles on it, exactly.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Infimum {
+pub enum Infimum {
     /// `Re H` is unbounded below (near a pole on the circle).
     NegInfinity,
     /// The infimum, attained at `x = cos(theta)`: the exact value at a dyadic
     /// point within `2^-64` of a critical point (or at `x = +-1`), rounded
     /// to `f64`.
-    Finite { value: f64, x: f64 },
+    Finite {
+        /// The infimum.
+        value: f64,
+        /// Where it is attained, `x = cos(theta)`.
+        x: f64,
+    },
 }
 
 /// The infimum of `Re H = 2^exp R(x) / Q(x)` on `[-1, 1]` minus the zeros of
@@ -858,7 +874,7 @@ pub(crate) enum Infimum {
 // (The design margins call it; the verdicts use `infimum_within`, and the
 // tests check the two against each other.)
 #[allow(dead_code)]
-pub(crate) fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -> Option<Infimum> {
+pub fn infimum(r: &IntPoly, q: &IntPoly, exp: i64, budget: &mut Budget) -> Option<Infimum> {
     if r.is_zero() {
         // Re H = 0 wherever it is defined.
         return Some(Infimum::Finite {
@@ -1125,7 +1141,7 @@ fn bernstein_on_unit_interval(p: &IntPoly) -> Vec<BigInt> {
 
 /// Whether a polynomial is positive on `[-1, 1]`.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Positivity {
+pub enum Positivity {
     /// Positive at every point of `[-1, 1]`.
     Positive,
     /// Zero or negative at this dyadic point of `[-1, 1]`.
@@ -1145,7 +1161,7 @@ pub(crate) enum Positivity {
 ///
 /// `None` when `budget` (one evaluation per subdivision) or `deadline`
 /// runs out.
-pub(crate) fn positive_on_unit_interval(
+pub fn positive_on_unit_interval(
     p: &IntPoly,
     budget: &mut Budget,
     deadline: Option<Instant>,
@@ -1199,7 +1215,7 @@ pub(crate) fn positive_on_unit_interval(
 
 /// `min_re` proven to a stated accuracy, or why not.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Within {
+pub enum Within {
     /// The infimum: `NegInfinity`, or `Finite { value, x }` with `value`
     /// within `max(rel |value|, floor)` of it (proven) and the exact `Re H`
     /// at `x` rounded to `value`.
@@ -1207,20 +1223,22 @@ pub(crate) enum Within {
     /// Not proven within the limits: `best` is the least value `Re H` was
     /// found to take (an upper bound of the infimum), if any.
     Unproven {
+        /// `(value, x)`: the least value found and where.
         best: Option<(f64, f64)>,
+        /// Why the bound was not proven.
         reason: String,
     },
 }
 
 /// What [`infimum_within`] may spend and must reach.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Accuracy {
+pub struct Accuracy {
     /// Relative accuracy of the reported value.
-    pub(crate) rel: f64,
+    pub rel: f64,
     /// Absolute accuracy where `rel |value|` is smaller (`min_re` near 0).
-    pub(crate) floor: f64,
+    pub floor: f64,
     /// Wall-clock limit.
-    pub(crate) deadline: Option<Instant>,
+    pub deadline: Option<Instant>,
 }
 
 /// `(r~, q~)` with `r / q = r~ / q~` and no common factor vanishing on
@@ -1340,7 +1358,7 @@ fn nonroot(p: &IntPoly) -> Dyadic {
 /// from there lowers `U`, and the test is repeated. So the value returned
 /// is within the accuracy of the infimum whatever the seeds missed.
 /// `no_poles`: the caller knows `q > 0` on `[-1, 1]` (a Schur `D`).
-pub(crate) fn infimum_within(
+pub fn infimum_within(
     r: &IntPoly,
     q: &IntPoly,
     exp: i64,
@@ -1418,158 +1436,4 @@ pub(crate) fn infimum_within(
         }
     }
     out_of(Some((u, xu)))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn ip(c: &[i64]) -> IntPoly {
-        IntPoly::new(c.iter().map(|&v| BigInt::from(v)).collect())
-    }
-
-    #[test]
-    fn dyadic_round_trip() {
-        for x in [0.1, -3.5, 1e-300, 5e-324, 1e300, 0.0, -1.0] {
-            assert_eq!(Dyadic::from_f64(x).to_f64(), x);
-        }
-        let (c, e) = dyadic_ints(&[0.5, 0.25, 3.0]);
-        assert_eq!(e, -2);
-        assert_eq!(c, vec![BigInt::from(2), BigInt::from(1), BigInt::from(12)]);
-    }
-
-    #[test]
-    fn schur_cohn_examples() {
-        // z^2 - 0.25 (roots +-0.5), z - 1 (on the circle), 2z + 1, z + 2.
-        assert!(schur(&ip(&[-1, 0, 4])));
-        assert!(!schur(&ip(&[-1, 1])));
-        assert!(schur(&ip(&[1, 2])));
-        assert!(!schur(&ip(&[2, 1])));
-        // (z - 1)(z + 7/8)(z + 5/8), times 64: on the circle, not Schur.
-        let p = ip(&[-1, 1]).mul(&ip(&[7, 8])).mul(&ip(&[5, 8]));
-        assert!(!schur(&p));
-        assert!(has_reciprocal_roots(&p));
-    }
-
-    #[test]
-    fn positivity_examples() {
-        let mut b = Budget {
-            evaluations: 10_000,
-        };
-        let pos = |p: &IntPoly, b: &mut Budget| positive_on_unit_interval(p, b, None).unwrap();
-        // 2 + x, 1 + x^2 / 4: positive; 1 + x: zero at -1.
-        assert_eq!(pos(&ip(&[2, 1]), &mut b), Positivity::Positive);
-        assert_eq!(pos(&ip(&[4, 0, 1]), &mut b), Positivity::Positive);
-        assert_eq!(
-            pos(&ip(&[1, 1]), &mut b),
-            Positivity::NotAt(Dyadic::int(-1))
-        );
-        // (2x - 1)^2 + 2^-40: a complex pair 2^-21 from the segment.
-        let p = ip(&[1, -4, 4])
-            .mul(&ip(&[1 << 20]))
-            .mul(&ip(&[1 << 20]))
-            .add(&ip(&[1]));
-        assert_eq!(pos(&p, &mut b), Positivity::Positive);
-        // (2x - 1)^2 - 2^-40: negative near 1/2, found.
-        let p = ip(&[1, -4, 4])
-            .mul(&ip(&[1 << 20]))
-            .mul(&ip(&[1 << 20]))
-            .sub(&ip(&[1]));
-        let Positivity::NotAt(w) = pos(&p, &mut b) else {
-            panic!("negative near 1/2")
-        };
-        assert_ne!(p.sign_at(&w), Sign::Plus);
-        // (3x - 1)^2: zero at 1/3 (not dyadic); the subdivision cannot end
-        // (every dyadic point is positive): the budget says so.
-        let p = ip(&[1, -6, 9]);
-        let mut small = Budget { evaluations: 200 };
-        assert_eq!(positive_on_unit_interval(&p, &mut small, None), None);
-    }
-
-    /// The two exact minima (critical points isolated by Sturm sequences,
-    /// and the bound proven by positivity) agree on random integer systems
-    /// with all poles inside the circle.
-    #[test]
-    fn infimum_within_agrees_with_the_sturm_infimum() {
-        let mut seed = 5u64;
-        let mut next = |m: i64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 33) as i64 % (2 * m + 1)) - m
-        };
-        let mut checked = 0;
-        for case in 0..60 {
-            let n = 1 + case % 6;
-            // D = c z^n + lower terms with sum |d_i| < c: Schur (Rouché).
-            let mut d: Vec<BigInt> = (0..n).map(|_| BigInt::from(next(7))).collect();
-            d.push(BigInt::from(8 * n as i64 + 8));
-            let num: Vec<BigInt> = (0..=n).map(|_| BigInt::from(next(50))).collect();
-            let den = IntPoly::new(d);
-            if !schur(&den) {
-                continue;
-            }
-            let tf = ExactTf {
-                num: IntPoly::new(num),
-                den,
-                exp: 0,
-            };
-            let (r, q) = (tf.re_numerator(), tf.re_denominator());
-            let mut b = Budget {
-                evaluations: 20_000,
-            };
-            let Some(Infimum::Finite { value: v0, .. }) = infimum(&r, &q, 0, &mut b) else {
-                panic!("case {case}: Sturm infimum")
-            };
-            let acc = Accuracy {
-                rel: 1e-10,
-                floor: 1e-20,
-                deadline: None,
-            };
-            let w = infimum_within(&r, &q, 0, &[0.3], true, acc, &mut b);
-            let Within::Proven(Infimum::Finite { value: v1, .. }) = w else {
-                panic!("case {case}: {w:?}")
-            };
-            assert!(
-                (v0 - v1).abs() <= 1e-10 * v0.abs().max(1e-10),
-                "case {case}: {v0} vs {v1}"
-            );
-            checked += 1;
-        }
-        assert!(checked >= 30, "{checked}");
-    }
-
-    #[test]
-    fn sign_examples() {
-        let mut b = Budget {
-            evaluations: 10_000,
-        };
-        // 1 + x: zero at -1 only.
-        assert_eq!(
-            sign_on_unit_interval(&ip(&[1, 1]), &mut b),
-            Some(SignOnInterval::Touches)
-        );
-        // (x - 1/2)^2: touches inside.
-        assert_eq!(
-            sign_on_unit_interval(&ip(&[1, -4, 4]), &mut b),
-            Some(SignOnInterval::Touches)
-        );
-        // 2 + x: positive.
-        assert_eq!(
-            sign_on_unit_interval(&ip(&[2, 1]), &mut b),
-            Some(SignOnInterval::Positive)
-        );
-        // (2x - 1)^4 - 1: negative at 1/2.
-        let p = ip(&[1, -4, 4]).mul(&ip(&[1, -4, 4])).sub(&ip(&[1]));
-        assert!(matches!(
-            sign_on_unit_interval(&p, &mut b),
-            Some(SignOnInterval::Negative { .. })
-        ));
-        // (4x^2 - 1)^2: double roots at +-1/2.
-        let p = ip(&[-1, 0, 4]).mul(&ip(&[-1, 0, 4]));
-        assert_eq!(
-            sign_on_unit_interval(&p, &mut b),
-            Some(SignOnInterval::Touches)
-        );
-    }
 }

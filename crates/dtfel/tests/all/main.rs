@@ -15,6 +15,7 @@ mod field_path;
 mod fuzz_regressions;
 mod gain_regions;
 mod general_plants;
+mod internals;
 mod kyp_certificate;
 mod lti;
 mod min_re;
