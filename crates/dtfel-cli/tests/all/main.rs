@@ -15,6 +15,7 @@ mod cli_spr;
 mod cli_study;
 mod cli_sweep;
 mod fuzz_regressions;
+mod internals;
 mod robust_scenarios;
 mod sweep_fixtures;
 mod trace_fixtures;

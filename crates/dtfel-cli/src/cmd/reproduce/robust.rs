@@ -37,7 +37,7 @@ impl Safeguard {
     }
 
     /// The setting in `spec`, as text (None if the scenario does not set it).
-    fn setting(self, spec: &ScenarioSpec) -> Option<String> {
+    pub fn setting(self, spec: &ScenarioSpec) -> Option<String> {
         let list = |v: &[f64]| {
             format!(
                 "[{}]",
@@ -56,7 +56,7 @@ impl Safeguard {
     }
 
     /// `spec` without the safeguard.
-    fn remove(self, spec: &ScenarioSpec) -> ScenarioSpec {
+    pub fn remove(self, spec: &ScenarioSpec) -> ScenarioSpec {
         let mut s = spec.clone();
         match self {
             Safeguard::Projection => s.controller.projection = None,
@@ -76,7 +76,7 @@ pub struct RobustCase {
     /// The safeguard the file turns on.
     pub safeguard: Safeguard,
     /// The file's text.
-    text: &'static str,
+    pub text: &'static str,
 }
 
 /// The shipped robust scenarios, in figure order.
@@ -145,18 +145,21 @@ impl ThetaRun {
 
 /// Keeps `theta^_1` of every row, `max |theta^|` and the number of updates.
 #[derive(Default)]
-struct ThetaSink {
+pub struct ThetaSink {
     k: Vec<f64>,
     theta: Vec<f64>,
-    max_abs: f64,
-    updates: u64,
-    last_update: Option<u64>,
+    /// `max |theta^|` over every row.
+    pub max_abs: f64,
+    /// How many steps changed the estimate.
+    pub updates: u64,
+    /// The last step that changed it.
+    pub last_update: Option<u64>,
     last: Vec<f64>,
 }
 
 impl ThetaSink {
     /// `th` is `theta^(k)`.
-    fn see(&mut self, k: u64, th: &[f64]) {
+    pub fn see(&mut self, k: u64, th: &[f64]) {
         for t in th {
             // (A NaN makes max_abs NaN, which the report shows as it is.)
             if t.is_nan() || t.abs() > self.max_abs {
@@ -365,7 +368,7 @@ pub fn summary_json(results: &[RobustResult]) -> Value {
 }
 
 /// A number in at most about 8 characters, for legends.
-fn short(x: f64) -> String {
+pub fn short(x: f64) -> String {
     if x == 0.0 || (x.abs() >= 1e-3 && x.abs() < 1e4) {
         let t = format!("{x:.3}");
         t.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -645,50 +648,5 @@ pub fn print_table(results: &[RobustResult]) {
             fmt_num(r.with.max_abs_theta),
             fmt_num(r.without.max_abs_theta)
         );
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_embedded_file_sets_its_safeguard_and_removing_it_changes_the_spec() {
-        for c in &CASES {
-            let spec = parse_spec(c.id, c.text).unwrap();
-            assert!(c.safeguard.setting(&spec).is_some(), "{}", c.id);
-            let bare = c.safeguard.remove(&spec);
-            assert!(c.safeguard.setting(&bare).is_none());
-            assert_ne!(bare, spec);
-        }
-    }
-
-    #[test]
-    fn the_sink_counts_updates_and_the_largest_estimate() {
-        let mut s = ThetaSink::default();
-        for (k, th) in [
-            [0.0, 0.0],
-            [0.0, 0.0],
-            [0.5, -2.0],
-            [0.5, -2.0],
-            [0.1, 0.0],
-            [0.1, 0.0],
-        ]
-        .iter()
-        .enumerate()
-        {
-            s.see(k as u64, th);
-        }
-        assert_eq!(s.updates, 2);
-        assert_eq!(s.last_update, Some(4));
-        assert_eq!(s.max_abs, 2.0);
-    }
-
-    #[test]
-    fn short_numbers() {
-        assert_eq!(short(642152.48), "6.42e5");
-        assert_eq!(short(1.5), "1.5");
-        assert_eq!(short(0.0), "0");
-        assert_eq!(short(0.1), "0.1");
     }
 }
