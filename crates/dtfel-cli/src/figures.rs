@@ -201,15 +201,26 @@ fn derr(e: impl std::fmt::Display) -> anyhow::Error {
 
 /// An encoder's write error as the I/O error inside it ("No space left on
 /// device"), never the encoder's debug text.
-fn write_err(e: &(dyn std::error::Error + 'static)) -> anyhow::Error {
-    let mut cur = Some(e);
-    while let Some(c) = cur {
-        if let Some(io) = c.downcast_ref::<std::io::Error>() {
-            return anyhow!("{io}");
-        }
-        cur = c.source();
-    }
-    anyhow!("the PNG encoder failed")
+/// `rgb` (8-bit RGB rows, top first) as the PNG file `path`, with the settings
+/// of the `image` crate's default PNG encoder (fast compression, adaptive
+/// filtering), which plotters used: the same bytes as the shipped figures.
+fn encode_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let io = |e: png::EncodingError| match e {
+        png::EncodingError::IoError(e) => e,
+        e => std::io::Error::other(e),
+    };
+    let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut encoder = png::Encoder::new(&mut file, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::FilterType::Sub);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let mut writer = encoder.write_header().map_err(io)?;
+    writer.write_image_data(rgb).map_err(io)?;
+    writer.finish().map_err(io)?;
+    file.flush()
 }
 
 pub fn with_suffix(base: &Path, ext: &str) -> PathBuf {
@@ -285,15 +296,10 @@ fn render_svg_and_png<F: Draw + Sync>(
             fig.draw(&root, Target::Png)?;
             root.present().map_err(derr)?;
         }
-        // Encode the PNG into a temporary beside the target (the encoder
-        // picks the format from the ".png" extension the temporary keeps).
+        // Encode the PNG into a temporary beside the target.
         let png = PendingFile::new(&png_path)?;
-        {
-            let mut be = BitMapBackend::new(png.temp_path(), (w, h));
-            be.blit_bitmap((0, 0), (w, h), &buf).map_err(derr)?;
-            be.present()
-                .map_err(|e| OutputError::wrap("write", &png_path, write_err(&e)))?;
-        }
+        encode_png(png.temp_path(), &buf, w, h)
+            .map_err(|e| anyhow::Error::new(OutputError::new("write", &png_path, e)))?;
         png.commit()
     };
     // Keep the pair consistent: neither file without the other.
