@@ -4,7 +4,7 @@
 use super::laws::AnyLaw;
 use super::outcome::{Behaviour, ErrorWindows, OutcomeRules, assess};
 use super::scenario::{LawKind, Scenario, finite_signal};
-use super::signal::{Disturbance, Reference};
+use super::signal::{Disturbance, Reference, SineReference};
 use crate::error::{Error, Result};
 use crate::gains::ErrorModel;
 use crate::passivity::{self, SprSettings};
@@ -530,12 +530,17 @@ fn fill_disturbance(d: &Disturbance, k: u64, steps: u64, out: &mut [f64; W_BLOCK
     d.fill(k, &mut out[..len]);
 }
 
-/// `x_d(t)` for the times the loop reads (`k ..= k + n`), evaluated a block at
-/// a time ([`Reference::fill`]: the kind dispatched once a block) into a ring
-/// whose indices are masked to its length (no bounds checks).
+/// `x_d(t)` for the times the loop reads (`k ..= k + n`), in a ring whose
+/// indices are masked to its length (no bounds checks): evaluated a block at a
+/// time ([`Reference::fill`]: the kind dispatched once a block), or, for a
+/// sine, one value a step by the loop ([`Ahead::put`]), so that its `sin`
+/// runs beside the step's own rather than in a run of 64 that nothing else
+/// overlaps (the step waits on its `sin(u(k-1))`; the reference's is free
+/// beside it).
 struct Ahead {
     buf: [f64; Self::CAP],
-    /// `x_d(t)` is held for `filled - CAP <= t < filled`.
+    /// `x_d(t)` is held for `filled - CAP <= t < filled` (filled a block at a
+    /// time; for a sine, `end`: the loop puts each value itself).
     filled: i64,
     /// One past the last time the run reads.
     end: i64,
@@ -547,14 +552,31 @@ impl Ahead {
     /// the ring across a refill.
     const BLOCK: i64 = 64;
 
-    fn new(r: &Reference, end: i64) -> Self {
+    /// The window for a run that reads up to `end - 1`; with `sine` (the
+    /// reference's), `x_d(0 .. n)` now and the rest by the loop's [`put`](Self::put).
+    fn new(r: &Reference, end: i64, sine: Option<SineReference>, n: i64) -> Self {
         let mut a = Self {
             buf: [0.0; Self::CAP],
             filled: 0,
             end,
         };
-        a.refill(r);
+        match sine {
+            Some(sn) => {
+                for t in 0..n {
+                    a.put(t, sn.at(t));
+                }
+                // Never refilled.
+                a.filled = end;
+            }
+            None => a.refill(r),
+        }
         a
+    }
+
+    /// `x_d(t) = v`, for `t` at most `CAP - n - 1` after the oldest time still read.
+    #[inline(always)]
+    fn put(&mut self, t: i64, v: f64) {
+        self.buf[(t as usize) & (Self::CAP - 1)] = v;
     }
 
     /// The next block (`filled` is a multiple of `BLOCK` before the last one,
@@ -632,8 +654,9 @@ fn model_output<const N: usize>(
 /// How the loop computes the model each step: `f0(k)` and `phi(k)` for the
 /// controller, and the plant's next output.
 trait LoopModel<const N: usize> {
-    /// `(f0(k), phi(k))` of the controller's model.
-    fn regressors(&self, s: &Scenario, hist: &History) -> (f64, SVector<f64, N>);
+    /// `(f0(k), phi(k))` of the controller's model; `newest` holds the
+    /// history's newest values ([`Newest`]).
+    fn regressors(&self, s: &Scenario, hist: &History, newest: Newest) -> (f64, SVector<f64, N>);
     /// `y(k+n)` from `u(k)`, `w(k)` and the step's `f0`, `phi`.
     fn next_output(
         &self,
@@ -671,7 +694,7 @@ impl<const N: usize> Interpreted<N> {
 
 impl<const N: usize> LoopModel<N> for Interpreted<N> {
     #[inline(always)]
-    fn regressors(&self, s: &Scenario, hist: &History) -> (f64, SVector<f64, N>) {
+    fn regressors(&self, s: &Scenario, hist: &History, _: Newest) -> (f64, SVector<f64, N>) {
         if self.inverse {
             eval_on_reference::<N>(&s.controller, hist, &s.reference)
         } else {
@@ -695,6 +718,16 @@ impl<const N: usize> LoopModel<N> for Interpreted<N> {
             plant_output(&s.plant, hist, u, w)
         }
     }
+}
+
+/// The history's newest values, `y(k+n-1)` and `u(k-1)`, kept by the loop as
+/// locals from the step that made them: a model reading them takes them from
+/// there rather than from the history's ring (a store, index arithmetic and a
+/// dependent reload on the step's critical path, `u(k-1) -> sin -> u(k)`).
+#[derive(Debug, Clone, Copy)]
+struct Newest {
+    y: f64,
+    u: f64,
 }
 
 /// A variable of the history read directly: `y(k + offset)` or `u(k + offset)`
@@ -724,6 +757,16 @@ impl Tap {
         }
     }
 
+    /// `y(k + n - 1)`, the history's newest output, for a plant of order `n`.
+    fn is_newest_output(self, n: usize) -> bool {
+        !self.input && self.offset == n as i64 - 1
+    }
+
+    /// `u(k - 1)`, the history's newest input.
+    fn is_newest_input(self) -> bool {
+        self.input && self.offset == -1
+    }
+
     /// The variable at the history's time (no test for a time before 0: the
     /// offset is within the lags the history was made for, see
     /// [`History::y_recent`]).
@@ -747,6 +790,10 @@ struct ScaledAndSine {
     c: f64,
     known: Tap,
     basis: Tap,
+    /// The known part reads `y(k+n-1)` ([`Newest`]), as S1's `-0.5*x1`.
+    known_newest: bool,
+    /// The basis function reads `u(k-1)` ([`Newest`]), as S1's `sin(u1)`.
+    basis_newest: bool,
     theta: f64,
 }
 
@@ -757,10 +804,14 @@ impl ScaledAndSine {
             return None;
         }
         let (k, v) = c.known.scaled_var()?;
+        let known = Tap::of(v)?;
+        let basis = Tap::of(c.basis[0].sin_of_var()?)?;
         Some(Self {
             c: k,
-            known: Tap::of(v)?,
-            basis: Tap::of(c.basis[0].sin_of_var()?)?,
+            known,
+            basis,
+            known_newest: known.is_newest_output(s.order()),
+            basis_newest: basis.is_newest_input(),
             theta: *s.plant.theta().first()?,
         })
     }
@@ -768,11 +819,19 @@ impl ScaledAndSine {
 
 impl LoopModel<1> for ScaledAndSine {
     #[inline(always)]
-    fn regressors(&self, _: &Scenario, hist: &History) -> (f64, SVector<f64, 1>) {
-        (
-            self.c * self.known.read(hist),
-            SVector::from([expr::sin(self.basis.read(hist))]),
-        )
+    fn regressors(&self, _: &Scenario, hist: &History, newest: Newest) -> (f64, SVector<f64, 1>) {
+        // One test each (the other variables' of their kind come from the ring).
+        let known = if self.known_newest {
+            newest.y
+        } else {
+            self.known.read(hist)
+        };
+        let basis = if self.basis_newest {
+            newest.u
+        } else {
+            self.basis.read(hist)
+        };
+        (self.c * known, SVector::from([expr::sin(basis)]))
     }
 
     #[inline(always)]
@@ -915,7 +974,8 @@ fn drive<const M: usize, const N: usize, L: Law<M, N> + Clone, Mo: LoopModel<N>>
     for t in 0..ni {
         finite_signal("reference.expr", xd(t), t)?;
     }
-    let mut xd_win = Ahead::new(&s.reference, s.steps as i64 + ni);
+    let xd_sine = s.reference.as_sine();
+    let mut xd_win = Ahead::new(&s.reference, s.steps as i64 + ni, xd_sine, ni);
     // Every `|y| <= limit` is finite; an infinite (or NaN) limit stops no
     // finite output, as `|y| > divergence_limit` does.
     let limit = s.divergence_limit.min(f64::MAX);
@@ -954,6 +1014,11 @@ fn drive<const M: usize, const N: usize, L: Law<M, N> + Clone, Mo: LoopModel<N>>
     let mut v_prev: Option<f64> = None;
     let mut diverged_at = None;
     let mut last_theta: SVector<f64, N> = SVector::from_column_slice(&c.theta0);
+    // u(-1) is zero, as the history holds it.
+    let mut newest = Newest {
+        y: hist.x_n(),
+        u: 0.0,
+    };
     for k in 0..s.steps {
         let ki = k as i64;
         if k == next_fill {
@@ -968,11 +1033,18 @@ fn drive<const M: usize, const N: usize, L: Law<M, N> + Clone, Mo: LoopModel<N>>
             let next_w = (k / W_BLOCK as u64 + 1) * W_BLOCK as u64;
             next_fill = next_w.min((xd_win.filled - ni) as u64);
         }
-        let (f0, phi) = model.regressors(s, &hist);
+        let (f0, phi) = model.regressors(s, &hist, newest);
         let input = StepInput {
-            x_n: hist.x_n(),
+            x_n: newest.y,
             x_d: xd_win.get(ki + ni - 1),
-            x_d_preview: xd_win.get(ki + ni),
+            x_d_preview: match xd_sine {
+                Some(sn) => {
+                    let v = sn.at(ki + ni);
+                    xd_win.put(ki + ni, v);
+                    v
+                }
+                None => xd_win.get(ki + ni),
+            },
             f0,
             phi,
         };
@@ -1023,6 +1095,7 @@ fn drive<const M: usize, const N: usize, L: Law<M, N> + Clone, Mo: LoopModel<N>>
             have_pending = true;
         }
         hist.advance(u, y_next);
+        newest = Newest { y: y_next, u };
         // `!y_next.is_finite() || |y_next| > divergence_limit` in one test.
         if !(y_next.abs() <= limit) {
             diverged_at = Some(k + n as u64);

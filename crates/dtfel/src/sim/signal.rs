@@ -361,6 +361,45 @@ impl Disturbance {
     }
 }
 
+/// A sine reference's parameters, for a loop that evaluates `x_d` one value
+/// a step, where its `sin` overlaps the rest of the step (a block of values
+/// computed together is a run of `sin` calls nothing else overlaps).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SineReference {
+    amplitude: f64,
+    period: f64,
+    phase: f64,
+    offset: f64,
+}
+
+impl SineReference {
+    /// `x_d(k)` for `k >= 0`, bit for bit [`Reference::at`]'s.
+    #[inline(always)]
+    pub(crate) fn at(self, k: i64) -> f64 {
+        self.offset + self.amplitude * sine_at(k as f64, self.period, self.phase)
+    }
+}
+
+impl Reference {
+    /// The parameters of a [`Reference::Sine`].
+    pub(crate) fn as_sine(&self) -> Option<SineReference> {
+        match *self {
+            Reference::Sine {
+                amplitude,
+                period,
+                phase,
+                offset,
+            } => Some(SineReference {
+                amplitude,
+                period,
+                phase,
+                offset,
+            }),
+            _ => None,
+        }
+    }
+}
+
 /// `sin(2 pi k / period + phase)`, with the whole periods taken out first
 /// (`k / period` rounds once; its fractional part is exact), so the argument
 /// stays in `[0, 2 pi) + phase` however long the run: as accurate as the

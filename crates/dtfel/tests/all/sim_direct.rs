@@ -224,3 +224,106 @@ gamma = 0.1
     }
     assert_eq!(compared, 24);
 }
+
+/// A sine reference is evaluated one value a step inside the loop, other
+/// references a block at a time: the same run with the sine's values given
+/// as samples (the block path) is the same bit for bit, every column of
+/// every row (`u` reads `x_d(k+n)`, the row's `xd` reads `x_d(k)`, so a value
+/// put in the wrong slot or a step late shows), for orders 1 to 4, random
+/// amplitudes, periods, phases and offsets, both loops and every law.
+#[test]
+fn sine_reference_a_value_a_step_equals_its_samples_bit_for_bit() {
+    use dtfel::sim::Reference;
+    let mut rng = Rng::new(0x5e1e_0a7c);
+    let mut compared = 0;
+    for case in 0..48 {
+        let order = 1 + case % 4;
+        let law = ["fel", "composite", "normalized-gradient", "augmented-fel"][case / 4 % 4];
+        let (kv, bv) = if case % 2 == 0 {
+            (format!("x{order}"), "u1".to_string())
+        } else {
+            ("y2".to_string(), format!("x{}", 1 + case % order))
+        };
+        let gains: Vec<String> = (0..order)
+            .map(|i| {
+                let g = if i + 1 == order {
+                    0.5
+                } else {
+                    rng.uniform(-0.2, 0.2)
+                };
+                format!("{g:?}")
+            })
+            .collect();
+        let steps = rng.int(1, 300);
+        let text = format!(
+            r#"name = "sine"
+steps = {steps}
+
+[plant]
+order = {order}
+known = "{c:?}*{kv}"
+basis = ["sin({bv})"]
+theta = [0.3]
+initial = [{initial}]
+
+[reference]
+kind = "sine"
+amplitude = {a:?}
+period = {p:?}
+phase = {ph:?}
+offset = {off:?}
+
+[controller]
+law = "{law}"
+gains = [{gains}]
+gamma = 0.1
+"#,
+            c = rng.uniform(-0.9, 0.9),
+            initial = (0..order)
+                .map(|_| format!("{:?}", rng.uniform(-1.0, 1.0)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            a = rng.uniform(0.1, 2.0),
+            p = rng.uniform(3.0, 200.0),
+            ph = rng.uniform(-3.0, 3.0),
+            off = rng.uniform(-1.0, 1.0),
+            gains = gains.join(", "),
+        );
+        let Ok(spec) = ScenarioSpec::from_toml_str(&text) else {
+            continue;
+        };
+        let Ok(sine) = Scenario::from_spec(&spec, &no_csv) else {
+            continue;
+        };
+        let mut sampled = sine.clone();
+        let end = steps as i64 + order as i64 + 1;
+        sampled.reference = Reference::Samples((0..end).map(|k| sine.reference.at(k)).collect());
+        let go = |s: &Scenario, t: &mut VecTrace, fast: bool| {
+            if fast {
+                run(s, t)
+            } else {
+                run_interpreted(s, t)
+            }
+        };
+        for fast in [true, false] {
+            let (mut a, mut b) = (VecTrace::default(), VecTrace::default());
+            let x = go(&sine, &mut a, fast);
+            let y = go(&sampled, &mut b, fast);
+            assert_eq!(format!("{x:?}"), format!("{y:?}"), "{text}");
+            assert_eq!(a.0.len(), b.0.len(), "{text}");
+            for (r, q) in a.0.iter().zip(&b.0) {
+                assert_eq!(format!("{r:?}"), format!("{q:?}"), "{text}");
+            }
+            // The row's x_d(k) is the reference's own value.
+            for r in &a.0 {
+                assert_eq!(
+                    r.xd.to_bits(),
+                    sine.reference.at(r.k as i64).to_bits(),
+                    "{text}"
+                );
+            }
+        }
+        compared += 1;
+    }
+    assert!(compared >= 40, "{compared} scenarios compared");
+}
