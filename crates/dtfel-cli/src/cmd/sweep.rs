@@ -36,12 +36,14 @@ pub fn run_cmd(args: &SweepArgs) -> Result<()> {
         ));
     }
     let rules = rules_for(tol);
-    // --channel's own errors name the flag; a channel without two taps is
-    // an error of the scenario file's gains.
+    // --channel's own errors name the flag and the file whose channels it
+    // picks from; a channel without two taps is an error of the file's gains.
     let ch = target
         .sweep_channel("--channel", args.channel)
         .map_err(|e| match &e {
-            dtfel::Error::Invalid { field, .. } if field == "--channel" => from_lib(e),
+            dtfel::Error::Invalid { field, reason } if field == "--channel" => {
+                usage(format!("--channel: {}: {reason}", args.scenario.display()))
+            }
             _ => usage(format!("{}: {e}", args.scenario.display())),
         })?;
     let channel = args.channel;

@@ -284,7 +284,7 @@ fn channel_sweep_sets_that_channel_s_gains_only() {
 }
 
 #[test]
-fn channel_is_refused_where_it_cannot_apply_naming_the_flag() {
+fn channel_is_refused_where_it_cannot_apply_naming_the_flag_and_the_file() {
     let tmp = tempfile::tempdir().unwrap();
     let (s1, arm) = (scenarios().join("s1.toml"), arm());
     let cases: Vec<(&Path, Vec<&str>, &str)> = vec![
@@ -308,6 +308,11 @@ fn channel_is_refused_where_it_cannot_apply_naming_the_flag() {
         assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
         assert!(err.contains("error: --channel:"), "{extra:?}: {err}");
         assert!(err.contains(needle), "{extra:?}: {err}");
+        // And the file whose channels it picks from.
+        assert!(
+            err.contains(&file.display().to_string()),
+            "{extra:?}: {err}"
+        );
         assert_eq!(err.trim().lines().count(), 1);
         assert!(!tmp.path().join("out").exists());
     }
