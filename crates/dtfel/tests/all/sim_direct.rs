@@ -118,13 +118,7 @@ fn specialised_loop_equals_interpreted_loop_bit_for_bit() {
         let (mut a, mut b) = (VecTrace::default(), VecTrace::default());
         let fast = run(&s, &mut a);
         let slow = run_interpreted(&s, &mut b);
-        // Debug prints every f64 so that it reads back to the same bits
-        // (and tells -0 from 0).
-        assert_eq!(format!("{fast:?}"), format!("{slow:?}"), "{text}");
-        assert_eq!(a.0.len(), b.0.len(), "{text}");
-        for (x, y) in a.0.iter().zip(&b.0) {
-            assert_eq!(format!("{x:?}"), format!("{y:?}"), "{text}");
-        }
+        assert_same_runs((fast, &a), (slow, &b), &text);
         compared += 1;
         rows += a.0.len();
     }
@@ -149,6 +143,65 @@ fn other_shapes_take_the_interpreted_loop() {
     }
 }
 
+/// A scenario of the specialised shape (`c * known`, `sin(basis)`, theta 0.3,
+/// gamma 0.1) with small random gains ending in 0.5 (not 1: `composite`'s `d`
+/// needs `A + I` invertible, which `K = [1]` is not) and a random initial state.
+fn one_sine_basis(
+    rng: &mut Rng,
+    (steps, order): (usize, usize),
+    (known, basis): (&str, &str),
+    reference: &str,
+    law: &str,
+) -> String {
+    let gains: Vec<String> = (0..order)
+        .map(|i| {
+            let g = if i + 1 == order {
+                0.5
+            } else {
+                rng.uniform(-0.2, 0.2)
+            };
+            format!("{g:?}")
+        })
+        .collect();
+    let initial: Vec<String> = (0..order)
+        .map(|_| format!("{:?}", rng.uniform(-1.0, 1.0)))
+        .collect();
+    format!(
+        r#"name = "direct"
+steps = {steps}
+
+[plant]
+order = {order}
+known = "{c:?}*{known}"
+basis = ["sin({basis})"]
+theta = [0.3]
+initial = [{initial}]
+
+[reference]
+{reference}
+
+[controller]
+law = "{law}"
+gains = [{gains}]
+gamma = 0.1
+"#,
+        c = rng.uniform(-0.5, 0.5),
+        initial = initial.join(", "),
+        gains = gains.join(", "),
+    )
+}
+
+/// Two runs the same bit for bit: the whole run (summary, monitor) and every
+/// column of every row (Debug prints every f64 so that it reads back to the
+/// same bits, and tells -0 from 0).
+fn assert_same_runs<R: std::fmt::Debug>(x: (R, &VecTrace), y: (R, &VecTrace), text: &str) {
+    assert_eq!(format!("{:?}", x.0), format!("{:?}", y.0), "{text}");
+    assert_eq!(x.1.0.len(), y.1.0.len(), "{text}");
+    for (r, q) in x.1.0.iter().zip(&y.1.0) {
+        assert_eq!(format!("{r:?}"), format!("{q:?}"), "{text}");
+    }
+}
+
 /// The specialised loop reads its two variables without the history's test
 /// for a time before 0 (a ring slot of a negative time still holds its zero
 /// until the ring comes round to it): with the deepest lags an expression may
@@ -167,47 +220,13 @@ fn deepest_lags_read_zero_before_time_zero_bit_for_bit() {
             1 => (format!("u{}", lag(&mut rng)), format!("y{}", lag(&mut rng))),
             _ => (format!("x{order}"), format!("u{}", lag(&mut rng))),
         };
-        let gains: Vec<String> = (0..order)
-            .map(|i| {
-                // (The last gain 0.5, not 1: `composite`'s `d` needs `A + I`
-                // invertible, which `K = [1]` is not.)
-                let g = if i + 1 == order {
-                    0.5
-                } else {
-                    rng.uniform(-0.2, 0.2)
-                };
-                format!("{g:?}")
-            })
-            .collect();
-        let text = format!(
-            r#"name = "deep"
-steps = {steps}
-
-[plant]
-order = {order}
-known = "{c:?}*{kv}"
-basis = ["sin({bv})"]
-theta = [0.3]
-initial = [{initial}]
-
-[reference]
-kind = "sine"
-amplitude = 1.0
-period = 37.0
-
-[controller]
-law = "{law}"
-gains = [{gains}]
-gamma = 0.1
-"#,
-            steps = rng.int(300, 400),
-            c = rng.uniform(-0.5, 0.5),
-            initial = (0..order)
-                .map(|_| format!("{:?}", rng.uniform(-1.0, 1.0)))
-                .collect::<Vec<_>>()
-                .join(", "),
-            law = ["fel", "composite", "normalized-gradient"][case % 3],
-            gains = gains.join(", "),
+        let steps = rng.int(300, 400);
+        let text = one_sine_basis(
+            &mut rng,
+            (steps, order),
+            (&kv, &bv),
+            "kind = \"sine\"\namplitude = 1.0\nperiod = 37.0",
+            ["fel", "composite", "normalized-gradient"][case % 3],
         );
         let spec = ScenarioSpec::from_toml_str(&text).expect(&text);
         let s = Scenario::from_spec(&spec, &no_csv).expect(&text);
@@ -215,11 +234,7 @@ gamma = 0.1
         let (mut a, mut b) = (VecTrace::default(), VecTrace::default());
         let fast = run(&s, &mut a);
         let slow = run_interpreted(&s, &mut b);
-        assert_eq!(format!("{fast:?}"), format!("{slow:?}"), "{text}");
-        assert_eq!(a.0.len(), b.0.len(), "{text}");
-        for (x, y) in a.0.iter().zip(&b.0) {
-            assert_eq!(format!("{x:?}"), format!("{y:?}"), "{text}");
-        }
+        assert_same_runs((fast, &a), (slow, &b), &text);
         compared += 1;
     }
     assert_eq!(compared, 24);
@@ -230,7 +245,7 @@ gamma = 0.1
 /// as samples (the block path) is the same bit for bit, every column of
 /// every row (`u` reads `x_d(k+n)`, the row's `xd` reads `x_d(k)`, so a value
 /// put in the wrong slot or a step late shows), for orders 1 to 4, random
-/// amplitudes, periods, phases and offsets, both loops and every law.
+/// amplitudes, periods, phases and offsets, both loops and four laws.
 #[test]
 fn sine_reference_a_value_a_step_equals_its_samples_bit_for_bit() {
     use dtfel::sim::Reference;
@@ -244,51 +259,15 @@ fn sine_reference_a_value_a_step_equals_its_samples_bit_for_bit() {
         } else {
             ("y2".to_string(), format!("x{}", 1 + case % order))
         };
-        let gains: Vec<String> = (0..order)
-            .map(|i| {
-                let g = if i + 1 == order {
-                    0.5
-                } else {
-                    rng.uniform(-0.2, 0.2)
-                };
-                format!("{g:?}")
-            })
-            .collect();
         let steps = rng.int(1, 300);
-        let text = format!(
-            r#"name = "sine"
-steps = {steps}
-
-[plant]
-order = {order}
-known = "{c:?}*{kv}"
-basis = ["sin({bv})"]
-theta = [0.3]
-initial = [{initial}]
-
-[reference]
-kind = "sine"
-amplitude = {a:?}
-period = {p:?}
-phase = {ph:?}
-offset = {off:?}
-
-[controller]
-law = "{law}"
-gains = [{gains}]
-gamma = 0.1
-"#,
-            c = rng.uniform(-0.9, 0.9),
-            initial = (0..order)
-                .map(|_| format!("{:?}", rng.uniform(-1.0, 1.0)))
-                .collect::<Vec<_>>()
-                .join(", "),
-            a = rng.uniform(0.1, 2.0),
-            p = rng.uniform(3.0, 200.0),
-            ph = rng.uniform(-3.0, 3.0),
-            off = rng.uniform(-1.0, 1.0),
-            gains = gains.join(", "),
+        let reference = format!(
+            "kind = \"sine\"\namplitude = {:?}\nperiod = {:?}\nphase = {:?}\noffset = {:?}",
+            rng.uniform(0.1, 2.0),
+            rng.uniform(3.0, 200.0),
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-1.0, 1.0),
         );
+        let text = one_sine_basis(&mut rng, (steps, order), (&kv, &bv), &reference, law);
         let Ok(spec) = ScenarioSpec::from_toml_str(&text) else {
             continue;
         };
@@ -309,11 +288,7 @@ gamma = 0.1
             let (mut a, mut b) = (VecTrace::default(), VecTrace::default());
             let x = go(&sine, &mut a, fast);
             let y = go(&sampled, &mut b, fast);
-            assert_eq!(format!("{x:?}"), format!("{y:?}"), "{text}");
-            assert_eq!(a.0.len(), b.0.len(), "{text}");
-            for (r, q) in a.0.iter().zip(&b.0) {
-                assert_eq!(format!("{r:?}"), format!("{q:?}"), "{text}");
-            }
+            assert_same_runs((x, &a), (y, &b), &text);
             // The row's x_d(k) is the reference's own value.
             for r in &a.0 {
                 assert_eq!(
