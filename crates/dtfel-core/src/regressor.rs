@@ -164,17 +164,27 @@ pub enum RegressorLaw<const P: usize = MAX_CHANNELS, const N: usize = MAX_BASIS>
 /// one copy per law (its tag a constant, the other laws' code compiled out)
 /// and, for lengths equal to the capacities (a controller sized for its loop),
 /// one with every length a constant, so loops unroll as in the single-channel
-/// controller: one predictable jump per step chooses.
+/// controller. The constant-length copies of `fel` and `composite` are found by
+/// one bit test each on `$self.first` (a step of a few dozen operations pays
+/// about six for a jump through a table, and a taken indirect jump); every other
+/// copy by one jump on `$self.copy`.
 macro_rules! by_law {
     ($self:ident, $method:ident, $arg:expr) => {
-        by_law!(@copies $self, $method, $arg;
-            FEL, INVERSE_MODEL, FIXED, COMPOSITE, ORACLE, NORMALIZED_GRADIENT, AUGMENTED_FEL)
+        if Self::EXACT_COPIES && $self.first & FIRST_FEL != 0 {
+            $self.$method::<true, { FEL }>($arg)
+        } else if Self::EXACT_COPIES && $self.first & FIRST_COMPOSITE != 0 {
+            $self.$method::<true, { COMPOSITE }>($arg)
+        } else {
+            by_law!(@copies $self, $method, $arg;
+                FEL, INVERSE_MODEL, FIXED, COMPOSITE, ORACLE, NORMALIZED_GRADIENT, AUGMENTED_FEL)
+        }
     };
     (@copies $self:ident, $method:ident, $arg:expr; $($tag:expr),*) => {
         match $self.copy {
             $(
                 c if c == 2 * $tag => $self.$method::<false, { $tag }>($arg),
-                c if c == 2 * $tag + 1 && Self::EXACT_COPIES => {
+                // The copies found through `first` are not repeated here.
+                c if c == 2 * $tag + 1 && Self::EXACT_COPIES && first_of($tag) == 0 => {
                     $self.$method::<true, { $tag }>($arg)
                 }
             )*
@@ -182,6 +192,18 @@ macro_rules! by_law {
         }
     };
 }
+
+/// `first` of a controller whose law has this tag, with constant lengths.
+const fn first_of(tag: u8) -> u8 {
+    match tag {
+        FEL => FIRST_FEL,
+        COMPOSITE => FIRST_COMPOSITE,
+        _ => 0,
+    }
+}
+
+const FIRST_FEL: u8 = 1;
+const FIRST_COMPOSITE: u8 = 2;
 
 impl<const P: usize, const N: usize> RegressorLaw<P, N> {
     /// The law's name as scenario files spell it.
@@ -607,13 +629,14 @@ pub struct RegressorController<
     gphi: [[f64; N]; P],
     /// `u_fb(k)` of the pending step.
     feedback: [f64; P],
-    /// `trace G(k)` of the pending step (normalisation).
-    trace_g: f64,
     has_pending: bool,
     /// Which copy of the step runs: the law's tag, times two, plus one when `p = P`,
     /// `n = N` and every `m_i = M` (the copy with constant lengths applies); one
     /// jump on it per step.
     copy: u8,
+    /// `FIRST_FEL` or `FIRST_COMPOSITE` for those laws' copies with constant
+    /// lengths (tested before the jump on `copy`), else 0.
+    first: u8,
     k: u64,
     report: RegressorReport<P>,
 }
@@ -672,6 +695,9 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         if law.needs_feedback() && gains.iter().all(|g| g.iter().all(|x| *x == 0.0)) {
             return Err(CoreError::NoFeedback);
         }
+        // Lengths equal to the capacities: the copy with constant lengths applies.
+        let exact =
+            Self::EXACT_COPIES && p == P && gamma.len() == N && taps.iter().all(|m| *m == M);
         let mut c = Self {
             structure,
             law,
@@ -692,15 +718,9 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             phi: [[0.0; N]; P],
             gphi: [[0.0; N]; P],
             feedback: [0.0; P],
-            trace_g: 0.0,
             has_pending: false,
-            copy: 2 * law.tag()
-                + u8::from(
-                    Self::EXACT_COPIES
-                        && p == P
-                        && gamma.len() == N
-                        && taps.iter().all(|m| *m == M),
-                ),
+            copy: 2 * law.tag() + u8::from(exact),
+            first: if exact { first_of(law.tag()) } else { 0 },
             k: 0,
             report: RegressorReport::empty(),
         };
@@ -1001,15 +1021,18 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
             }
             libm::sqrt(q)
         };
+        // A law without `e1` (or `v`) leaves the report's `None` (set by `reset`)
+        // as it is: only the copies of the laws that have one write it, and the
+        // law never changes.
         if LAW == NORMALIZED_GRADIENT {
-            self.report.e1 = None;
+            debug_assert!(self.report.e1.is_none());
         } else {
             set_some::<EXACT, P>(&mut self.report.e1, &s, p);
         }
         if matches!(LAW, COMPOSITE | ORACLE | NORMALIZED_GRADIENT) {
             set_some::<EXACT, P>(&mut self.report.v, v, p);
         } else {
-            self.report.v = None;
+            debug_assert!(self.report.v.is_none());
         }
         self.report.signal = Some(signal);
         // Without dead zone, normalisation, leakage and projection (one test), the
@@ -1023,7 +1046,16 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
                 }
             }
             Some(Guard {
-                den: self.safeguards.normalize().then_some(1.0 + self.trace_g),
+                den: self.safeguards.normalize().then(|| {
+                    // trace G(k) of the pending step: its G is still the report's
+                    // (normalisation on, every step computes it).
+                    let g = &self.report.g;
+                    let mut tr = g[0][0];
+                    for i in 1..p {
+                        tr += g[i][i];
+                    }
+                    1.0 + tr
+                }),
                 leakage: self.safeguards.leakage(),
             })
         } else {
@@ -1150,11 +1182,6 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
                     };
                 }
             }
-            let mut tr = self.report.g[0][0];
-            for i in 1..p {
-                tr += self.report.g[i][i];
-            }
-            self.trace_g = tr;
         }
         let mut u_ad = [0.0; P];
         match LAW {
