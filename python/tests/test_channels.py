@@ -138,8 +138,9 @@ def test_channel_is_required_and_refused_as_the_cli_does(stem, channel, needle, 
     msg = str(e.value)
     assert msg.startswith("channel: ") and needle in msg, msg
     assert e.value.path == ("channel",)
-    # The command line's text, with its flag's name for the argument's.
-    flagged = msg.replace("channel: ", "--channel: ", 1).replace("; channel picks", "; --channel picks")
+    # The command line's text, with its flag's name for the argument's, and
+    # the file it picks a channel of after the flag.
+    flagged = msg.replace("channel: ", f"--channel: {f}: ", 1).replace("; channel picks", "; --channel picks")
     assert flagged.replace("(channel ", "(--channel ") in line, (msg, line)
 
 
