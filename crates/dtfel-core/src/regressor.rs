@@ -632,7 +632,7 @@ pub struct RegressorController<
     has_pending: bool,
     /// Which copy of the step runs: the law's tag, times two, plus one when `p = P`,
     /// `n = N` and every `m_i = M` (the copy with constant lengths applies); one
-    /// jump on it per step.
+    /// jump on it per step, unless `first` names the copy.
     copy: u8,
     /// `FIRST_FEL` or `FIRST_COMPOSITE` for those laws' copies with constant
     /// lengths (tested before the jump on `copy`), else 0.
@@ -903,8 +903,8 @@ impl<const P: usize, const M: usize, const N: usize> RegressorController<P, M, N
         &mut self,
         input: &RegressorInput<P, N>,
     ) -> [f64; P] {
+        // `has_pending` stays set: the control below sets it again (one store a step).
         if self.has_pending {
-            self.has_pending = false;
             let mut v = [0.0; P];
             for i in 0..self.len_p::<EXACT>() {
                 v[i] = (input.output[i] - input.target[i]) + self.feedback[i];
