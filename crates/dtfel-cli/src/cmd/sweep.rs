@@ -345,6 +345,7 @@ pub fn write_map_csv(path: &Path, map: &SweepMap) -> Result<()> {
         .points
         .par_chunks(kp.len().max(1))
         .zip(kd.par_iter())
+        .with_max_len(1)
         .map(|(row, kd)| {
             let mut s = String::with_capacity(64 * row.len());
             for (kp, p) in kp.iter().zip(row) {

@@ -623,8 +623,11 @@ pub(crate) fn classify_values(
     progress: &(dyn Fn(usize) + Sync),
 ) -> RegionMap {
     let done = std::sync::atomic::AtomicUsize::new(0);
+    // A row a job, as the study's points (`Study::run_points`): no piece
+    // too large for the other thread to share at the end.
     let rows: Vec<Vec<RegionCell>> = kds
         .par_iter()
+        .with_max_len(1)
         .map(|&kdv| {
             let row = kps
                 .iter()

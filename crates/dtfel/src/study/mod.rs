@@ -655,7 +655,13 @@ impl Study {
         // pool, or re-entered) builds a scratch of its own.
         let workers: Vec<std::sync::Mutex<Option<Scratch>>> =
             (0..threads).map(|_| std::sync::Mutex::new(None)).collect();
+        // Every chunk a job of its own (`with_max_len(1)`): rayon's adaptive
+        // split otherwise cuts the run into a few pieces per thread and
+        // splits a piece again only when it is stolen, so the last piece a
+        // thread runs (up to a quarter of the points) cannot be shared, and
+        // the other thread waits for it (160 ms of a 0.68 s sweep, measured).
         out.par_chunks_mut(chunk)
+            .with_max_len(1)
             .enumerate()
             .for_each(|(c, slots)| {
                 if cancelled() {
