@@ -6,20 +6,7 @@ use dtfel::test_support::{chebyshev, roots};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
-/// SplitMix64, uniform in `[0, 1)`.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        // The library's SplitMix64 step (the same stream as the state
-        // advanced by the golden gamma, then mixed).
-        let z = dtfel::sim::signal::splitmix64(self.0);
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
+use crate::common::Rng;
 
 /// The series, roots and enclosure `real_part_extrema` would use.
 fn enclose(num: &Poly, den: &Poly) -> (Vec<Complex64>, Option<Vec<Enclosed>>) {
@@ -69,7 +56,7 @@ fn random_system(rng: &mut Rng, n: usize) -> (Poly, Poly) {
 /// sampling of the slope finds.
 #[test]
 fn enclosed_minimum_equals_seeded_search() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::from_state(7);
     let mut enclosed = 0;
     for i in 0..1500 {
         let (num, den) = random_system(&mut rng, 1 + i % 8);

@@ -5,17 +5,7 @@ use dtfel::passivity::SprSettings;
 use dtfel::test_support::passivity::{schur_by_discs, stability};
 use num_complex::Complex64;
 
-/// SplitMix64 (test data only).
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        // The library's SplitMix64 step (the same stream as the state
-        // advanced by the golden gamma, then mixed).
-        let z = dtfel::sim::signal::splitmix64(self.0);
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use crate::common::Rng;
 
 /// The root-inclusion discs are a proof, so [`stability`] (which trusts
 /// them before the exact recursion) is never confidently wrong: on random
@@ -26,7 +16,7 @@ impl Rng {
 /// disc verdict equals the exact Schur–Cohn verdict in big integers.
 #[test]
 fn schur_discs_never_contradict_the_exact_recursion() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::from_state(7);
     let (mut settled, mut open) = (0, 0);
     for case in 0..3000 {
         let n = 1 + case % 12;
