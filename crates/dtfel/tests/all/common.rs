@@ -344,6 +344,57 @@ pub fn study(text: &str, vary: &[&str]) -> dtfel::study::Study {
     .unwrap()
 }
 
+/// The points of two studies are the same, bit for bit, those of `b` with
+/// one more (leading) axis: its values after the first, the outcome, the
+/// statistics, the divergence step and the final estimate.
+pub fn assert_same_points_with_leading_axis(
+    a: &[dtfel::study::StudyPoint],
+    b: &[dtfel::study::StudyPoint],
+    context: &str,
+) {
+    assert_eq!(a.len(), b.len(), "{context}");
+    for (a, b) in a.iter().zip(b) {
+        assert_eq!(a.values[..], b.values[1..], "{context}");
+        assert_eq!(a.outcome, b.outcome, "{context} at {:?}", a.values);
+        assert_eq!(a.rms_tail.map(f64::to_bits), b.rms_tail.map(f64::to_bits));
+        assert_eq!(
+            a.max_abs_error.map(f64::to_bits),
+            b.max_abs_error.map(f64::to_bits)
+        );
+        assert_eq!(a.diverged_at, b.diverged_at);
+        assert_eq!(a.theta_hat_final, b.theta_hat_final);
+    }
+}
+
+/// A random expression over `leaf`, fully parenthesised: the binary
+/// operators, negation and every function of the expression language, up to
+/// `depth` levels and about `size` nodes.
+pub fn expression_tree(
+    leaf: impl proptest::strategy::Strategy<Value = String> + 'static,
+    depth: u32,
+    size: u32,
+) -> impl proptest::strategy::Strategy<Value = String> {
+    use proptest::prelude::*;
+    leaf.prop_recursive(depth, size, 2, |inner| {
+        prop_oneof![
+            (
+                inner.clone(),
+                prop::sample::select(vec!["+", "-", "*", "/", "^"]),
+                inner.clone()
+            )
+                .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
+            inner.clone().prop_map(|a| format!("(-{a})")),
+            (
+                prop::sample::select(vec![
+                    "sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh"
+                ]),
+                inner
+            )
+                .prop_map(|(f, a)| format!("{f}({a})")),
+        ]
+    })
+}
+
 /// A rayon pool of `threads` threads.
 pub fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()

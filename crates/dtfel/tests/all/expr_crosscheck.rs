@@ -7,6 +7,7 @@
 //! difference in `exp` cannot be amplified into a different `sin(exp(..))`:
 //! what is compared is the parsing, folding and evaluation order.
 
+use crate::common::expression_tree;
 use dtfel::plant::{Expr, Signals};
 use exmex::prelude::*;
 use exmex::{BinOp, MakeOperators, Operator};
@@ -53,24 +54,7 @@ fn tree() -> impl Strategy<Value = String> {
         prop::sample::select(vec!["x1", "x2", "y1", "y2", "u1", "u2", "k", "pi"])
             .prop_map(str::to_string),
     ];
-    leaf.prop_recursive(6, 48, 2, |inner| {
-        prop_oneof![
-            (
-                inner.clone(),
-                prop::sample::select(vec!["+", "-", "*", "/", "^"]),
-                inner.clone()
-            )
-                .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
-            inner.clone().prop_map(|a| format!("(-{a})")),
-            (
-                prop::sample::select(vec![
-                    "sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh"
-                ]),
-                inner
-            )
-                .prop_map(|(f, a)| format!("{f}({a})")),
-        ]
-    })
+    expression_tree(leaf, 6, 48)
 }
 
 /// exmex's default float operators, with our functions.

@@ -5,7 +5,7 @@
 //! thread count; set_gains refuses what the file would refuse and then leaves
 //! the scenario unchanged; a run without the monitor differs only in it.
 
-use crate::common::{no_csv, pool, study};
+use crate::common::{assert_same_points_with_leading_axis, no_csv, pool, study};
 use dtfel::gains::GridAxis;
 use dtfel::sim::outcome::ErrorWindows;
 use dtfel::sim::spec::ChannelScenarioSpec;
@@ -123,18 +123,7 @@ fn channel_gains_set_in_place_equal_the_scenario_read_again() {
     let typed = all(&study(MIMO, &gains));
     let reread = all(&study(MIMO, &["steps=2000:2000:1", gains[0], gains[1]]));
     assert_eq!(typed.len(), 25);
-    assert_eq!(typed.len(), reread.len());
-    for (a, b) in typed.iter().zip(&reread) {
-        assert_eq!(a.values[..], b.values[1..]);
-        assert_eq!(a.outcome, b.outcome, "{:?}", a.values);
-        assert_eq!(a.rms_tail.map(f64::to_bits), b.rms_tail.map(f64::to_bits));
-        assert_eq!(
-            a.max_abs_error.map(f64::to_bits),
-            b.max_abs_error.map(f64::to_bits)
-        );
-        assert_eq!(a.diverged_at, b.diverged_at);
-        assert_eq!(a.theta_hat_final, b.theta_hat_final);
-    }
+    assert_same_points_with_leading_axis(&typed, &reread, &format!("{gains:?}"));
     // Point 0 is the file's gains of channel 2 ([0.5, 0.6]).
     assert_eq!(typed[0].values, vec![0.6, 0.5]);
     assert_eq!(typed[0].outcome, file.summary.behaviour);

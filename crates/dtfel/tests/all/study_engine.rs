@@ -3,7 +3,7 @@
 //! the result does not depend on the thread count or the shards; a run
 //! without the Lyapunov monitor gives the same summary otherwise.
 
-use crate::common::{no_csv, pool, study};
+use crate::common::{assert_same_points_with_leading_axis, no_csv, pool, study};
 use dtfel::gains::GridAxis;
 use dtfel::paper;
 use dtfel::sim::sweep::{sweep_point, sweep_target};
@@ -34,20 +34,8 @@ fn gains_set_in_place_equal_the_scenario_read_again() {
         let again = format!("steps={steps}:{steps}:1");
         let reread = all(&study(text, &[&again, gains[0], gains[1]]), Shard::ALL);
         assert_eq!(typed.len(), 63);
-        assert_eq!(typed.len(), reread.len());
-        let mut outcomes = std::collections::HashSet::new();
-        for (a, b) in typed.iter().zip(&reread) {
-            assert_eq!(a.values[..], b.values[1..]);
-            assert_eq!(a.outcome, b.outcome, "{:?}", a.values);
-            assert_eq!(a.rms_tail.map(f64::to_bits), b.rms_tail.map(f64::to_bits));
-            assert_eq!(
-                a.max_abs_error.map(f64::to_bits),
-                b.max_abs_error.map(f64::to_bits)
-            );
-            assert_eq!(a.diverged_at, b.diverged_at);
-            assert_eq!(a.theta_hat_final, b.theta_hat_final);
-            outcomes.insert(a.outcome);
-        }
+        assert_same_points_with_leading_axis(&typed, &reread, &format!("{gains:?}"));
+        let outcomes: std::collections::HashSet<_> = typed.iter().map(|p| p.outcome).collect();
         // The grid crosses the stability boundary: several labels occur.
         assert!(outcomes.len() >= 3, "{outcomes:?}");
     }
@@ -131,18 +119,7 @@ fn fields_set_in_place_equal_the_scenario_read_again() {
         let reread = study(text, &with_steps);
         assert!(!reread.sets_in_place());
         let (a, b) = (all(&typed, Shard::ALL), all(&reread, Shard::ALL));
-        assert_eq!(a.len(), b.len());
-        for (a, b) in a.iter().zip(&b) {
-            assert_eq!(a.values[..], b.values[1..]);
-            assert_eq!(a.outcome, b.outcome, "{fields:?} at {:?}", a.values);
-            assert_eq!(a.rms_tail.map(f64::to_bits), b.rms_tail.map(f64::to_bits));
-            assert_eq!(
-                a.max_abs_error.map(f64::to_bits),
-                b.max_abs_error.map(f64::to_bits)
-            );
-            assert_eq!(a.diverged_at, b.diverged_at);
-            assert_eq!(a.theta_hat_final, b.theta_hat_final);
-        }
+        assert_same_points_with_leading_axis(&a, &b, &format!("{fields:?}"));
     }
 }
 

@@ -1,5 +1,6 @@
 //! src/plant/tape.rs
 
+use crate::common::expression_tree;
 use dtfel::plant::tape::*;
 use dtfel::plant::{Expr, FnNames, SlotSignals, Var};
 use proptest::prelude::*;
@@ -32,24 +33,7 @@ fn tree(depth: u32) -> impl Strategy<Value = String> {
         prop::sample::select(vec!["a", "b", "c", "p", "q", "k", "2", "pi"])
             .prop_map(str::to_string),
     ];
-    leaf.prop_recursive(depth, 24, 2, |inner| {
-        prop_oneof![
-            (
-                inner.clone(),
-                prop::sample::select(vec!["+", "-", "*", "/", "^"]),
-                inner.clone()
-            )
-                .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
-            inner.clone().prop_map(|a| format!("(-{a})")),
-            (
-                prop::sample::select(vec![
-                    "sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh"
-                ]),
-                inner
-            )
-                .prop_map(|(f, a)| format!("{f}({a})")),
-        ]
-    })
+    expression_tree(leaf, depth, 24)
 }
 
 fn same(a: f64, b: f64) -> bool {
