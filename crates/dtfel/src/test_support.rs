@@ -23,8 +23,8 @@ pub mod exact {
 /// `passivity::frequency`.
 pub mod frequency {
     pub use crate::passivity::frequency::{
-        Enclosed, certify, extrema_certified, extrema_seeded, pole_seeds, re_h, re_h_derivatives,
-        real_part_extrema,
+        Enclosed, certify, critical_series, extrema_certified, extrema_seeded, pole_seeds, re_h,
+        re_h_derivatives, real_part_extrema,
     };
 }
 
@@ -40,7 +40,7 @@ pub mod lyapunov {
 
 /// `gains::margin`.
 pub mod margin {
-    pub use crate::gains::margin::{SchurTest, div_linear};
+    pub use crate::gains::margin::{SchurTest, div_linear, least_norm_distance_sq};
 }
 
 /// `plant::ode`'s private step helpers.

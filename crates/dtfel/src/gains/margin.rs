@@ -295,6 +295,31 @@ pub fn schur_distance(gains: &[f64]) -> f64 {
     }))
 }
 
+/// The squared norm of the least change of the gains that puts a root of
+/// `z^m + K_m z^(m-1) + ... + K_1` at `e^{jw}` (`r^T (B B^T)^-1 r`, `B`'s rows
+/// `cos(i w)` and `sin(i w)`, `r` the polynomial's real and imaginary parts
+/// there), in floating point; infinite where `B B^T` is singular (`w` near 0
+/// or pi).
+pub fn least_norm_distance_sq(gains: &[f64], w: f64) -> f64 {
+    let m = gains.len();
+    let (mut s_cc, mut s_ss, mut s_cs) = (0.0, 0.0, 0.0);
+    let (mut rc, mut rs) = ((m as f64 * w).cos(), (m as f64 * w).sin());
+    for (i, k) in gains.iter().enumerate() {
+        let (c, s) = ((i as f64 * w).cos(), (i as f64 * w).sin());
+        s_cc += c * c;
+        s_ss += s * s;
+        s_cs += c * s;
+        rc += k * c;
+        rs += k * s;
+    }
+    let det = s_cc * s_ss - s_cs * s_cs;
+    if det <= 1e-12 {
+        return f64::INFINITY;
+    }
+    // B B^T = [[s_cc, s_cs], [s_cs, s_ss]].
+    (s_ss * rc * rc - 2.0 * s_cs * rc * rs + s_cc * rs * rs) / det
+}
+
 /// The distance of [`schur_distance`] estimated in floating point: the
 /// least-norm correction to a root at `e^{jw}` on a grid of 720 angles,
 /// refined by golden-section search. Fast (what the design's optimiser
@@ -313,26 +338,7 @@ pub fn schur_distance_estimate(gains: &[f64]) -> f64 {
     if m < 2 {
         return best;
     }
-    let dist = |w: f64| -> f64 {
-        let (mut s_cc, mut s_ss, mut s_cs) = (0.0, 0.0, 0.0);
-        let (mut rc, mut rs) = ((m as f64 * w).cos(), (m as f64 * w).sin());
-        for (i, k) in gains.iter().enumerate() {
-            let (c, s) = ((i as f64 * w).cos(), (i as f64 * w).sin());
-            s_cc += c * c;
-            s_ss += s * s;
-            s_cs += c * s;
-            rc += k * c;
-            rs += k * s;
-        }
-        let det = s_cc * s_ss - s_cs * s_cs;
-        if det <= 1e-12 {
-            return f64::INFINITY;
-        }
-        // r^T (B B^T)^-1 r with B B^T = [[s_cc, s_cs], [s_cs, s_ss]].
-        ((s_ss * rc * rc - 2.0 * s_cs * rc * rs + s_cc * rs * rs) / det)
-            .max(0.0)
-            .sqrt()
-    };
+    let dist = |w: f64| -> f64 { least_norm_distance_sq(gains, w).max(0.0).sqrt() };
     let n = 720;
     let h = std::f64::consts::PI / n as f64;
     let mut grid: Vec<(f64, f64)> = (1..n).map(|i| (dist(h * i as f64), h * i as f64)).collect();

@@ -139,23 +139,32 @@ pub fn real_part_extrema(
 ) -> Result<RealPartExtrema> {
     let n_asc = num.ascending();
     let d_asc = den.ascending();
-    let r = chebyshev::cross_cosine_series(&n_asc, &d_asc);
-    let q = chebyshev::cross_cosine_series(&d_asc, &d_asc);
-    let mut s = chebyshev::sub(
-        &chebyshev::mul(&chebyshev::derivative(&r), &q),
-        &chebyshev::mul(&r, &chebyshev::derivative(&q)),
-    );
-    // The top coefficient of `R' Q - R Q'` is `(a - b) r_a q_b` (a, b the
-    // lengths of R, Q less one): zero when a = b, whatever the rounding left.
-    let (a, b) = (r.len() - 1, q.len() - 1);
-    if a == b && a >= 1 && s.len() == a + b {
-        s[a + b - 1] = 0.0;
-    }
+    let (s, a, b) = critical_series(&n_asc, &d_asc);
     let roots = roots::chebyshev_roots(&s)?;
     if let Some(crit) = certify(&n_asc, &d_asc, a, b, &s, &roots) {
         return Ok(extrema_certified(num, den, &crit));
     }
     Ok(extrema_seeded(num, den, &roots, pole_seeds))
+}
+
+/// The Chebyshev series `R' Q - R Q'` in `cos theta` whose roots on `(0, pi)`
+/// are the critical points of `Re H = R / Q` (`R`, `Q` the cross-cosine series
+/// of the numerator and denominator given ascending), with `a`, `b` the
+/// lengths of `R`, `Q` less one.
+pub fn critical_series(n_asc: &[f64], d_asc: &[f64]) -> (Vec<f64>, usize, usize) {
+    let r = chebyshev::cross_cosine_series(n_asc, d_asc);
+    let q = chebyshev::cross_cosine_series(d_asc, d_asc);
+    let mut s = chebyshev::sub(
+        &chebyshev::mul(&chebyshev::derivative(&r), &q),
+        &chebyshev::mul(&r, &chebyshev::derivative(&q)),
+    );
+    // The top coefficient of `R' Q - R Q'` is `(a - b) r_a q_b`: zero when
+    // a = b, whatever the rounding left.
+    let (a, b) = (r.len() - 1, q.len() - 1);
+    if a == b && a >= 1 && s.len() == a + b {
+        s[a + b - 1] = 0.0;
+    }
+    (s, a, b)
 }
 
 /// A critical point of `Re H` enclosed: `theta` its estimate, the exact one

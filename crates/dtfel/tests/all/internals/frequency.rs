@@ -2,7 +2,7 @@
 
 use dtfel::lti::Poly;
 use dtfel::test_support::frequency::*;
-use dtfel::test_support::{chebyshev, roots};
+use dtfel::test_support::roots;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -11,16 +11,7 @@ use crate::common::Rng;
 /// The series, roots and enclosure `real_part_extrema` would use.
 fn enclose(num: &Poly, den: &Poly) -> (Vec<Complex64>, Option<Vec<Enclosed>>) {
     let (n_asc, d_asc) = (num.ascending(), den.ascending());
-    let r = chebyshev::cross_cosine_series(&n_asc, &d_asc);
-    let q = chebyshev::cross_cosine_series(&d_asc, &d_asc);
-    let mut s = chebyshev::sub(
-        &chebyshev::mul(&chebyshev::derivative(&r), &q),
-        &chebyshev::mul(&r, &chebyshev::derivative(&q)),
-    );
-    let (a, b) = (r.len() - 1, q.len() - 1);
-    if a == b && a >= 1 && s.len() == a + b {
-        s[a + b - 1] = 0.0;
-    }
+    let (s, a, b) = critical_series(&n_asc, &d_asc);
     let roots = roots::chebyshev_roots(&s).unwrap();
     let crit = certify(&n_asc, &d_asc, a, b, &s, &roots);
     (roots, crit)

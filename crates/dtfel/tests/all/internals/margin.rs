@@ -17,24 +17,12 @@ fn schur_ratio_matches_least_norm_distance() {
             .rev()
             .fold(0.0, |acc, c| acc * x + c.to_f64().unwrap())
     };
-    let m = gains.len();
     for w in [0.3, 1.1, 2.0, 2.9] {
         let x: f64 = f64::cos(w);
         let scale = 2f64.powi(2 * test.e as i32);
         let exact = scale * f(&n1, x) / f(&d1, x);
-        // Least-norm correction to a root at e^{jw}, directly.
-        let (mut s_cc, mut s_ss, mut s_cs) = (0.0, 0.0, 0.0);
-        let (mut rc, mut rs) = ((m as f64 * w).cos(), (m as f64 * w).sin());
-        for (i, k) in gains.iter().enumerate() {
-            let (c, s) = ((i as f64 * w).cos(), (i as f64 * w).sin());
-            s_cc += c * c;
-            s_ss += s * s;
-            s_cs += c * s;
-            rc += k * c;
-            rs += k * s;
-        }
-        let det = s_cc * s_ss - s_cs * s_cs;
-        let direct = (s_ss * rc * rc - 2.0 * s_cs * rc * rs + s_cc * rs * rs) / det;
+        // The estimate's least-norm correction to a root at e^{jw}.
+        let direct = least_norm_distance_sq(&gains, w);
         assert!(
             (exact - direct).abs() <= 1e-9 * direct,
             "{w}: {exact} vs {direct}"
