@@ -659,7 +659,7 @@ impl Study {
         // split otherwise cuts the run into a few pieces per thread and
         // splits a piece again only when it is stolen, so the last piece a
         // thread runs (up to a quarter of the points) cannot be shared, and
-        // the other thread waits for it (160 ms of a 0.68 s sweep, measured).
+        // the other thread waits for it.
         out.par_chunks_mut(chunk)
             .with_max_len(1)
             .enumerate()
