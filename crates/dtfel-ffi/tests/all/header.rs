@@ -3,8 +3,8 @@
 //! cbindgen is not a dependency (as a library it would add syn's full parser to
 //! every cold test build): the check runs where the `cbindgen` program is installed
 //! (`cargo install cbindgen --version 0.29.4 --locked`) and says so where it is not;
-//! with `DTFEL_REQUIRE_CBINDGEN=1` (set by `.ci/run`, which installs that version)
-//! a missing cbindgen fails the test instead.
+//! with `DTFEL_REQUIRE_CBINDGEN=1` (`.ci/run` runs it so after the README's test
+//! command, having installed that version) a missing cbindgen fails the test instead.
 
 use std::path::Path;
 use std::process::Command;
